@@ -1,0 +1,35 @@
+# Thin wrapper around CMake presets: the README's two commands.
+#   make run    install what is missing, build, run the default case (cases/default.toml), write its plots
+#   make test   install what is missing, build, run the default test tiers (unit + validation + determinism)
+JOBS ?= $(shell nproc)
+PRESET ?= release
+CASE ?= cases/default.toml
+
+.PHONY: deps build run test test-long test-asan bench clean
+deps:
+	@bash scripts/install_deps.sh
+
+build: deps
+	@cmake --preset $(PRESET) >/dev/null
+	@cmake --build --preset $(PRESET) -j $(JOBS)
+
+run: build
+	build/bin/topple run $(CASE) --force
+
+test: build
+	ctest --preset $(PRESET) -j $(JOBS) -LE long
+
+test-long: build
+	ctest --preset $(PRESET) -j $(JOBS) -L long
+
+test-asan: deps
+	@cmake --preset asan >/dev/null
+	@cmake --build --preset asan -j $(JOBS)
+	ctest --preset asan -j $(JOBS) -L unit
+
+bench: build
+	bash scripts/install_deps.sh --bench
+	bash bench/run_granular.sh
+
+clean:
+	rm -rf build build-debug build-asan

@@ -1,0 +1,78 @@
+// topple: the command-line interface. It only parses arguments and calls scenario/ (the library does
+// the work, so tests and benchmarks drive the same code).
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "topple/config/load_case.h"
+#include "topple/core/error.h"
+#include "topple/scenario/run.h"
+
+int main(int argc, char** argv) {
+    using namespace topple;
+    CLI::App app{"topple: CFD-DEM for water-related rock-slope stability"};
+    app.require_subcommand(1);
+
+    std::string case_file, run_dir, out_dir;
+    std::vector<std::string> sets;
+    int threads = 0;
+    long long steps = -1, checkpoint_every = -1;
+    bool force = false, quiet = false;
+
+    CLI::App* run = app.add_subcommand("run", "run a case from step 0 into its run directory");
+    run->add_option("case", case_file, "case file (TOML)")->required();
+    run->add_option("--out", out_dir, "run directory (default runs/<run.name>)");
+    run->add_option("--threads", threads, "OpenMP threads (default: run.threads, else all cores)")
+        ->check(CLI::Range(1, 4096));
+    run->add_option("--steps", steps, "number of steps (overrides run.steps)")->check(CLI::NonNegativeNumber);
+    run->add_option("--checkpoint-every", checkpoint_every, "checkpoint interval in steps (overrides output.checkpoint_every)")
+        ->check(CLI::NonNegativeNumber);
+    run->add_option("--set", sets, "override a case value: key.path=value (repeatable)");
+    run->add_flag("--force", force, "overwrite a non-empty run directory");
+    run->add_flag("--quiet", quiet, "no progress line");
+
+    CLI::App* check = app.add_subcommand("check", "validate a case and print it with every default filled");
+    check->add_option("case", case_file, "case file (TOML)")->required();
+    check->add_option("--set", sets, "override a case value: key.path=value (repeatable)");
+
+    CLI::App* resume = app.add_subcommand("resume", "continue a run from its checkpoint to its end");
+    resume->add_option("run_dir", run_dir, "run directory")->required();
+    resume->add_option("--threads", threads, "OpenMP threads")->check(CLI::Range(1, 4096));
+    resume->add_flag("--quiet", quiet, "no progress line");
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e);
+    }
+
+    try {
+        if (*check) {
+            const Case c = load_case(case_file, sets);
+            std::fputs(resolved_toml(c).c_str(), stdout);
+            return 0;
+        }
+        if (*run) {
+            const Case c = load_case(case_file, sets);
+            scenario::RunOptions o;
+            o.out_dir = out_dir;
+            o.threads = threads;
+            if (steps >= 0) o.steps = steps;
+            if (checkpoint_every >= 0) o.checkpoint_every = checkpoint_every;
+            o.force = force;
+            o.quiet = quiet;
+            return scenario::run_case(c, o);
+        }
+        if (*resume) return scenario::resume_run(run_dir, threads, quiet);
+    } catch (const InputError& e) {
+        std::fprintf(stderr, "error: %s\n", e.what());
+        return scenario::kExitInputError;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "error: %s\n", e.what());
+        return 1;
+    }
+    return 0;
+}

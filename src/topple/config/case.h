@@ -1,0 +1,110 @@
+#pragma once
+// The typed form of a case file (docs/CASES.md documents every key). The TOML stays in config/:
+// the physics reads only these structs. All values SI.
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "topple/core/vec3.h"
+
+namespace topple {
+
+/// One ball's initial state, from a CSV file or from the generator.
+struct ParticleInit {
+    long long id = 0;
+    Vec3 x, v, w;
+    double radius = 0;
+    double density = 0;
+};
+
+enum class DampingMode { none, critical, gamma };  // dashpot given as ratio of critical, or gamma*m_eff
+enum class StiffnessMode { direct, deformability };  // kn, ks given, or emod, kratio (PFC "deform")
+enum class ParticleSource { csv, generate };
+enum class PackingMethod { deposition, radius_expansion };
+enum class WallType { plane, box };
+
+struct RunSection {
+    std::string name;           ///< run directory name below runs/ (default: the case file's stem)
+    long long steps = 0;        ///< number of DEM steps of the run
+    uint64_t seed = 1;          ///< seed of every random draw of the case
+    int threads = 0;            ///< OpenMP threads; 0 = as many as cores
+};
+
+struct DomainSection {
+    Vec3 min, max;              ///< a ball whose centre leaves this box stops the run [m]
+};
+
+struct Material {
+    std::string name;
+    double density = 0;         ///< [kg/m3]
+};
+
+struct ParticlesSection {
+    ParticleSource source = ParticleSource::generate;
+    std::string file;           ///< CSV path as written in the case (relative to the case file)
+    std::string file_resolved;  ///< the same, resolved
+    std::string material;       ///< name of a [materials.*] entry; gives density where the CSV has none
+    PackingMethod method = PackingMethod::deposition;
+    long long count = 0;        ///< deposition: number of balls
+    double porosity = 0.4;      ///< radius_expansion: target porosity of the region [-]
+    double radius_min = 0, radius_max = 0;  ///< uniform radius distribution [m]
+    Vec3 region_min, region_max;            ///< where the balls are generated [m]
+    std::vector<ParticleInit> initial;      ///< the balls (loaded CSV rows, or generated positions)
+};
+
+struct ContactSection {
+    std::string model = "linear";
+    StiffnessMode stiffness = StiffnessMode::direct;
+    double kn = 0, ks = 0;            ///< direct: normal and shear stiffness [N/m]
+    double emod = 0, kratio = 0;      ///< deformability: effective modulus E* [Pa], kn/ks [-]
+    double friction = 0;              ///< Coulomb coefficient mu [-]
+    DampingMode damping_mode = DampingMode::none;
+    double damping_normal = 0;        ///< critical: ratio beta_n [-]; gamma: gamma_n [1/s]
+    double damping_shear = 0;         ///< critical: ratio beta_s [-]; gamma: gamma_s [1/s]
+    bool dashpot_tension = true;      ///< may the normal dashpot pull (PFC dp_mode 0) or is F_n >= 0
+};
+
+struct WallSpec {
+    std::string name;
+    WallType type = WallType::plane;
+    Vec3 point, normal;               ///< plane: a point and the normal pointing into the particles' side
+    Vec3 min, max;                    ///< box: the six inner faces of this box
+    Vec3 velocity;                    ///< prescribed translation velocity [m/s]
+    double friction = -1;             ///< Coulomb coefficient; < 0 means "as [contact].friction"
+};
+
+struct DemSection {
+    bool timestep_auto = true;
+    double timestep = 0;              ///< fixed timestep [s] when not auto
+    double safety_factor = 0.8;       ///< auto timestep = safety_factor * min_b sqrt(m_b / k_b)
+    double local_damping = 0.0;       ///< PFC local damping coefficient alpha [-]
+    Vec3 gravity{0, 0, -9.81};        ///< [m/s2]
+    double skin = 0;                  ///< Verlet skin [m]; 0 = 0.1 * mean radius
+    double max_overlap = 0.5;         ///< stop when overlap exceeds this fraction of the smaller radius
+};
+
+struct OutputSection {
+    long long series_every = 100;     ///< steps between rows of series.csv
+    long long snapshot_every = 0;     ///< steps between .vtp snapshots (0 = first and last only)
+    long long checkpoint_every = 0;   ///< steps between checkpoints (0 = at the end only)
+    double progress_seconds = 10;     ///< seconds between progress lines when not on a terminal
+    bool plots = true;                ///< write plots/ at the end
+};
+
+/// A case after parsing, defaults and validation: everything a run needs, nothing of TOML.
+struct Case {
+    std::string file;                 ///< the case file as given
+    std::string stem;                 ///< its name without folder and extension
+    RunSection run;
+    DomainSection domain;
+    std::vector<Material> materials;
+    ParticlesSection particles;
+    ContactSection contact;
+    std::vector<WallSpec> walls;
+    DemSection dem;
+    OutputSection output;
+};
+
+}  // namespace topple

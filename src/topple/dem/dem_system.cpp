@@ -1,0 +1,484 @@
+#include "topple/dem/dem_system.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "topple/core/error.h"
+#include "topple/core/parallel.h"
+
+namespace topple::dem {
+namespace {
+
+/// Sums accumulated per fixed block of balls, added in block order (core/parallel.h explains why).
+struct BallSums {
+    double body_work = 0, local_damping = 0, contact_slip = 0, contact_dashpot = 0;
+    double max_disp2 = 0;
+    BallSums& operator+=(const BallSums& o) {
+        body_work += o.body_work, local_damping += o.local_damping;
+        contact_slip += o.contact_slip, contact_dashpot += o.contact_dashpot;
+        max_disp2 = std::max(max_disp2, o.max_disp2);
+        return *this;
+    }
+};
+
+inline double sign(double v) { return v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0); }
+
+}  // namespace
+
+void DemSystem::initialize(bool restored) {
+    max_radius_ = radius_bound;
+    for (double r : balls.radius) max_radius_ = std::max(max_radius_, r);
+    grid_.configure(settings.domain_min, settings.domain_max, max_radius_, settings.skin, balls.size());
+    if (!restored) {
+        rebuild_neighbors();
+        dt = settings.timestep_auto ? estimate_timestep() : settings.timestep;
+        compute_forces(false);
+        const EnergyReport e = energy();
+        energy_ledger = {};
+        energy_ledger.initial = e.kinetic_translation + e.kinetic_rotation + e.strain;
+    } else {
+        // The tables and reference positions come from the checkpoint; only the derived indices are
+        // rebuilt, so the next step is bitwise the one the uninterrupted run would take.
+        contacts.build_gather_index(balls.size());
+        wall_contacts.build_gather_index(balls.size());
+    }
+}
+
+void DemSystem::rebuild_neighbors() {
+    std::vector<uint32_t> pi, pj;
+    grid_.find_pairs(balls, settings.skin, pi, pj);
+    merge_pairs(contacts, pi, pj, balls.size());
+    std::vector<uint32_t> wb, ww;
+    for (std::size_t b = 0; b < balls.size(); ++b) {
+        for (std::size_t w = 0; w < walls.size(); ++w) {
+            const Wall& wall = walls[w];
+            const double d = (balls.x[b] - wall.point.x) * wall.normal.x + (balls.y[b] - wall.point.y) * wall.normal.y +
+                             (balls.z[b] - wall.point.z) * wall.normal.z;
+            if (d < balls.radius[b] + settings.skin) {
+                wb.push_back(static_cast<uint32_t>(b));
+                ww.push_back(static_cast<uint32_t>(w));
+            }
+        }
+    }
+    merge_wall_pairs(wall_contacts, wb, ww, balls.size());
+    ref_x = balls.x, ref_y = balls.y, ref_z = balls.z;
+    wall_travel.assign(walls.size(), 0.0);
+    ++rebuilds;
+}
+
+bool DemSystem::needs_rebuild() const {
+    const double half_skin = 0.5 * settings.skin;
+    for (double t : wall_travel)
+        if (t > half_skin) return true;
+    const std::size_t n = balls.size();
+    double max2 = 0;
+#pragma omp parallel for schedule(static) reduction(max : max2)
+    for (std::size_t b = 0; b < n; ++b) {
+        const double dx = balls.x[b] - ref_x[b], dy = balls.y[b] - ref_y[b], dz = balls.z[b] - ref_z[b];
+        max2 = std::max(max2, dx * dx + dy * dy + dz * dz);
+    }
+    return max2 > half_skin * half_skin;
+}
+
+void DemSystem::step() {
+    // 1. First half kick and drift (velocity Verlet, PHYSICS.md 1.2), with the forces of the last
+    //    evaluation (local damping included). Gravity work is m g . dx, exact for the drift.
+    const std::size_t n = balls.size();
+    const double h = 0.5 * dt;
+    const Vec3 g = settings.gravity;
+    Particles& p = balls;
+    const double body_work = deterministic_sum<double>(n, [&](std::size_t b) {
+        p.vx[b] += h * p.fx[b] * p.inv_mass[b];
+        p.vy[b] += h * p.fy[b] * p.inv_mass[b];
+        p.vz[b] += h * p.fz[b] * p.inv_mass[b];
+        p.wx[b] += h * p.tx[b] * p.inv_inertia[b];
+        p.wy[b] += h * p.ty[b] * p.inv_inertia[b];
+        p.wz[b] += h * p.tz[b] * p.inv_inertia[b];
+        const double dx = dt * p.vx[b], dy = dt * p.vy[b], dz = dt * p.vz[b];
+        p.x[b] += dx, p.y[b] += dy, p.z[b] += dz;
+        return p.inv_mass[b] > 0 ? p.mass[b] * (g.x * dx + g.y * dy + g.z * dz) : 0.0;
+    });
+    energy_ledger.body_work += body_work;
+
+    // 2. Walls move with their prescribed velocity.
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+        walls[w].point += dt * walls[w].velocity;
+        wall_travel[w] += dt * norm(walls[w].velocity);
+    }
+
+    // 3. Verlet lists: rebuilt when a ball moved more than half the skin since the last rebuild.
+    bool rebuilt = false;
+    if (needs_rebuild()) {
+        rebuild_neighbors();
+        rebuilt = true;
+    }
+
+    // 4. Forces at the new positions, then the second half kick.
+    compute_forces(true);
+    ++step_index;
+    time += dt;
+    check_faults();
+    if (rebuilt && settings.timestep_auto) dt = estimate_timestep();
+}
+
+void DemSystem::compute_forces(bool kick) {
+    Particles& p = balls;
+    const std::size_t n = p.size();
+    const LinearModel& model = settings.contact;
+    const double step_dt = dt;
+    const double overlap_limit = settings.max_overlap;
+    int overlap_fault = 0;
+
+    // Ball-ball contacts: one evaluation per row, results into the row's columns.
+    ContactTable& c = contacts;
+    const std::size_t rows = c.size();
+#pragma omp parallel for schedule(static) reduction(| : overlap_fault)
+    for (std::size_t k = 0; k < rows; ++k) {
+        const uint32_t a = c.i[k], b = c.j[k];
+        const double ex = p.x[b] - p.x[a], ey = p.y[b] - p.y[a], ez = p.z[b] - p.z[a];
+        const double ra = p.radius[a], rb = p.radius[b];
+        const double rsum = ra + rb;
+        const double d2 = ex * ex + ey * ey + ez * ez;
+        if (d2 >= rsum * rsum) {
+            // Apart: no force, and the shear spring starts from zero at the next touch.
+            c.sx[k] = c.sy[k] = c.sz[k] = 0;
+            c.fx[k] = c.fy[k] = c.fz[k] = 0;
+            c.mix[k] = c.miy[k] = c.miz[k] = 0;
+            c.mjx[k] = c.mjy[k] = c.mjz[k] = 0;
+            c.normal_force[k] = c.slip_energy[k] = c.dashpot_energy[k] = 0;
+            continue;
+        }
+        const double d = std::sqrt(d2);
+        const double inv = 1.0 / d;
+        const double nx = ex * inv, ny = ey * inv, nz = ez * inv;
+        const double overlap = rsum - d;
+        if (overlap > overlap_limit * std::fmin(ra, rb)) overlap_fault = 1;
+        // The contact point is in the middle of the overlap: R - delta/2 from each centre (PFC; LIGGGHTS).
+        const double la = ra - 0.5 * overlap, lb = rb - 0.5 * overlap;
+        // Velocity of b relative to a at the contact point: (v_b - v_a) - (l_a w_a + l_b w_b) x n.
+        const double qx = la * p.wx[a] + lb * p.wx[b], qy = la * p.wy[a] + lb * p.wy[b],
+                     qz = la * p.wz[a] + lb * p.wz[b];
+        LinearInput in;
+        in.nx = nx, in.ny = ny, in.nz = nz;
+        in.overlap = overlap;
+        in.vx = p.vx[b] - p.vx[a] - (qy * nz - qz * ny);
+        in.vy = p.vy[b] - p.vy[a] - (qz * nx - qx * nz);
+        in.vz = p.vz[b] - p.vz[a] - (qx * ny - qy * nx);
+        const Stiffness s = linear_stiffness(model, ra, rb);
+        const double mc = p.mass[a] * p.mass[b] / (p.mass[a] + p.mass[b]);
+        in.kn = s.kn, in.ks = s.ks;
+        in.cn = dashpot_coefficient(model.dashpot, model.damping_normal, mc, s.kn);
+        in.cs = dashpot_coefficient(model.dashpot, model.damping_shear, mc, s.ks);
+        in.friction = model.friction;
+        in.dashpot_tension = model.dashpot_tension;
+        in.dt = step_dt;
+        const LinearOutput out = linear_force(in, c.sx[k], c.sy[k], c.sz[k]);
+        c.fx[k] = out.fx, c.fy[k] = out.fy, c.fz[k] = out.fz;
+        // Moments of the force about each centre: M_a = (l_a n) x (-F), M_b = (-l_b n) x F.
+        const double cx = ny * out.fz - nz * out.fy, cy = nz * out.fx - nx * out.fz, cz = nx * out.fy - ny * out.fx;
+        c.mix[k] = -la * cx, c.miy[k] = -la * cy, c.miz[k] = -la * cz;
+        c.mjx[k] = -lb * cx, c.mjy[k] = -lb * cy, c.mjz[k] = -lb * cz;
+        c.normal_force[k] = out.normal_force;
+        c.slip_energy[k] = out.slip_energy;
+        c.dashpot_energy[k] = out.dashpot_energy;
+    }
+
+    // Ball-wall contacts: the wall is body 1 (velocity v_wall, no rotation), the ball body 2.
+    WallContactTable& wc = wall_contacts;
+    const std::size_t wrows = wc.size();
+#pragma omp parallel for schedule(static) reduction(| : overlap_fault)
+    for (std::size_t k = 0; k < wrows; ++k) {
+        const uint32_t b = wc.ball[k];
+        const Wall& wall = walls[wc.wall[k]];
+        const double nx = wall.normal.x, ny = wall.normal.y, nz = wall.normal.z;
+        const double r = p.radius[b];
+        const double dist = (p.x[b] - wall.point.x) * nx + (p.y[b] - wall.point.y) * ny + (p.z[b] - wall.point.z) * nz;
+        const double overlap = r - dist;
+        if (overlap <= 0) {
+            wc.sx[k] = wc.sy[k] = wc.sz[k] = 0;
+            wc.fx[k] = wc.fy[k] = wc.fz[k] = 0;
+            wc.mx[k] = wc.my[k] = wc.mz[k] = 0;
+            wc.normal_force[k] = wc.slip_energy[k] = wc.dashpot_energy[k] = 0;
+            continue;
+        }
+        if (overlap > overlap_limit * r) overlap_fault = 1;
+        const double l = r - 0.5 * overlap;
+        const double qx = l * p.wx[b], qy = l * p.wy[b], qz = l * p.wz[b];
+        LinearInput in;
+        in.nx = nx, in.ny = ny, in.nz = nz;
+        in.overlap = overlap;
+        in.vx = p.vx[b] - wall.velocity.x - (qy * nz - qz * ny);
+        in.vy = p.vy[b] - wall.velocity.y - (qz * nx - qx * nz);
+        in.vz = p.vz[b] - wall.velocity.z - (qx * ny - qy * nx);
+        const LinearModel& wm = wall.contact;
+        const Stiffness s = linear_stiffness(wm, r, 0.0);
+        const double mc = p.mass[b];
+        in.kn = s.kn, in.ks = s.ks;
+        in.cn = dashpot_coefficient(wm.dashpot, wm.damping_normal, mc, s.kn);
+        in.cs = dashpot_coefficient(wm.dashpot, wm.damping_shear, mc, s.ks);
+        in.friction = wm.friction;
+        in.dashpot_tension = wm.dashpot_tension;
+        in.dt = step_dt;
+        const LinearOutput out = linear_force(in, wc.sx[k], wc.sy[k], wc.sz[k]);
+        wc.fx[k] = out.fx, wc.fy[k] = out.fy, wc.fz[k] = out.fz;
+        const double cx = ny * out.fz - nz * out.fy, cy = nz * out.fx - nx * out.fz, cz = nx * out.fy - ny * out.fx;
+        wc.mx[k] = -l * cx, wc.my[k] = -l * cy, wc.mz[k] = -l * cz;
+        wc.normal_force[k] = out.normal_force;
+        wc.slip_energy[k] = out.slip_energy;
+        wc.dashpot_energy[k] = out.dashpot_energy;
+    }
+    if (overlap_fault) fault_ = StepFault::overlap;
+
+    // Gather per ball in a fixed order (rows as i, rows as j, wall rows), add gravity and local
+    // damping, then the second half kick. Energy sums go per fixed block of balls.
+    const Vec3 g = settings.gravity;
+    const double alpha = settings.local_damping;
+    const double h = 0.5 * step_dt;
+    int not_finite = 0;
+    const std::size_t nblocks = (n + kReductionBlock - 1) / kReductionBlock;
+    std::vector<BallSums> partial(nblocks);
+#pragma omp parallel for schedule(static) reduction(| : not_finite)
+    for (std::size_t blk = 0; blk < nblocks; ++blk) {
+        BallSums sums;
+        const std::size_t end = std::min(n, (blk + 1) * kReductionBlock);
+        for (std::size_t b = blk * kReductionBlock; b < end; ++b) {
+            const double m = p.mass[b];
+            double fx = m * g.x, fy = m * g.y, fz = m * g.z;
+            double tx = 0, ty = 0, tz = 0;
+            for (uint32_t k = c.first[b]; k < c.first[b + 1]; ++k) {
+                fx -= c.fx[k], fy -= c.fy[k], fz -= c.fz[k];
+                tx += c.mix[k], ty += c.miy[k], tz += c.miz[k];
+                sums.contact_slip += c.slip_energy[k];
+                sums.contact_dashpot += c.dashpot_energy[k];
+            }
+            for (uint32_t q = c.second_offset[b]; q < c.second_offset[b + 1]; ++q) {
+                const uint32_t k = c.second_row[q];
+                fx += c.fx[k], fy += c.fy[k], fz += c.fz[k];
+                tx += c.mjx[k], ty += c.mjy[k], tz += c.mjz[k];
+            }
+            for (uint32_t k = wc.first[b]; k < wc.first[b + 1]; ++k) {
+                fx += wc.fx[k], fy += wc.fy[k], fz += wc.fz[k];
+                tx += wc.mx[k], ty += wc.my[k], tz += wc.mz[k];
+                sums.contact_slip += wc.slip_energy[k];
+                sums.contact_dashpot += wc.dashpot_energy[k];
+            }
+            if (!std::isfinite(fx + fy + fz + tx + ty + tz)) not_finite = 1;
+            // Local damping (PHYSICS.md 1.3): -alpha |F_i| sign(v_i) per degree of freedom, with the
+            // half-step velocity, as PFC's central-difference form.
+            const double dfx = -alpha * std::fabs(fx) * sign(p.vx[b]), dfy = -alpha * std::fabs(fy) * sign(p.vy[b]),
+                         dfz = -alpha * std::fabs(fz) * sign(p.vz[b]);
+            const double dtx = -alpha * std::fabs(tx) * sign(p.wx[b]), dty = -alpha * std::fabs(ty) * sign(p.wy[b]),
+                         dtz = -alpha * std::fabs(tz) * sign(p.wz[b]);
+            p.fx[b] = fx + dfx, p.fy[b] = fy + dfy, p.fz[b] = fz + dfz;
+            p.tx[b] = tx + dtx, p.ty[b] = ty + dty, p.tz[b] = tz + dtz;
+            if (!kick) continue;
+            const double im = p.inv_mass[b], ii = p.inv_inertia[b];
+            p.vx[b] += h * p.fx[b] * im, p.vy[b] += h * p.fy[b] * im, p.vz[b] += h * p.fz[b] * im;
+            p.wx[b] += h * p.tx[b] * ii, p.wy[b] += h * p.ty[b] * ii, p.wz[b] += h * p.tz[b] * ii;
+            // Dissipation of the damping force with the full-step velocity.
+            sums.local_damping -= (dfx * p.vx[b] + dfy * p.vy[b] + dfz * p.vz[b] + dtx * p.wx[b] +
+                                   dty * p.wy[b] + dtz * p.wz[b]) * step_dt;
+        }
+        partial[blk] = sums;
+    }
+    if (not_finite) fault_ = StepFault::not_finite;
+    BallSums total;
+    for (const BallSums& s : partial) total += s;
+    if (kick) {
+        energy_ledger.local_damping += total.local_damping;
+        energy_ledger.slip += total.contact_slip;
+        energy_ledger.dashpot += total.contact_dashpot;
+    }
+
+    // Force of the balls on each wall, and the work the wall's motion does on the balls.
+    for (Wall& w : walls) w.force = {};
+    for (std::size_t k = 0; k < wrows; ++k) walls[wc.wall[k]].force -= Vec3{wc.fx[k], wc.fy[k], wc.fz[k]};
+    if (kick) {
+        for (Wall& w : walls) {
+            const double work = -dot(w.force, w.velocity) * step_dt;
+            w.work += work;
+            energy_ledger.wall_work += work;
+        }
+    }
+}
+
+void DemSystem::check_faults() {
+    const Particles& p = balls;
+    const std::size_t n = p.size();
+    const Vec3 lo = settings.domain_min, hi = settings.domain_max;
+    // The domain test is cheap; the scan for the first offending ball runs only when a fault is seen.
+    bool outside = false;
+#pragma omp parallel for schedule(static) reduction(|| : outside)
+    for (std::size_t b = 0; b < n; ++b) {
+        outside = outside || !(p.x[b] >= lo.x && p.x[b] <= hi.x && p.y[b] >= lo.y && p.y[b] <= hi.y &&
+                               p.z[b] >= lo.z && p.z[b] <= hi.z);
+    }
+    if (!outside && fault_ == StepFault::none) return;
+    const StepFault fault = fault_;
+    fault_ = StepFault::none;
+    for (std::size_t b = 0; b < n; ++b) {
+        const bool finite = std::isfinite(p.x[b] + p.y[b] + p.z[b] + p.vx[b] + p.vy[b] + p.vz[b] + p.fx[b] +
+                                          p.fy[b] + p.fz[b] + p.tx[b] + p.ty[b] + p.tz[b]);
+        if (!finite)
+            throw RunError(step_index, p.id[b], "ball " + std::to_string(p.id[b]) + " has a non-finite state");
+        if (!(p.x[b] >= lo.x && p.x[b] <= hi.x && p.y[b] >= lo.y && p.y[b] <= hi.y && p.z[b] >= lo.z &&
+              p.z[b] <= hi.z))
+            throw RunError(step_index, p.id[b],
+                           "ball " + std::to_string(p.id[b]) + " left the domain at (" + std::to_string(p.x[b]) +
+                               ", " + std::to_string(p.y[b]) + ", " + std::to_string(p.z[b]) + ")");
+    }
+    if (fault == StepFault::overlap) {
+        const ContactTable& c = contacts;
+        for (std::size_t k = 0; k < c.size(); ++k) {
+            const uint32_t a = c.i[k], b = c.j[k];
+            const double dx = p.x[b] - p.x[a], dy = p.y[b] - p.y[a], dz = p.z[b] - p.z[a];
+            const double ov = p.radius[a] + p.radius[b] - std::sqrt(dx * dx + dy * dy + dz * dz);
+            if (ov > settings.max_overlap * std::fmin(p.radius[a], p.radius[b]))
+                throw RunError(step_index, p.id[a],
+                               "overlap of balls " + std::to_string(p.id[a]) + " and " + std::to_string(p.id[b]) +
+                                   " is " + std::to_string(ov / std::fmin(p.radius[a], p.radius[b])) +
+                                   " of the smaller radius (limit dem.max_overlap = " +
+                                   std::to_string(settings.max_overlap) + "): the timestep is too large or the "
+                                   "stiffness too low");
+        }
+        for (std::size_t k = 0; k < wall_contacts.size(); ++k) {
+            const uint32_t b = wall_contacts.ball[k];
+            const Wall& w = walls[wall_contacts.wall[k]];
+            const double ov = p.radius[b] - dot(p.position(b) - w.point, w.normal);
+            if (ov > settings.max_overlap * p.radius[b])
+                throw RunError(step_index, p.id[b],
+                               "overlap of ball " + std::to_string(p.id[b]) + " with wall " + w.name + " is " +
+                                   std::to_string(ov / p.radius[b]) + " of its radius (limit dem.max_overlap = " +
+                                   std::to_string(settings.max_overlap) + ")");
+        }
+    }
+    if (fault == StepFault::not_finite) throw RunError(step_index, -1, "a force is not finite");
+}
+
+double DemSystem::estimate_timestep() const {
+    const Particles& p = balls;
+    const std::size_t n = p.size();
+    const ContactTable& c = contacts;
+    const LinearModel& model = settings.contact;
+    // Critical-damping reduction factor sqrt(1 + zeta^2) - zeta (PHYSICS.md 1.4), zeta of a pair of
+    // equal balls of mass m: c / (2 sqrt(m_c k)), m_c = m/2.
+    auto damping_factor = [&](const LinearModel& lm, double m, double k) {
+        const double mc = 0.5 * m;
+        const double zeta = std::max(dashpot_coefficient(lm.dashpot, lm.damping_normal, mc, k),
+                                     dashpot_coefficient(lm.dashpot, lm.damping_shear, mc, k)) /
+                            (2.0 * std::sqrt(mc * k));
+        return std::sqrt(1.0 + zeta * zeta) - zeta;
+    };
+    double dt_min = std::numeric_limits<double>::max();
+#pragma omp parallel for schedule(static) reduction(min : dt_min)
+    for (std::size_t b = 0; b < n; ++b) {
+        // Sum over the Verlet pairs (touching or within the skin): a contact that forms before the next
+        // rebuild is already counted.
+        double k_tran = 0, k_rot = 0;
+        const double rb = p.radius[b];
+        auto add_pair = [&](const LinearModel& lm, double r_other) {
+            const Stiffness s = linear_stiffness(lm, rb, r_other);
+            k_tran += s.kn + s.ks;
+            k_rot += s.ks * rb * rb;
+        };
+        for (uint32_t k = c.first[b]; k < c.first[b + 1]; ++k) add_pair(model, p.radius[c.j[k]]);
+        for (uint32_t q = c.second_offset[b]; q < c.second_offset[b + 1]; ++q)
+            add_pair(model, p.radius[c.i[c.second_row[q]]]);
+        for (uint32_t k = wall_contacts.first[b]; k < wall_contacts.first[b + 1]; ++k)
+            add_pair(walls[wall_contacts.wall[k]].contact, 0.0);
+        if (k_tran == 0) add_pair(model, rb);  // a free ball: as if it touched one equal ball
+        const double inertia = 1.0 / p.inv_inertia[b];
+        const Stiffness s1 = linear_stiffness(model, rb, rb);
+        const double f = damping_factor(model, p.mass[b], s1.kn);
+        const double dt_b = f * std::min(std::sqrt(p.mass[b] / k_tran), std::sqrt(inertia / k_rot));
+        dt_min = std::min(dt_min, dt_b);
+    }
+    return settings.safety_factor * dt_min;
+}
+
+EnergyReport DemSystem::energy() const {
+    const Particles& p = balls;
+    struct Sum {
+        double kt = 0, kr = 0;
+        Sum& operator+=(const Sum& o) { kt += o.kt, kr += o.kr; return *this; }
+    };
+    const Sum kin = deterministic_sum<Sum>(p.size(), [&](std::size_t b) {
+        const double m = p.mass[b], inertia = 1.0 / p.inv_inertia[b];
+        return Sum{0.5 * m * (p.vx[b] * p.vx[b] + p.vy[b] * p.vy[b] + p.vz[b] * p.vz[b]),
+                   0.5 * inertia * (p.wx[b] * p.wx[b] + p.wy[b] * p.wy[b] + p.wz[b] * p.wz[b])};
+    });
+    const ContactTable& c = contacts;
+    const LinearModel& model = settings.contact;
+    double strain = deterministic_sum<double>(c.size(), [&](std::size_t k) {
+        if (c.normal_force[k] <= 0) return 0.0;
+        const Stiffness s = linear_stiffness(model, p.radius[c.i[k]], p.radius[c.j[k]]);
+        return linear_strain_energy(c.normal_force[k], c.sx[k] * c.sx[k] + c.sy[k] * c.sy[k] + c.sz[k] * c.sz[k],
+                                    s.kn, s.ks);
+    });
+    const WallContactTable& wc = wall_contacts;
+    strain += deterministic_sum<double>(wc.size(), [&](std::size_t k) {
+        if (wc.normal_force[k] <= 0) return 0.0;
+        const Stiffness s = linear_stiffness(walls[wc.wall[k]].contact, p.radius[wc.ball[k]], 0.0);
+        return linear_strain_energy(wc.normal_force[k],
+                                    wc.sx[k] * wc.sx[k] + wc.sy[k] * wc.sy[k] + wc.sz[k] * wc.sz[k], s.kn, s.ks);
+    });
+    EnergyReport e;
+    e.kinetic_translation = kin.kt;
+    e.kinetic_rotation = kin.kr;
+    e.strain = strain;
+    const EnergyLedger& l = energy_ledger;
+    e.body_work = l.body_work, e.wall_work = l.wall_work;
+    e.local_damping = l.local_damping, e.slip = l.slip, e.dashpot = l.dashpot;
+    e.residual = (e.kinetic_translation + e.kinetic_rotation + e.strain + l.local_damping + l.slip + l.dashpot) -
+                 (l.initial + l.body_work + l.wall_work);
+    return e;
+}
+
+double DemSystem::unbalanced_force_ratio() const {
+    // Unbalanced force: the resultant before local damping, i.e. f - f_damp. With damping in the
+    // stored force we recompute the resultant from the contacts: the ratio is a diagnostic only.
+    const Particles& p = balls;
+    const Vec3 g = settings.gravity;
+    const ContactTable& c = contacts;
+    const WallContactTable& wc = wall_contacts;
+    const double unbalanced = deterministic_sum<double>(p.size(), [&](std::size_t b) {
+        const double m = p.mass[b];
+        double fx = m * g.x, fy = m * g.y, fz = m * g.z;
+        for (uint32_t k = c.first[b]; k < c.first[b + 1]; ++k) fx -= c.fx[k], fy -= c.fy[k], fz -= c.fz[k];
+        for (uint32_t q = c.second_offset[b]; q < c.second_offset[b + 1]; ++q) {
+            const uint32_t k = c.second_row[q];
+            fx += c.fx[k], fy += c.fy[k], fz += c.fz[k];
+        }
+        for (uint32_t k = wc.first[b]; k < wc.first[b + 1]; ++k) fx += wc.fx[k], fy += wc.fy[k], fz += wc.fz[k];
+        return std::sqrt(fx * fx + fy * fy + fz * fz);
+    });
+    struct Sum {
+        double f = 0;
+        double count = 0;
+        Sum& operator+=(const Sum& o) { f += o.f, count += o.count; return *this; }
+    };
+    Sum contact = deterministic_sum<Sum>(c.size(), [&](std::size_t k) {
+        if (c.normal_force[k] <= 0) return Sum{};
+        return Sum{std::sqrt(c.fx[k] * c.fx[k] + c.fy[k] * c.fy[k] + c.fz[k] * c.fz[k]), 1.0};
+    });
+    contact += deterministic_sum<Sum>(wc.size(), [&](std::size_t k) {
+        if (wc.normal_force[k] <= 0) return Sum{};
+        return Sum{std::sqrt(wc.fx[k] * wc.fx[k] + wc.fy[k] * wc.fy[k] + wc.fz[k] * wc.fz[k]), 1.0};
+    });
+    if (contact.count == 0 || p.size() == 0) return 1.0;
+    return (unbalanced / static_cast<double>(p.size())) / (contact.f / contact.count);
+}
+
+std::size_t DemSystem::active_contacts() const {
+    return deterministic_sum<std::size_t>(contacts.size(),
+                                          [&](std::size_t k) { return contacts.normal_force[k] > 0 ? 1u : 0u; });
+}
+
+std::size_t DemSystem::active_wall_contacts() const {
+    return deterministic_sum<std::size_t>(wall_contacts.size(),
+                                          [&](std::size_t k) { return wall_contacts.normal_force[k] > 0 ? 1u : 0u; });
+}
+
+}  // namespace topple::dem

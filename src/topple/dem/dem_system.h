@@ -1,0 +1,93 @@
+#pragma once
+// The DEM state and one explicit time step (PHYSICS.md 1-2, 5): the balls, the walls, the contact
+// tables, the energy ledger, and the order of the phases of a step, in plain view in step().
+// Copyable: a scenario keeps a copy of the last good state to checkpoint it if a step goes wrong.
+#include <cstdint>
+#include <vector>
+
+#include "topple/core/vec3.h"
+#include "topple/dem/contact_table.h"
+#include "topple/dem/models/linear.h"
+#include "topple/dem/neighbor_grid.h"
+#include "topple/dem/particles.h"
+#include "topple/dem/walls.h"
+
+namespace topple::dem {
+
+struct DemSettings {
+    LinearModel contact;                ///< model of every ball-ball contact
+    bool timestep_auto = true;
+    double timestep = 0;                ///< fixed timestep [s] (when not auto)
+    double safety_factor = 0.8;         ///< auto: dt = f_s min_b sqrt(m_b / k_b) (PHYSICS.md 1.4)
+    double local_damping = 0;           ///< PFC local damping alpha (PHYSICS.md 1.3)
+    Vec3 gravity{0, 0, -9.81};
+    double skin = 0;                    ///< Verlet skin [m]
+    double max_overlap = 0.5;           ///< stop when an overlap exceeds this fraction of the smaller radius
+    Vec3 domain_min, domain_max;        ///< a ball whose centre leaves it stops the run
+};
+
+/// Energy integrals since step 0 (PHYSICS.md 5). Positive = stored in, or done on, the balls.
+struct EnergyLedger {
+    double body_work = 0;               ///< work of gravity, sum m g.dx
+    double wall_work = 0;               ///< work of the walls on the balls
+    double local_damping = 0;           ///< dissipated by local damping (>= 0)
+    double slip = 0;                    ///< dissipated by friction (>= 0)
+    double dashpot = 0;                 ///< dissipated by dashpots
+    double initial = 0;                 ///< kinetic + strain energy at step 0
+};
+
+struct EnergyReport {
+    double kinetic_translation = 0, kinetic_rotation = 0, strain = 0;
+    double body_work = 0, wall_work = 0, local_damping = 0, slip = 0, dashpot = 0;
+    /// stored + dissipated - (initial + work in): 0 for an exact balance [J]
+    double residual = 0;
+};
+
+/// What went wrong in the last step, if anything; the index of the first offending ball.
+enum class StepFault { none, not_finite, left_domain, overlap };
+
+struct DemSystem {
+    DemSettings settings;
+    Particles balls;
+    std::vector<Wall> walls;
+    ContactTable contacts;
+    WallContactTable wall_contacts;
+    EnergyLedger energy_ledger;
+    long long step_index = 0;
+    double time = 0;
+    double dt = 0;
+    // neighbour-list state: positions at the last rebuild, wall travel since then
+    std::vector<double> ref_x, ref_y, ref_z;
+    std::vector<double> wall_travel;
+    long long rebuilds = 0;
+    double radius_bound = 0;            ///< the cell grid is sized for radii up to max(this, largest radius)
+
+    /// Builds the neighbour lists and evaluates the forces at t = 0 (no motion). Call once after
+    /// setting balls and walls, or after restoring a checkpoint (restored = true keeps the ledger and
+    /// the contact history as loaded).
+    void initialize(bool restored = false);
+    /// One step: half kick + drift, walls move, rebuild if needed, forces, half kick. Throws
+    /// RunError when a ball's state is not finite, leaves the domain, or overlaps too much.
+    void step();
+    /// The automatic timestep f_s min_b sqrt(m_b/k_tran,b), sqrt(I_b/k_rot,b) over the Verlet pairs.
+    double estimate_timestep() const;
+    /// Energies now (kinetic and strain computed from the state) and the ledger's integrals.
+    EnergyReport energy() const;
+    /// Mean unbalanced force over the balls / mean contact force over the active contacts.
+    double unbalanced_force_ratio() const;
+    /// Number of touching ball-ball pairs and ball-wall pairs.
+    std::size_t active_contacts() const;
+    std::size_t active_wall_contacts() const;
+    /// Rebuilds the Verlet lists now (also used by packing when radii change).
+    void rebuild_neighbors();
+
+private:
+    void compute_forces(bool kick);
+    bool needs_rebuild() const;
+    void check_faults();
+    NeighborGrid grid_;
+    double max_radius_ = 0;
+    StepFault fault_ = StepFault::none;
+};
+
+}  // namespace topple::dem

@@ -1,0 +1,129 @@
+#pragma once
+// PFC "linear" contact model (PHYSICS.md 2): a linear normal spring that carries no tension, an
+// incremental shear spring with Coulomb slip, optional normal and shear dashpots. Plain functions
+// over plain data; the contact loops call them and unit tests call them with hand-computed numbers.
+#include <cmath>
+#include <numbers>
+
+namespace topple::dem {
+
+enum class Dashpot { none, critical, gamma };
+
+/// The parameters of the linear model assigned to a class of contacts (ball-ball, or ball-wall).
+struct LinearModel {
+    bool deformability = false;   ///< kn = A E*/L, ks = kn/kratio (PHYSICS.md 2.3) instead of kn, ks given
+    double kn = 0, ks = 0;        ///< direct stiffnesses [N/m]
+    double emod = 0, kratio = 1;  ///< effective modulus [Pa], kn/ks [-]
+    double friction = 0;          ///< Coulomb coefficient [-]
+    Dashpot dashpot = Dashpot::none;
+    double damping_normal = 0;    ///< ratio of critical [-] or gamma [1/s]
+    double damping_shear = 0;
+    bool dashpot_tension = true;  ///< PFC dp_mode 0: the normal dashpot may pull
+};
+
+struct Stiffness {
+    double kn, ks;
+};
+
+/// Contact stiffness of a ball pair (r2 > 0) or of a ball on a wall (r2 = 0).
+/// Deformability (PHYSICS.md 2.3): A = pi rbar^2, rbar = min(R1, R2) or R1 for a wall;
+/// L = R1 + R2, or R1 for a wall; kn = A E*/L, ks = kn/kratio.
+inline Stiffness linear_stiffness(const LinearModel& m, double r1, double r2) {
+    if (!m.deformability) return {m.kn, m.ks};
+    const double rbar = r2 > 0 ? std::fmin(r1, r2) : r1;
+    const double length = r2 > 0 ? r1 + r2 : r1;
+    const double kn = std::numbers::pi * rbar * rbar * m.emod / length;
+    return {kn, kn / m.kratio};
+}
+
+/// Dashpot coefficient c [N s/m] of one direction: 2 beta sqrt(m_c k) (PFC, ratio of critical damping)
+/// or gamma m_c (LIGGGHTS hooke/stiffness), m_c the effective mass of the contact.
+inline double dashpot_coefficient(Dashpot mode, double ratio_or_gamma, double m_c, double k) {
+    switch (mode) {
+        case Dashpot::critical: return 2.0 * ratio_or_gamma * std::sqrt(m_c * k);
+        case Dashpot::gamma: return ratio_or_gamma * m_c;
+        case Dashpot::none: break;
+    }
+    return 0.0;
+}
+
+/// Input of one evaluation of the linear law at an active contact (overlap > 0).
+struct LinearInput {
+    double nx, ny, nz;        ///< unit normal from body 1 to body 2
+    double overlap;           ///< delta_n = R1 + R2 - distance > 0 [m]
+    double vx, vy, vz;        ///< velocity of body 2 relative to body 1 at the contact point [m/s]
+    double kn, ks;            ///< [N/m]
+    double cn, cs;            ///< dashpot coefficients [N s/m]
+    double friction;          ///< [-]
+    bool dashpot_tension;
+    double dt;                ///< [s]
+};
+
+/// Output: the force on body 2 (body 1 gets its negative) and the energy dissipated in this step.
+struct LinearOutput {
+    double fx, fy, fz;        ///< [N]
+    double normal_force;      ///< spring part k_n delta_n [N] (for strain energy and friction)
+    double slip_energy;       ///< friction dissipation of the step [J], >= 0
+    double dashpot_energy;    ///< dashpot dissipation of the step [J]
+};
+
+/// One step of the linear law. (sx, sy, sz) is the shear force history on body 2 [N], updated in
+/// place: rotated into the new tangent plane (projection, magnitude kept, PHYSICS.md 2.1), then
+/// F_s <- F_s - k_s v_t dt, then limited to mu k_n delta_n (Coulomb, PFC: the linear normal force).
+/// The shear dashpot acts only while the contact sticks (PFC and LIGGGHTS both do so).
+inline LinearOutput linear_force(const LinearInput& in, double& sx, double& sy, double& sz) {
+    LinearOutput out{};
+    const double vn = in.vx * in.nx + in.vy * in.ny + in.vz * in.nz;  // > 0 when separating
+    const double vtx = in.vx - vn * in.nx, vty = in.vy - vn * in.ny, vtz = in.vz - vn * in.nz;
+
+    // Rotate the stored shear force into the current tangent plane, keeping its magnitude.
+    const double old2 = sx * sx + sy * sy + sz * sz;
+    if (old2 > 0) {
+        const double sn = sx * in.nx + sy * in.ny + sz * in.nz;
+        double px = sx - sn * in.nx, py = sy - sn * in.ny, pz = sz - sn * in.nz;
+        const double p2 = px * px + py * py + pz * pz;
+        if (p2 > 0) {
+            const double scale = std::sqrt(old2 / p2);
+            px *= scale, py *= scale, pz *= scale;
+        }
+        sx = px, sy = py, sz = pz;
+    }
+    const double rx = sx, ry = sy, rz = sz;  // rotated old force, for the slip energy
+    sx -= in.ks * vtx * in.dt;
+    sy -= in.ks * vty * in.dt;
+    sz -= in.ks * vtz * in.dt;
+
+    const double fn_spring = in.kn * in.overlap;
+    double fn = fn_spring - in.cn * vn;
+    if (!in.dashpot_tension && fn < 0) fn = 0;
+    const double fn_dashpot = fn - fn_spring;
+
+    double dx = 0, dy = 0, dz = 0;  // shear dashpot force
+    const double limit = in.friction * fn_spring;
+    const double s2 = sx * sx + sy * sy + sz * sz;
+    if (s2 > limit * limit) {
+        // Slip: the spring is held at the Coulomb limit. The slip displacement is the part of the
+        // increment that is not elastic: d_slip = v_t dt + (F_new - F_old)/k_s (PHYSICS.md 5).
+        const double scale = limit / std::sqrt(s2);
+        sx *= scale, sy *= scale, sz *= scale;
+        const double ux = vtx * in.dt + (sx - rx) / in.ks;
+        const double uy = vty * in.dt + (sy - ry) / in.ks;
+        const double uz = vtz * in.dt + (sz - rz) / in.ks;
+        out.slip_energy = -0.5 * ((rx + sx) * ux + (ry + sy) * uy + (rz + sz) * uz);
+    } else {
+        dx = -in.cs * vtx, dy = -in.cs * vty, dz = -in.cs * vtz;
+    }
+    out.fx = fn * in.nx + sx + dx;
+    out.fy = fn * in.ny + sy + dy;
+    out.fz = fn * in.nz + sz + dz;
+    out.normal_force = fn_spring;
+    out.dashpot_energy = -(fn_dashpot * vn + dx * vtx + dy * vty + dz * vtz) * in.dt;
+    return out;
+}
+
+/// Strain energy stored in a linear contact: (F_n^2/k_n + |F_s|^2/k_s)/2 [J] (PHYSICS.md 5).
+inline double linear_strain_energy(double fn_spring, double s2, double kn, double ks) {
+    return 0.5 * (fn_spring * fn_spring / kn + s2 / ks);
+}
+
+}  // namespace topple::dem

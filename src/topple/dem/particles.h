@@ -1,0 +1,41 @@
+#pragma once
+// The balls, in structure-of-arrays: one array per property, so the hot loops read plain arrays.
+// Index != id: `id` holds the global particle id, stable for the whole run (and across a later MPI
+// decomposition); the array order is free to change (e.g. a spatial sort).
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "topple/core/vec3.h"
+
+namespace topple::dem {
+
+struct Particles {
+    std::vector<long long> id;
+    // state at full steps (velocity Verlet, PHYSICS.md 1.2)
+    std::vector<double> x, y, z;        ///< centre [m]
+    std::vector<double> vx, vy, vz;     ///< velocity [m/s]
+    std::vector<double> wx, wy, wz;     ///< angular velocity [rad/s]
+    // the total force and moment of the last force evaluation, local damping included: the first
+    // half-kick of the next step uses them, so they are part of the state (and of a checkpoint)
+    std::vector<double> fx, fy, fz;     ///< [N]
+    std::vector<double> tx, ty, tz;     ///< [N m]
+    std::vector<double> radius;         ///< [m]
+    std::vector<double> mass;           ///< [kg]
+    std::vector<double> inv_mass;       ///< 1/m, 0 for a fixed ball [1/kg]
+    std::vector<double> inv_inertia;    ///< 1/I, I = 2/5 m R^2 for a solid sphere [1/(kg m2)]
+    std::vector<double> x0, y0, z0;     ///< position at step 0, for the displacement output [m]
+
+    std::size_t size() const { return id.size(); }
+
+    /// Appends one ball; derives mass and inertia from radius and density.
+    void add(long long pid, Vec3 pos, Vec3 vel, Vec3 omega, double r, double density);
+    Vec3 position(std::size_t k) const { return {x[k], y[k], z[k]}; }
+    Vec3 velocity(std::size_t k) const { return {vx[k], vy[k], vz[k]}; }
+    Vec3 angular_velocity(std::size_t k) const { return {wx[k], wy[k], wz[k]}; }
+    Vec3 force(std::size_t k) const { return {fx[k], fy[k], fz[k]}; }
+    /// Density recovered from mass and radius [kg/m3].
+    double density(std::size_t k) const;
+};
+
+}  // namespace topple::dem

@@ -1,0 +1,15 @@
+#pragma once
+// Every output file is written to a temporary name in the same folder and renamed into place, so a
+// run killed at any moment never leaves a torn file (DESIGN.md "One run, one directory").
+#include <string>
+#include <string_view>
+
+namespace topple::io {
+
+/// Writes `content` to `path` atomically (temporary file + fsync + rename). Throws std::runtime_error.
+void write_file_atomic(const std::string& path, std::string_view content);
+
+/// Reads a whole file; throws std::runtime_error naming the file if it cannot.
+std::string read_file(const std::string& path);
+
+}  // namespace topple::io

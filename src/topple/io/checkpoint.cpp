@@ -1,0 +1,178 @@
+#include "topple/io/checkpoint.h"
+
+#include <xxhash.h>
+
+#include <cstring>
+#include <stdexcept>
+#include <type_traits>
+#include <vector>
+
+#include "topple/io/atomic_file.h"
+
+namespace topple::io {
+namespace {
+
+constexpr char kMagic[8] = {'T', 'O', 'P', 'P', 'L', 'E', 'C', 'K'};
+constexpr std::size_t kHeaderSize = 8 + 4 + 8 + 8;
+
+class Writer {
+public:
+    template <typename T>
+    void put(const T& v) {
+        static_assert(std::is_trivially_copyable_v<T>);
+        const char* p = reinterpret_cast<const char*>(&v);
+        buf.append(p, sizeof(T));
+    }
+    template <typename T>
+    void put_vec(const std::vector<T>& v) {
+        put<uint64_t>(v.size());
+        if (!v.empty()) buf.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+    }
+    void put_str(const std::string& s) {
+        put<uint64_t>(s.size());
+        buf.append(s);
+    }
+    std::string buf;
+};
+
+class Reader {
+public:
+    Reader(const char* data, std::size_t size, std::string path) : p_(data), end_(data + size), path_(std::move(path)) {}
+    template <typename T>
+    T get() {
+        need(sizeof(T));
+        T v;
+        std::memcpy(&v, p_, sizeof(T));
+        p_ += sizeof(T);
+        return v;
+    }
+    template <typename T>
+    void get_vec(std::vector<T>& v) {
+        const uint64_t n = get<uint64_t>();
+        if (n > static_cast<uint64_t>(end_ - p_) / sizeof(T)) fail("an array is longer than the file");
+        v.resize(n);
+        if (n) std::memcpy(v.data(), p_, n * sizeof(T));
+        p_ += n * sizeof(T);
+    }
+    std::string get_str() {
+        const uint64_t n = get<uint64_t>();
+        need(n);
+        std::string s(p_, n);
+        p_ += n;
+        return s;
+    }
+    bool done() const { return p_ == end_; }
+    [[noreturn]] void fail(const std::string& why) const {
+        throw std::runtime_error("checkpoint " + path_ + " is corrupt: " + why);
+    }
+
+private:
+    void need(std::size_t n) const {
+        if (static_cast<std::size_t>(end_ - p_) < n) fail("it ends early");
+    }
+    const char* p_;
+    const char* end_;
+    std::string path_;
+};
+
+// One list of the state's columns, used by both directions, so writer and reader cannot drift apart.
+template <typename Io, typename Sys>
+void particle_columns(Io&& io, Sys& s) {
+    auto& p = s.balls;
+    io(p.id), io(p.x), io(p.y), io(p.z), io(p.vx), io(p.vy), io(p.vz), io(p.wx), io(p.wy), io(p.wz);
+    io(p.fx), io(p.fy), io(p.fz), io(p.tx), io(p.ty), io(p.tz), io(p.radius), io(p.mass), io(p.inv_mass);
+    io(p.inv_inertia), io(p.x0), io(p.y0), io(p.z0);
+    io(s.contacts.i), io(s.contacts.j), io(s.contacts.sx), io(s.contacts.sy), io(s.contacts.sz);
+    io(s.wall_contacts.ball), io(s.wall_contacts.wall), io(s.wall_contacts.sx), io(s.wall_contacts.sy);
+    io(s.wall_contacts.sz);
+    io(s.ref_x), io(s.ref_y), io(s.ref_z), io(s.wall_travel);
+}
+
+}  // namespace
+
+void write_checkpoint(const std::string& path, const std::string& case_toml, const RunCounters& counters,
+                      const dem::DemSystem& s) {
+    Writer w;
+    w.put_str(case_toml);
+    w.put(counters);
+    w.put(s.step_index), w.put(s.time), w.put(s.dt), w.put(s.rebuilds), w.put(s.energy_ledger);
+    w.put(s.settings.gravity);
+    particle_columns([&](const auto& v) { w.put_vec(v); }, s);
+    w.put<uint64_t>(s.walls.size());
+    for (const dem::Wall& wall : s.walls) {
+        w.put_str(wall.name);
+        w.put(wall.point), w.put(wall.velocity), w.put(wall.force), w.put(wall.work);
+    }
+    std::string file(kMagic, 8);
+    const uint32_t version = kCheckpointVersion;
+    const uint64_t size = w.buf.size();
+    const uint64_t hash = XXH64(w.buf.data(), w.buf.size(), 0);
+    file.append(reinterpret_cast<const char*>(&version), 4);
+    file.append(reinterpret_cast<const char*>(&size), 8);
+    file.append(reinterpret_cast<const char*>(&hash), 8);
+    file += w.buf;
+    write_file_atomic(path, file);
+}
+
+Checkpoint read_checkpoint(const std::string& path) {
+    const std::string file = read_file(path);
+    if (file.size() < kHeaderSize || std::memcmp(file.data(), kMagic, 8) != 0)
+        throw std::runtime_error(path + " is not a Topple checkpoint (no TOPPLECK header)");
+    uint32_t version;
+    uint64_t size, hash;
+    std::memcpy(&version, file.data() + 8, 4);
+    std::memcpy(&size, file.data() + 12, 8);
+    std::memcpy(&hash, file.data() + 20, 8);
+    if (version != kCheckpointVersion)
+        throw std::runtime_error(path + " is a checkpoint of format version " + std::to_string(version) +
+                                 "; this topple reads version " + std::to_string(kCheckpointVersion));
+    if (file.size() - kHeaderSize != size)
+        throw std::runtime_error(path + " is truncated or padded: payload " + std::to_string(file.size() - kHeaderSize) +
+                                 " bytes, header says " + std::to_string(size));
+    const char* payload = file.data() + kHeaderSize;
+    if (XXH64(payload, size, 0) != hash) throw std::runtime_error(path + " is corrupt: checksum mismatch");
+
+    Reader r(payload, size, path);
+    Checkpoint c;
+    c.case_toml = r.get_str();
+    c.counters = r.get<RunCounters>();
+    dem::DemSystem& s = c.system;
+    s.step_index = r.get<long long>();
+    s.time = r.get<double>();
+    s.dt = r.get<double>();
+    s.rebuilds = r.get<long long>();
+    s.energy_ledger = r.get<dem::EnergyLedger>();
+    s.settings.gravity = r.get<Vec3>();
+    particle_columns([&](auto& v) { r.get_vec(v); }, s);
+    const uint64_t nwalls = r.get<uint64_t>();
+    if (nwalls > 1000000) r.fail("implausible wall count");
+    s.walls.resize(nwalls);
+    for (dem::Wall& wall : s.walls) {
+        wall.name = r.get_str();
+        wall.point = r.get<Vec3>(), wall.velocity = r.get<Vec3>(), wall.force = r.get<Vec3>();
+        wall.work = r.get<double>();
+    }
+    if (!r.done()) r.fail("trailing bytes");
+    // Consistency of the columns: every per-ball array has the same length, pair indices are in range.
+    const std::size_t n = s.balls.id.size();
+    for (const auto* v : {&s.balls.x, &s.balls.vz, &s.balls.radius, &s.balls.inv_inertia, &s.ref_z})
+        if (v->size() != n) r.fail("ball arrays of different lengths");
+    for (uint32_t k : s.contacts.i)
+        if (k >= n) r.fail("contact index out of range");
+    for (uint32_t k : s.contacts.j)
+        if (k >= n) r.fail("contact index out of range");
+    if (s.contacts.j.size() != s.contacts.i.size() || s.contacts.sx.size() != s.contacts.i.size())
+        r.fail("contact arrays of different lengths");
+    for (uint32_t k : s.wall_contacts.ball)
+        if (k >= n) r.fail("wall contact index out of range");
+    for (uint32_t k : s.wall_contacts.wall)
+        if (k >= nwalls) r.fail("wall contact index out of range");
+    if (s.wall_contacts.wall.size() != s.wall_contacts.ball.size() ||
+        s.wall_contacts.sx.size() != s.wall_contacts.ball.size())
+        r.fail("wall contact arrays of different lengths");
+    s.contacts.resize(s.contacts.i.size());
+    s.wall_contacts.resize(s.wall_contacts.ball.size());
+    return c;
+}
+
+}  // namespace topple::io

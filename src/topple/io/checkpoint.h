@@ -1,0 +1,39 @@
+#pragma once
+// Checkpoints: the whole DEM state in one binary file, enough to continue bitwise as if never stopped.
+// Layout: magic "TOPPLECK", format version (uint32), payload size (uint64), XXH64 of the payload
+// (uint64), payload. The payload holds the resolved case text (so `topple resume` needs only the run
+// directory), the run's own counters and the DemSystem's state. A file with another magic, another
+// version, a wrong size or a wrong checksum is refused with a message that says which.
+#include <cstdint>
+#include <string>
+
+#include "topple/dem/dem_system.h"
+
+namespace topple::io {
+
+inline constexpr uint32_t kCheckpointVersion = 1;
+
+/// What a scenario keeps besides the DEM state.
+struct RunCounters {
+    long long steps_total = 0;        ///< the step the run ends at
+    long long checkpoint_every = 0;
+    double packing_porosity = -1;     ///< reported by the packing stage, -1 if none
+    double packing_coordination = -1;
+};
+
+struct Checkpoint {
+    std::string case_toml;            ///< the resolved case (case.resolved.toml)
+    RunCounters counters;
+    dem::DemSystem system;
+};
+
+/// Writes the checkpoint atomically to `path`.
+void write_checkpoint(const std::string& path, const std::string& case_toml, const RunCounters& counters,
+                      const dem::DemSystem& system);
+
+/// Reads and verifies a checkpoint. Throws std::runtime_error with a clear reason (not a checkpoint,
+/// version, truncated, checksum mismatch). The system's settings are not in the file: the caller sets
+/// them from the case; its state (balls, walls' positions and forces, contact tables, ledger) is.
+Checkpoint read_checkpoint(const std::string& path);
+
+}  // namespace topple::io

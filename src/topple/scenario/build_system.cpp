@@ -1,0 +1,103 @@
+#include "topple/scenario/build_system.h"
+
+#include <cmath>
+
+#include "topple/core/rng.h"
+#include "topple/scenario/packing.h"
+
+namespace topple::scenario {
+namespace {
+
+dem::LinearModel make_contact_model(const ContactSection& s) {
+    dem::LinearModel m;
+    m.deformability = s.stiffness == StiffnessMode::deformability;
+    m.kn = s.kn, m.ks = s.ks, m.emod = s.emod, m.kratio = s.kratio > 0 ? s.kratio : 1.0;
+    m.friction = s.friction;
+    m.dashpot = s.damping_mode == DampingMode::critical ? dem::Dashpot::critical
+                : s.damping_mode == DampingMode::gamma  ? dem::Dashpot::gamma
+                                                        : dem::Dashpot::none;
+    m.damping_normal = s.damping_normal;
+    m.damping_shear = s.damping_shear;
+    m.dashpot_tension = s.dashpot_tension;
+    return m;
+}
+
+double mean_radius(const Case& c) {
+    if (c.particles.source == ParticleSource::generate) return 0.5 * (c.particles.radius_min + c.particles.radius_max);
+    double s = 0;
+    for (const ParticleInit& p : c.particles.initial) s += p.radius;
+    return c.particles.initial.empty() ? 0.0 : s / static_cast<double>(c.particles.initial.size());
+}
+
+double material_density(const Case& c) {
+    for (const Material& m : c.materials)
+        if (m.name == c.particles.material) return m.density;
+    return c.materials.empty() ? 0.0 : c.materials.front().density;
+}
+
+}  // namespace
+
+dem::DemSettings make_settings(const Case& c) {
+    dem::DemSettings s;
+    s.contact = make_contact_model(c.contact);
+    s.timestep_auto = c.dem.timestep_auto;
+    s.timestep = c.dem.timestep;
+    s.safety_factor = c.dem.safety_factor;
+    s.local_damping = c.dem.local_damping;
+    s.gravity = c.dem.gravity;
+    s.skin = c.dem.skin > 0 ? c.dem.skin : 0.1 * mean_radius(c);
+    s.max_overlap = c.dem.max_overlap;
+    s.domain_min = c.domain.min;
+    s.domain_max = c.domain.max;
+    return s;
+}
+
+std::vector<dem::Wall> make_walls(const Case& c) {
+    std::vector<dem::Wall> walls;
+    const dem::LinearModel ball_model = make_contact_model(c.contact);
+    for (const WallSpec& w : c.walls) {
+        dem::LinearModel m = ball_model;
+        if (w.friction >= 0) m.friction = w.friction;
+        if (w.type == WallType::plane) {
+            walls.push_back({w.name, w.point, normalized(w.normal), w.velocity, m, {}, 0});
+        } else {
+            for (dem::Wall& face : dem::box_walls(w.name, w.min, w.max, w.velocity, m)) walls.push_back(face);
+        }
+    }
+    return walls;
+}
+
+dem::DemSystem build_system(const Case& c, PackingReport& packing) {
+    dem::DemSystem sys;
+    sys.settings = make_settings(c);
+    sys.walls = make_walls(c);
+    const ParticlesSection& ps = c.particles;
+    const double density = material_density(c);
+    if (ps.source == ParticleSource::csv) {
+        for (const ParticleInit& p : ps.initial) sys.balls.add(p.id, p.x, p.v, p.w, p.radius, p.density);
+    } else if (ps.method == PackingMethod::deposition) {
+        for (const ParticleInit& p : place_without_overlap(c.file, ps.region_min, ps.region_max, ps.count,
+                                                           ps.radius_min, ps.radius_max, density, c.run.seed))
+            sys.balls.add(p.id, p.x, p.v, p.w, p.radius, p.density);
+    } else {
+        // Radius expansion: as many balls as the target porosity asks, at random positions (overlaps
+        // are allowed: the balls start small), then grown.
+        const Vec3 lo = ps.region_min, hi = ps.region_max, size = hi - lo;
+        const long long n = balls_for_porosity(size.x * size.y * size.z, ps.porosity, ps.radius_min, ps.radius_max);
+        for (long long k = 0; k < n; ++k) {
+            const double r = seeded_radius(c.run.seed, k, ps.radius_min, ps.radius_max);
+            Vec3 x;
+            for (int a = 0; a < 3; ++a)
+                x[a] = lo[a] + r + uniform01(c.run.seed, 10 + a, static_cast<uint64_t>(k)) * (size[a] - 2 * r);
+            sys.balls.add(k, x, {}, {}, r, density);
+        }
+        const ExpansionResult e = expand_radii(sys, lo, hi);
+        packing.porosity = e.porosity;
+        packing.coordination = e.coordination;
+        packing.steps = e.steps;
+    }
+    sys.initialize();
+    return sys;
+}
+
+}  // namespace topple::scenario

@@ -1,0 +1,22 @@
+#pragma once
+// From a validated Case to a DemSystem: settings, walls, and the balls (loaded or generated).
+#include "topple/config/case.h"
+#include "topple/dem/dem_system.h"
+
+namespace topple::scenario {
+
+/// What the packing stage reached (PFC reports the same two numbers after a packing).
+struct PackingReport {
+    double porosity = -1;            ///< 1 - ball volume / region volume [-]
+    double coordination = -1;        ///< mean ball-ball contacts per ball [-]
+    long long steps = 0;             ///< DEM steps the packing took
+};
+
+/// The DEM settings of a case (no balls, no walls).
+dem::DemSettings make_settings(const Case& c);
+/// The case's walls (a box becomes six planes).
+std::vector<dem::Wall> make_walls(const Case& c);
+/// A ready-to-run system: settings, walls, balls (from the CSV, or generated and packed), initialized.
+dem::DemSystem build_system(const Case& c, PackingReport& packing);
+
+}  // namespace topple::scenario

@@ -1,0 +1,138 @@
+#include "topple/scenario/packing.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <unordered_map>
+
+#include "topple/core/error.h"
+#include "topple/core/rng.h"
+
+namespace topple::scenario {
+namespace {
+// RNG streams of the packing, so that each draw has its own sequence.
+constexpr uint64_t kStreamRadius = 1, kStreamPosition = 2;
+}  // namespace
+
+double seeded_radius(uint64_t seed, long long k, double r_min, double r_max) {
+    return r_min + (r_max - r_min) * uniform01(seed, kStreamRadius, static_cast<uint64_t>(k));
+}
+
+std::vector<ParticleInit> place_without_overlap(const std::string& case_file, Vec3 lo, Vec3 hi, long long count,
+                                                double r_min, double r_max, double density, uint64_t seed) {
+    // A hash grid of cell 2 r_max: a candidate overlaps only balls in its own and adjacent cells.
+    const double cell = 2.0 * r_max;
+    auto key = [&](long long a, long long b, long long c) { return (a * 73856093LL) ^ (b * 19349663LL) ^ (c * 83492791LL); };
+    std::unordered_map<long long, std::vector<int>> grid;
+    std::vector<ParticleInit> balls;
+    balls.reserve(static_cast<std::size_t>(count));
+    const long long max_tries = 1000 * count + 10000;
+    uint64_t draw = 0;
+    for (long long tries = 0; static_cast<long long>(balls.size()) < count && tries < max_tries; ++tries) {
+        const long long k = static_cast<long long>(balls.size());
+        const double r = seeded_radius(seed, k, r_min, r_max);
+        Vec3 x;
+        for (int a = 0; a < 3; ++a) {
+            const double u = uniform01(seed, kStreamPosition, draw++);
+            x[a] = lo[a] + r + u * (hi[a] - lo[a] - 2 * r);
+        }
+        const long long cx = static_cast<long long>(std::floor(x.x / cell)),
+                        cy = static_cast<long long>(std::floor(x.y / cell)),
+                        cz = static_cast<long long>(std::floor(x.z / cell));
+        bool free = true;
+        for (long long a = -1; a <= 1 && free; ++a)
+            for (long long b = -1; b <= 1 && free; ++b)
+                for (long long c = -1; c <= 1 && free; ++c) {
+                    auto it = grid.find(key(cx + a, cy + b, cz + c));
+                    if (it == grid.end()) continue;
+                    for (int q : it->second) {
+                        const Vec3 d = balls[q].x - x;
+                        const double reach = balls[q].radius + r;
+                        if (dot(d, d) < reach * reach) {
+                            free = false;
+                            break;
+                        }
+                    }
+                }
+        if (!free) continue;
+        grid[key(cx, cy, cz)].push_back(static_cast<int>(k));
+        ParticleInit p;
+        p.id = k;
+        p.x = x;
+        p.radius = r;
+        p.density = density;
+        balls.push_back(p);
+    }
+    if (static_cast<long long>(balls.size()) < count)
+        throw InputError(case_file, 0, "particles.count",
+                         "only " + std::to_string(balls.size()) + " of " + std::to_string(count) +
+                             " balls fit in particles.region without overlap: enlarge the region or lower the count");
+    return balls;
+}
+
+long long balls_for_porosity(double volume, double porosity, double r_min, double r_max) {
+    // Mean of r^3 for r uniform in [r_min, r_max]: (r_max^4 - r_min^4) / (4 (r_max - r_min)).
+    const double mean_r3 =
+        r_max > r_min ? (std::pow(r_max, 4) - std::pow(r_min, 4)) / (4 * (r_max - r_min)) : r_min * r_min * r_min;
+    const double mean_volume = 4.0 / 3.0 * std::numbers::pi * mean_r3;
+    return std::max(1LL, static_cast<long long>(std::llround((1 - porosity) * volume / mean_volume)));
+}
+
+ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi) {
+    dem::Particles& p = sys.balls;
+    const std::size_t n = p.size();
+    const std::vector<double> final_radius = p.radius;
+    double solid = 0;
+    for (double r : final_radius) solid += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+    const Vec3 size = hi - lo;
+    const double volume = size.x * size.y * size.z;
+
+    // Start at a porosity of about 0.8, so that few balls overlap.
+    const double target = 1 - solid / volume;
+    const double start_scale = std::min(1.0, std::cbrt((1 - 0.8) / std::max(1e-9, 1 - target)));
+    const dem::DemSettings saved = sys.settings;
+    std::vector<dem::LinearModel> saved_walls;
+    for (auto& w : sys.walls) saved_walls.push_back(w.contact), w.contact.friction = 0;
+    sys.settings.contact.friction = 0;
+    sys.settings.local_damping = 0.7;
+    sys.settings.gravity = {};
+    sys.settings.max_overlap = 1.0;
+
+    auto set_scale = [&](double s) {
+        for (std::size_t b = 0; b < n; ++b) p.radius[b] = s * final_radius[b];
+    };
+    set_scale(start_scale);
+    for (double r : final_radius) sys.radius_bound = std::max(sys.radius_bound, r);
+    sys.initialize();  // the grid is sized for the largest final radius
+    const int growth_stages = 20;
+    const int steps_per_stage = 200;
+    long long steps = 0;
+    for (int g = 1; g <= growth_stages; ++g) {
+        set_scale(start_scale + (1.0 - start_scale) * g / growth_stages);
+        sys.rebuild_neighbors();
+        for (int s = 0; s < steps_per_stage; ++s, ++steps) sys.step();
+    }
+    // Relax to equilibrium: unbalanced-force ratio below 1e-3, checked every 100 steps.
+    const long long cap = 20000;
+    for (long long s = 0; s < cap; s += 100) {
+        for (int q = 0; q < 100; ++q, ++steps) sys.step();
+        if (sys.unbalanced_force_ratio() < 1e-3) break;
+    }
+    const double coordination = 2.0 * static_cast<double>(sys.active_contacts()) / static_cast<double>(n);
+
+    // Back to the case's physics, at rest, at step 0.
+    sys.settings = saved;
+    for (std::size_t w = 0; w < sys.walls.size(); ++w) sys.walls[w].contact = saved_walls[w];
+    for (std::size_t b = 0; b < n; ++b) {
+        p.vx[b] = p.vy[b] = p.vz[b] = p.wx[b] = p.wy[b] = p.wz[b] = 0;
+        p.x0[b] = p.x[b], p.y0[b] = p.y[b], p.z0[b] = p.z[b];
+    }
+    sys.contacts = {};
+    sys.wall_contacts = {};
+    sys.step_index = 0;
+    sys.time = 0;
+    sys.rebuilds = 0;
+    return {target, coordination, steps};
+}
+
+}  // namespace topple::scenario

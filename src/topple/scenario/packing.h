@@ -1,0 +1,37 @@
+#pragma once
+// Packings of polydisperse balls in a box region (PHYSICS.md 10e asks for the slope's size
+// distribution in every specimen):
+// - random placement without overlap (the start of a gravity deposition);
+// - radius expansion (PFC's usual method): balls placed at random at a fraction of their size, grown
+//   in steps without friction under local damping until the target porosity, then relaxed.
+#include <cstdint>
+#include <vector>
+
+#include "topple/config/case.h"
+#include "topple/dem/dem_system.h"
+
+namespace topple::scenario {
+
+/// Radius of ball k of a seeded uniform distribution in [r_min, r_max].
+double seeded_radius(uint64_t seed, long long k, double r_min, double r_max);
+
+/// `count` balls at random in [lo, hi] (centres at least one radius inside), no two overlapping.
+/// Throws InputError (key particles.count) when the region cannot hold them.
+std::vector<ParticleInit> place_without_overlap(const std::string& case_file, Vec3 lo, Vec3 hi, long long count,
+                                                double r_min, double r_max, double density, uint64_t seed);
+
+/// Number of balls of the seeded distribution that fill a volume at the given porosity.
+long long balls_for_porosity(double volume, double porosity, double r_min, double r_max);
+
+struct ExpansionResult {
+    double porosity, coordination;
+    long long steps;
+};
+
+/// Grows the balls of `sys` (already holding them at their final radius, mass and inertia) from a
+/// fraction of their radius to full size without friction, with local damping 0.7, then relaxes until
+/// the unbalanced-force ratio is below 1e-3 (or a step cap). Restores the case's friction and damping;
+/// resets velocities, the ledger and the clock so that the run starts at step 0 from rest.
+ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi);
+
+}  // namespace topple::scenario

@@ -1,0 +1,320 @@
+#include "topple/scenario/run.h"
+
+#include <omp.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "topple/config/load_case.h"
+#include "topple/core/error.h"
+#include "topple/core/log.h"
+#include "topple/core/progress.h"
+#include "topple/core/signals.h"
+#include "topple/io/atomic_file.h"
+#include "topple/io/checkpoint.h"
+#include "topple/io/particles_csv.h"
+#include "topple/io/vtk.h"
+#include "topple/scenario/build_system.h"
+
+#ifndef TOPPLE_SOURCE_DIR
+#define TOPPLE_SOURCE_DIR "."
+#endif
+
+namespace topple::scenario {
+namespace fs = std::filesystem;
+namespace {
+
+struct RunContext {
+    Case c;
+    std::string case_toml;
+    std::string dir;
+    dem::DemSystem sys;
+    io::RunCounters counters;
+    Log log;
+    int threads = 1;
+    bool quiet = false;
+    io::PvdIndex pvd;
+};
+
+std::string checkpoint_path(const std::string& dir) { return dir + "/checkpoint/checkpoint.bin"; }
+
+// series.csv: one row every output.series_every steps. Only simulation quantities (no wall-clock
+// figures), so that a resumed run writes the same bytes as an uninterrupted one.
+std::string series_header(const dem::DemSystem& s) {
+    std::string h =
+        "step,time,dt,gravity_x,gravity_y,gravity_z,e_kinetic,e_kinetic_rotation,e_strain,e_body_work,e_wall_work,"
+        "e_local_damping,e_slip,e_dashpot,e_residual,unbalanced_ratio,contacts,contacts_per_particle,wall_contacts,"
+        "rebuilds";
+    for (const dem::Wall& w : s.walls) h += fmt::format(",wall.{0}.fx,wall.{0}.fy,wall.{0}.fz", w.name);
+    return h + "\n";
+}
+
+std::string series_row(const dem::DemSystem& s) {
+    const dem::EnergyReport e = s.energy();
+    const std::size_t contacts = s.active_contacts();
+    const double n = static_cast<double>(std::max<std::size_t>(1, s.balls.size()));
+    std::string r = fmt::format("{},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g}", s.step_index, s.time, s.dt,
+                                s.settings.gravity.x, s.settings.gravity.y, s.settings.gravity.z);
+    r += fmt::format(",{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g}", e.kinetic_translation,
+                     e.kinetic_rotation, e.strain, e.body_work, e.wall_work, e.local_damping, e.slip, e.dashpot,
+                     e.residual);
+    r += fmt::format(",{:.12g},{},{:.12g},{},{}", s.unbalanced_force_ratio(), contacts, 2.0 * contacts / n,
+                     s.active_wall_contacts(), s.rebuilds);
+    for (const dem::Wall& w : s.walls) r += fmt::format(",{:.12g},{:.12g},{:.12g}", w.force.x, w.force.y, w.force.z);
+    return r + "\n";
+}
+
+void append(const std::string& path, const std::string& text) {
+    std::FILE* f = std::fopen(path.c_str(), "a");
+    if (!f) throw std::runtime_error("cannot append to " + path);
+    std::fwrite(text.data(), 1, text.size(), f);
+    std::fclose(f);
+}
+
+void write_snapshot(RunContext& r) {
+    fs::create_directories(r.dir + "/snapshots");
+    const std::string name = fmt::format("snapshots/particles_{:09}.vtp", r.sys.step_index);
+    io::write_particles_vtp(r.dir + "/" + name, r.sys);
+    r.pvd.add(r.sys.time, name);
+    r.pvd.write(r.dir + "/particles.pvd");
+}
+
+void write_checkpoint(RunContext& r, const dem::DemSystem& state) {
+    fs::create_directories(r.dir + "/checkpoint");
+    io::write_checkpoint(checkpoint_path(r.dir), r.case_toml, r.counters, state);
+}
+
+void write_plots(RunContext& r) {
+    if (!r.c.output.plots) return;
+    const std::string script = std::string(TOPPLE_SOURCE_DIR) + "/tools/plot/plot_run.py";
+    if (!fs::exists(script)) {
+        r.log.info("plots skipped: {} not found", script);
+        return;
+    }
+    const std::string cmd = fmt::format("python3 '{}' '{}' >> '{}/log.txt' 2>&1", script, r.dir, r.dir);
+    if (std::system(cmd.c_str()) != 0) r.log.info("plots: the plot script reported a problem (see log.txt)");
+}
+
+void write_summary(RunContext& r, double wall_seconds, long long steps_run) {
+    const dem::DemSystem& s = r.sys;
+    const dem::EnergyReport e = s.energy();
+    const double n = static_cast<double>(s.balls.size());
+    const double stored_in = e.body_work + e.wall_work + s.energy_ledger.initial;
+    nlohmann::ordered_json j;
+    j["case"] = r.c.stem;
+    j["particles"] = s.balls.size();
+    j["steps"] = s.step_index;
+    j["steps_this_session"] = steps_run;
+    j["time"] = s.time;
+    j["timestep"] = s.dt;
+    j["wall_seconds"] = wall_seconds;
+    j["particle_steps_per_second"] = wall_seconds > 0 ? n * static_cast<double>(steps_run) / wall_seconds : 0.0;
+    j["threads"] = r.threads;
+    j["contacts"] = s.active_contacts();
+    j["contacts_per_particle"] = n > 0 ? 2.0 * static_cast<double>(s.active_contacts()) / n : 0.0;
+    j["wall_contacts"] = s.active_wall_contacts();
+    j["verlet_pairs"] = s.contacts.size();
+    j["neighbor_rebuilds"] = s.rebuilds;
+    j["unbalanced_ratio"] = s.unbalanced_force_ratio();
+    j["energy"] = {{"kinetic", e.kinetic_translation}, {"kinetic_rotation", e.kinetic_rotation},
+                   {"strain", e.strain},     {"body_work", e.body_work},
+                   {"wall_work", e.wall_work}, {"local_damping", e.local_damping},
+                   {"slip", e.slip},         {"dashpot", e.dashpot},
+                   {"residual", e.residual},
+                   {"residual_relative", std::fabs(stored_in) > 0 ? e.residual / std::fabs(stored_in) : 0.0}};
+    if (r.counters.packing_porosity >= 0) {
+        j["packing_porosity"] = r.counters.packing_porosity;
+        j["packing_coordination"] = r.counters.packing_coordination;
+    }
+    nlohmann::ordered_json walls = nlohmann::ordered_json::object();
+    for (const dem::Wall& w : s.walls) walls[w.name] = {w.force.x, w.force.y, w.force.z};
+    j["wall_forces"] = walls;
+    double weight = 0;
+    for (std::size_t b = 0; b < s.balls.size(); ++b) weight += s.balls.mass[b] * norm(s.settings.gravity);
+    j["weight"] = weight;
+    io::write_file_atomic(r.dir + "/summary.json", j.dump(2) + "\n");
+}
+
+// The step loop, shared by run and resume.
+int step_loop(RunContext& r) {
+    dem::DemSystem& s = r.sys;
+    const OutputSection& out = r.c.output;
+    const long long last = r.counters.steps_total;
+    const long long first = s.step_index;
+    const long long ckpt_every = r.counters.checkpoint_every;
+    // A copy of the state at the last series row: what a diverged run checkpoints.
+    const long long good_every = std::max<long long>(out.series_every, 1000);
+    dem::DemSystem last_good = s;
+    install_stop_handlers();
+    Progress progress(first, last, s.balls.size(), r.quiet ? 1e30 : out.progress_seconds);
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::string series = r.dir + "/series.csv";
+    while (s.step_index < last) {
+        if (const int sig = stop_requested()) {
+            write_checkpoint(r, s);
+            progress.finish(s.step_index);
+            r.log.info("stopped by signal {} at step {}; checkpoint written. Continue with: topple resume {}", sig,
+                       s.step_index, r.dir);
+            return kExitInterrupted;
+        }
+        try {
+            s.step();
+        } catch (const RunError& e) {
+            progress.finish(s.step_index);
+            write_checkpoint(r, last_good);
+            r.log.info("error: the run diverged at step {} (ball id {}): {}", e.step(), e.particle_id(), e.what());
+            r.log.info("the last good state (step {}) is checkpointed in {}; inspect it with topple resume {} "
+                       "after changing the case",
+                       last_good.step_index, checkpoint_path(r.dir), r.dir);
+            return kExitDiverged;
+        }
+        const long long k = s.step_index;
+        if (k % out.series_every == 0 || k == last) append(series, series_row(s));
+        if (k % good_every == 0) last_good = s;
+        if (out.snapshot_every > 0 && k % out.snapshot_every == 0 && k != last) write_snapshot(r);
+        if (ckpt_every > 0 && k % ckpt_every == 0 && k != last) write_checkpoint(r, s);
+        if (!r.quiet) progress.update(k);
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!r.quiet) progress.finish(s.step_index);
+    write_snapshot(r);
+    io::write_particles_csv(r.dir + "/particles.csv", s.balls);
+    write_checkpoint(r, s);
+    write_summary(r, wall, s.step_index - first);
+    r.log.info("done: {} steps of {} balls in {:.2f} s ({:.3g} M particle-steps/s, {} threads); results in {}",
+               s.step_index - first, s.balls.size(), wall,
+               wall > 0 ? static_cast<double>(s.balls.size()) * static_cast<double>(s.step_index - first) / wall * 1e-6
+                        : 0.0,
+               r.threads, r.dir);
+    write_plots(r);
+    return kExitOk;
+}
+
+int choose_threads(int requested, const Case& c) {
+    int t = requested > 0 ? requested : (c.run.threads > 0 ? c.run.threads : omp_get_num_procs());
+    omp_set_num_threads(t);
+    return t;
+}
+
+}  // namespace
+
+int run_case(const Case& c, const RunOptions& options) {
+    RunContext r;
+    r.c = c;
+    if (options.steps) r.c.run.steps = *options.steps;
+    if (options.checkpoint_every) r.c.output.checkpoint_every = *options.checkpoint_every;
+    r.dir = options.out_dir.empty() ? "runs/" + r.c.run.name : options.out_dir;
+    r.quiet = options.quiet;
+    if (fs::exists(r.dir) && !fs::is_empty(r.dir)) {
+        if (!options.force) {
+            std::fprintf(stderr,
+                         "error: run directory %s exists and is not empty; use --force to overwrite it, or --out "
+                         "to choose another\n",
+                         r.dir.c_str());
+            return kExitInputError;
+        }
+        for (const auto& entry : fs::directory_iterator(r.dir)) fs::remove_all(entry.path());
+    }
+    fs::create_directories(r.dir);
+    r.log.open(r.dir + "/log.txt");
+    r.threads = choose_threads(options.threads, r.c);
+    r.case_toml = resolved_toml(r.c);
+    io::write_file_atomic(r.dir + "/case.resolved.toml", r.case_toml);
+    r.log.info("topple run {} -> {} ({} threads)", c.file, r.dir, r.threads);
+
+    PackingReport packing;
+    try {
+        r.sys = build_system(r.c, packing);
+    } catch (const InputError& e) {
+        r.log.info("error: {}", e.what());
+        return kExitInputError;
+    }
+    r.counters.steps_total = r.c.run.steps;
+    r.counters.checkpoint_every = r.c.output.checkpoint_every;
+    r.counters.packing_porosity = packing.porosity;
+    r.counters.packing_coordination = packing.coordination;
+    if (packing.porosity >= 0)
+        r.log.info("packing: porosity {:.4f}, coordination {:.3f} after {} steps", packing.porosity,
+                   packing.coordination, packing.steps);
+    r.log.info("{} balls, {} walls, timestep {:.4g} s{}, {} steps", r.sys.balls.size(), r.sys.walls.size(), r.sys.dt,
+               r.c.dem.timestep_auto ? " (auto)" : "", r.counters.steps_total);
+    io::write_file_atomic(r.dir + "/series.csv", series_header(r.sys) + series_row(r.sys));
+    write_snapshot(r);
+    return step_loop(r);
+}
+
+int resume_run(const std::string& run_dir, int threads, bool quiet) {
+    RunContext r;
+    r.dir = run_dir;
+    r.quiet = quiet;
+    io::Checkpoint ck;
+    try {
+        ck = io::read_checkpoint(checkpoint_path(run_dir));
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "error: cannot resume %s: %s\n", run_dir.c_str(), e.what());
+        return kExitInputError;
+    }
+    // The case as the run resolved it, from the checkpoint itself (the original file may have changed).
+    const std::string case_path = run_dir + "/checkpoint/case.resume.toml";
+    io::write_file_atomic(case_path, ck.case_toml);
+    try {
+        r.c = load_case(case_path);
+    } catch (const InputError& e) {
+        std::fprintf(stderr, "error: the case stored in the checkpoint does not load: %s\n", e.what());
+        return kExitInputError;
+    }
+    r.case_toml = ck.case_toml;
+    r.counters = ck.counters;
+    r.log.open(run_dir + "/log.txt");
+    r.threads = choose_threads(threads, r.c);
+
+    // Settings and walls from the case; the state from the checkpoint.
+    dem::DemSystem& s = r.sys;
+    s = std::move(ck.system);
+    const Vec3 gravity = s.settings.gravity;
+    s.settings = make_settings(r.c);
+    s.settings.gravity = gravity;
+    std::vector<dem::Wall> walls = make_walls(r.c);
+    if (walls.size() != s.walls.size()) {
+        std::fprintf(stderr, "error: the checkpoint has %zu walls, its case %zu\n", s.walls.size(), walls.size());
+        return kExitInputError;
+    }
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+        walls[w].point = s.walls[w].point, walls[w].velocity = s.walls[w].velocity;
+        walls[w].force = s.walls[w].force, walls[w].work = s.walls[w].work;
+    }
+    s.walls = std::move(walls);
+    s.initialize(/*restored=*/true);
+    r.log.info("topple resume {} at step {} of {} ({} threads)", run_dir, s.step_index, r.counters.steps_total,
+               r.threads);
+
+    // Outputs after the checkpoint are dropped: the resumed run writes them again, identically.
+    const std::string series = run_dir + "/series.csv";
+    {
+        std::ifstream in(series);
+        std::string line, kept;
+        bool header = true;
+        while (std::getline(in, line)) {
+            if (in.eof()) break;  // a last line without its newline was torn by a kill
+            if (header) {
+                kept += line + "\n";
+                header = false;
+                continue;
+            }
+            const long long step = std::strtoll(line.c_str(), nullptr, 10);
+            if (step <= s.step_index) kept += line + "\n";
+        }
+        io::write_file_atomic(series, kept.empty() ? series_header(s) : kept);
+    }
+    r.pvd = io::PvdIndex::read(run_dir + "/particles.pvd");
+    r.pvd.truncate_after(s.time);
+    return step_loop(r);
+}
+
+}  // namespace topple::scenario

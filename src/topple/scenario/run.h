@@ -1,0 +1,30 @@
+#pragma once
+// A run of a case: one directory with everything it produces (DESIGN.md "One run, one directory"),
+// the explicit step loop, checkpoints, resume, and the stop/diverge paths.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "topple/config/case.h"
+
+namespace topple::scenario {
+
+struct RunOptions {
+    std::string out_dir;                       ///< default runs/<case name>
+    int threads = 0;                           ///< 0: the case's run.threads, else all cores
+    std::optional<long long> steps;            ///< overrides run.steps
+    std::optional<long long> checkpoint_every; ///< overrides output.checkpoint_every
+    bool force = false;                        ///< allow writing into a non-empty directory
+    bool quiet = false;                        ///< no progress line
+};
+
+/// Exit codes of `topple run` / `topple resume`.
+enum ExitCode { kExitOk = 0, kExitInputError = 2, kExitDiverged = 3, kExitInterrupted = 130 };
+
+/// Runs the case from step 0. Returns an exit code; the messages go to stdout and RUN_DIR/log.txt.
+int run_case(const Case& c, const RunOptions& options);
+
+/// Continues the run in `run_dir` from its checkpoint to the end the run was set up for.
+int resume_run(const std::string& run_dir, int threads, bool quiet = false);
+
+}  // namespace topple::scenario

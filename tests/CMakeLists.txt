@@ -1,0 +1,51 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# tests/unit/test_*.cpp -> one executable each, label "unit".
+# tests/validation/validate_*.cpp -> one executable each, label "validation" (and "long" when the
+# file name ends in _long: those stay out of `make test`).
+function(topple_gtest file label)
+  get_filename_component(name ${file} NAME_WE)
+  add_executable(${name} ${file})
+  # config and core tests need only config: they build while the engine is being changed.
+  if(name MATCHES "^test_(config|core)")
+    target_link_libraries(${name} PRIVATE topple_config GTest::gtest GTest::gtest_main)
+  else()
+    target_link_libraries(${name} PRIVATE topple_scenario GTest::gtest GTest::gtest_main)
+  endif()
+  target_compile_definitions(${name} PRIVATE TOPPLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             TOPPLE_BINARY="$<TARGET_FILE:topple>")
+  set(labels ${label})
+  if(name MATCHES "_long$")
+    list(APPEND labels long)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+file(GLOB unit_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp)
+foreach(t ${unit_tests})
+  topple_gtest(${t} unit)
+endforeach()
+file(GLOB validation_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/validation/validate_*.cpp)
+foreach(t ${validation_tests})
+  topple_gtest(${t} validation)
+endforeach()
+
+# Bad cases: each tests/bad_cases/*.toml must be refused by `topple check` with a non-zero exit code
+# and a message that matches its "# expect: REGEX" line, without writing anything.
+file(GLOB bad_cases CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bad_cases/*.toml)
+foreach(c ${bad_cases})
+  get_filename_component(name ${c} NAME_WE)
+  add_test(NAME bad_case.${name}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bad_cases/run_bad_case.sh $<TARGET_FILE:topple> ${c})
+  set_tests_properties(bad_case.${name} PROPERTIES LABELS unit)
+endforeach()
+
+# Determinism: thread count and checkpoint/resume give bitwise identical output.
+file(GLOB determinism_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/determinism/*.sh)
+foreach(t ${determinism_tests})
+  get_filename_component(name ${t} NAME_WE)
+  add_test(NAME determinism.${name}
+           COMMAND bash ${t} $<TARGET_FILE:topple> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(determinism.${name} PROPERTIES LABELS determinism TIMEOUT 600)
+endforeach()

@@ -1,0 +1,99 @@
+// The linear contact law (dem/models/linear.h) against hand-computed numbers.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "topple/dem/models/linear.h"
+
+using namespace topple::dem;
+
+namespace {
+LinearInput base_input() {
+    LinearInput in{};
+    in.nx = 0, in.ny = 0, in.nz = 1;
+    in.overlap = 1e-4;
+    in.kn = 1e5, in.ks = 5e4;
+    in.friction = 0.5;
+    in.dashpot_tension = true;
+    in.dt = 1e-5;
+    return in;
+}
+}  // namespace
+
+TEST(LinearModel, NormalSpringOnly) {
+    LinearInput in = base_input();
+    double sx = 0, sy = 0, sz = 0;
+    const LinearOutput out = linear_force(in, sx, sy, sz);
+    EXPECT_DOUBLE_EQ(out.fz, 1e5 * 1e-4);  // F_n = k_n delta_n = 10 N, on body 2 along +n
+    EXPECT_DOUBLE_EQ(out.fx, 0);
+    EXPECT_DOUBLE_EQ(out.normal_force, 10.0);
+    EXPECT_DOUBLE_EQ(out.slip_energy, 0);
+}
+
+TEST(LinearModel, ShearIncrementAndStick) {
+    LinearInput in = base_input();
+    in.vx = 0.01;  // body 2 slides +x relative to body 1
+    double sx = 0, sy = 0, sz = 0;
+    const LinearOutput out = linear_force(in, sx, sy, sz);
+    // F_s = -k_s v_t dt = -5e4 * 0.01 * 1e-5 = -5e-3 N, below mu F_n = 5 N: sticks.
+    EXPECT_DOUBLE_EQ(sx, -5e-3);
+    EXPECT_DOUBLE_EQ(out.fx, -5e-3);
+    EXPECT_DOUBLE_EQ(out.slip_energy, 0);
+}
+
+TEST(LinearModel, CoulombLimitAndSlipEnergy) {
+    LinearInput in = base_input();
+    in.vx = 100.0;  // increment -5e4*100*1e-5 = -50 N, limit 5 N
+    double sx = -4.0, sy = 0, sz = 0;
+    const LinearOutput out = linear_force(in, sx, sy, sz);
+    EXPECT_NEAR(sx, -5.0, 1e-12);
+    // Slip displacement: v dt + (F_new - F_old)/k_s = 1e-3 + (-5 + 4)/5e4 = 9.8e-4 m;
+    // dissipated -1/2 (F_old + F_new) d_slip = 0.5 * 9 * 9.8e-4 = 4.41e-3 J.
+    EXPECT_NEAR(out.slip_energy, 4.41e-3, 1e-12);
+}
+
+TEST(LinearModel, ShearForceRotatesIntoNewTangentPlaneKeepingMagnitude) {
+    LinearInput in = base_input();
+    const double a = 0.1;  // the normal tilted by 0.1 rad about y
+    in.nx = std::sin(a), in.ny = 0, in.nz = std::cos(a);
+    double sx = 2.0, sy = 0, sz = 0;
+    linear_force(in, sx, sy, sz);
+    EXPECT_NEAR(sx * in.nx + sz * in.nz, 0.0, 1e-12);          // in the tangent plane
+    EXPECT_NEAR(std::sqrt(sx * sx + sy * sy + sz * sz), 2.0, 1e-12);  // magnitude kept
+}
+
+TEST(LinearModel, DashpotCriticalAndGamma) {
+    // 2 beta sqrt(m k) and gamma m
+    EXPECT_DOUBLE_EQ(dashpot_coefficient(Dashpot::critical, 0.1, 2.0, 8.0), 2 * 0.1 * 4.0);
+    EXPECT_DOUBLE_EQ(dashpot_coefficient(Dashpot::gamma, 8.6e3, 1e-4, 1e5), 0.86);
+    EXPECT_DOUBLE_EQ(dashpot_coefficient(Dashpot::none, 0.5, 1, 1), 0);
+}
+
+TEST(LinearModel, NormalDashpotNoTensionClamps) {
+    LinearInput in = base_input();
+    in.vz = 10.0;  // separating fast
+    in.cn = 1.0;   // dashpot pulls 10 N, spring pushes 10 N -> 0
+    in.cn = 2.0;
+    double sx = 0, sy = 0, sz = 0;
+    EXPECT_LT(linear_force(in, sx, sy, sz).fz, 0);  // with tension allowed: net pull
+    in.dashpot_tension = false;
+    EXPECT_DOUBLE_EQ(linear_force(in, sx, sy, sz).fz, 0);
+}
+
+TEST(LinearModel, DeformabilityStiffness) {
+    LinearModel m;
+    m.deformability = true;
+    m.emod = 1e9;
+    m.kratio = 2.0;
+    // ball-ball, R = 1 mm and 2 mm: A = pi (1e-3)^2, L = 3e-3 -> kn = pi e-6 * 1e9 / 3e-3
+    const Stiffness s = linear_stiffness(m, 1e-3, 2e-3);
+    EXPECT_NEAR(s.kn, std::numbers::pi * 1e-6 * 1e9 / 3e-3, 1e-6);
+    EXPECT_NEAR(s.ks, s.kn / 2, 1e-9);
+    // ball-wall: A = pi R^2, L = R -> kn = pi R E
+    EXPECT_NEAR(linear_stiffness(m, 1e-3, 0).kn, std::numbers::pi * 1e-3 * 1e9, 1e-3);
+}
+
+TEST(LinearModel, StrainEnergy) {
+    EXPECT_DOUBLE_EQ(linear_strain_energy(10.0, 4.0, 1e5, 5e4), 0.5 * (100.0 / 1e5 + 4.0 / 5e4));
+}
