@@ -1,0 +1,38 @@
+#include "topple/io/particles_csv.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <iterator>
+#include <numeric>
+#include <vector>
+
+#include "topple/io/atomic_file.h"
+
+namespace topple::io {
+
+std::string particles_csv(const dem::Particles& b) {
+    const std::size_t n = b.size();
+    std::vector<std::size_t> order(n);
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::sort(order.begin(), order.end(), [&](std::size_t p, std::size_t q) { return b.id[p] != b.id[q] ? b.id[p] < b.id[q] : p < q; });
+
+    fmt::memory_buffer out;
+    out.reserve(64 + n * 12 * 24);
+    auto it = std::back_inserter(out);
+    fmt::format_to(it, "{}\n", particles_csv_header);
+    // {:.17g} is printf's %.17g: 17 significant digits are enough for every double to read back exactly
+    for (const std::size_t k : order) {
+        fmt::format_to(it, "{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n",
+                       b.id[k], b.x[k], b.y[k], b.z[k], b.radius[k], b.density(k), b.vx[k], b.vy[k], b.vz[k],
+                       b.wx[k], b.wy[k], b.wz[k]);
+    }
+    return fmt::to_string(out);
+}
+
+void write_particles_csv(const std::string& path, const dem::Particles& balls) {
+    write_file_atomic(path, particles_csv(balls));
+}
+
+}  // namespace topple::io

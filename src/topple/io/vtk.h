@@ -1,0 +1,59 @@
+#pragma once
+// ParaView snapshots: VTK XML PolyData (.vtp) files with the binary data appended raw after the XML
+// header (format="appended", encoding="raw", header_type="UInt64", byte_order="LittleEndian"), and
+// the .pvd collection that lists them with their times.
+//
+// Points are written sorted by ball id, never in array order, so two runs that differ only by the
+// internal order of the balls write the same bytes. Each file carries its time and step as FieldData
+// (TimeValue, Step), which ParaView reads as the time of the data set.
+#include <string>
+#include <vector>
+
+#include "topple/dem/dem_system.h"
+
+namespace topple::io {
+
+/// The balls: points = centres, one vertex cell per point; PointData id (Int64), radius,
+/// velocity (3), angular_velocity (3), displacement (3, x - x0), force (3), contacts (Int32: touching
+/// ball-ball and ball-wall rows of the ball, normal_force > 0). Written atomically.
+void write_particles_vtp(const std::string& path, const dem::DemSystem& sys);
+/// The same file as text (for tests and for writers that bundle several files).
+std::string particles_vtp(const dem::DemSystem& sys);
+
+/// One line cell per touching ball-ball contact (normal_force > 0), from one centre to the other
+/// (two points per line, so the file stands alone); CellData normal_force and ids (Int64, 2: the
+/// two ball ids, smaller first). Lines sorted by (smaller id, larger id). Written atomically.
+void write_contacts_vtp(const std::string& path, const dem::DemSystem& sys);
+std::string contacts_vtp(const dem::DemSystem& sys);
+
+/// The .pvd collection file: one DataSet per snapshot, with its time and its path relative to the
+/// .pvd file. A resumed run rebuilds it with read(), drops the entries after the checkpoint time
+/// with truncate_after(), then goes on adding.
+class PvdIndex {
+public:
+    struct Entry {
+        double time = 0;
+        std::string file;
+    };
+
+    /// Adds a snapshot. A file already listed is replaced (the snapshot was rewritten), not repeated.
+    void add(double time, const std::string& file_relative);
+    /// Writes the collection atomically; times are printed with %.17g (read() gives the same bits).
+    void write(const std::string& path) const;
+    /// Drops every entry whose time is > `time` (an entry at exactly `time` stays).
+    void truncate_after(double time);
+    /// The collection in `path`; empty when the file does not exist. Throws std::runtime_error
+    /// naming the file if it exists but is not a collection this class can read.
+    static PvdIndex read(const std::string& path);
+
+    /// The collection as text (what write() writes).
+    std::string text() const;
+    const std::vector<Entry>& entries() const { return entries_; }
+    std::size_t size() const { return entries_.size(); }
+    bool empty() const { return entries_.empty(); }
+
+private:
+    std::vector<Entry> entries_;
+};
+
+}  // namespace topple::io
