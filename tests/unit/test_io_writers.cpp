@@ -118,7 +118,7 @@ TEST(ParticlesCsv, RoundTripIsBitExactAndSortedById) {
         previous = id;
         ASSERT_TRUE(index_of.count(id));
         const std::size_t k = index_of[id];
-        const double expect[] = {b.x[k],  b.y[k],  b.z[k],  b.radius[k], b.density(k), b.vx[k],
+        const double expect[] = {b.x[k],  b.y[k],  b.z[k],  b.radius[k], b.density[k], b.vx[k],
                                  b.vy[k], b.vz[k], b.wx[k], b.wy[k],     b.wz[k]};
         for (int c = 0; c < 11; ++c) {
             EXPECT_EQ(bits(parse(f[c + 1])), bits(expect[c])) << "id " << id << " column " << c + 1 << ": " << f[c + 1];

@@ -18,11 +18,13 @@ public:
 
 private:
     static std::string format(const std::string& file, int line, const std::string& key, const std::string& msg) {
+        // Built by append: GCC 12 warns falsely (-Wrestrict) on literal + string chains here.
         std::string s = file;
-        if (line > 0) s += ":" + std::to_string(line);
-        s += ": ";
-        if (!key.empty()) s += "key '" + key + "': ";
-        return s + msg;
+        if (line > 0) s.append(":").append(std::to_string(line));
+        s.append(": ");
+        if (!key.empty()) s.append("key '").append(key).append("': ");
+        s.append(msg);
+        return s;
     }
     std::string file_;
     int line_;

@@ -29,8 +29,7 @@ void merge_sorted(const std::vector<uint32_t>& old_a, const std::vector<uint32_t
 }  // namespace
 
 void ContactTable::resize(std::size_t n) {
-    resize_all(n, i, j, sx, sy, sz, fx, fy, fz, mix, miy, miz, mjx, mjy, mjz, normal_force, slip_energy,
-               dashpot_energy);
+    resize_all(n, i, j, sx, sy, sz, force, normal_force);
 }
 
 void ContactTable::build_gather_index(std::size_t balls) {
@@ -66,7 +65,7 @@ void merge_pairs(ContactTable& table, const std::vector<uint32_t>& new_i, const 
 }
 
 void WallContactTable::resize(std::size_t n) {
-    resize_all(n, ball, wall, sx, sy, sz, fx, fy, fz, mx, my, mz, normal_force, slip_energy, dashpot_energy);
+    resize_all(n, ball, wall, sx, sy, sz, fx, fy, fz, mx, my, mz, normal_force);
 }
 
 void merge_wall_pairs(WallContactTable& table, const std::vector<uint32_t>& new_ball,

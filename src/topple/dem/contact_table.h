@@ -16,18 +16,23 @@
 
 namespace topple::dem {
 
+/// What one row's force evaluation hands to the gather: the force on j (i gets -F), and the moments
+/// M_i = l_i c, M_j = l_j c with c = -(n x F) and l the distance from each centre to the contact point.
+/// Packed in one 64-byte line, since the gather reads the rows of a ball's j side in random order.
+struct alignas(64) ContactForce {
+    double fx, fy, fz;                      ///< [N]
+    double cx, cy, cz;                      ///< -(n x F) [N]
+    double li, lj;                          ///< lever arms [m]
+};
+
 struct ContactTable {
     // the pair
     std::vector<uint32_t> i, j;
     // history (carried across rebuilds)
     std::vector<double> sx, sy, sz;         ///< shear force on j [N]
     // output of the last force evaluation
-    std::vector<double> fx, fy, fz;         ///< force on j (i gets the negative) [N]
-    std::vector<double> mix, miy, miz;      ///< moment on i [N m]
-    std::vector<double> mjx, mjy, mjz;      ///< moment on j [N m]
+    std::vector<ContactForce> force;
     std::vector<double> normal_force;       ///< spring normal force k_n delta_n, 0 when apart [N]
-    std::vector<double> slip_energy;        ///< friction dissipation of the last step [J]
-    std::vector<double> dashpot_energy;     ///< dashpot dissipation of the last step [J]
     // gather index over balls (rebuilt with the table)
     std::vector<uint32_t> first;            ///< size n+1: rows with i == ball are [first[b], first[b+1])
     std::vector<uint32_t> second_offset;    ///< size n+1
@@ -52,7 +57,6 @@ struct WallContactTable {
     std::vector<double> fx, fy, fz;         ///< force on the ball [N]
     std::vector<double> mx, my, mz;         ///< moment on the ball [N m]
     std::vector<double> normal_force;
-    std::vector<double> slip_energy, dashpot_energy;
     std::vector<uint32_t> first;            ///< size n+1: rows of ball b are [first[b], first[b+1])
 
     std::size_t size() const { return ball.size(); }

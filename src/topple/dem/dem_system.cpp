@@ -11,18 +11,6 @@
 namespace topple::dem {
 namespace {
 
-/// Sums accumulated per fixed block of balls, added in block order (core/parallel.h explains why).
-struct BallSums {
-    double body_work = 0, local_damping = 0, contact_slip = 0, contact_dashpot = 0;
-    double max_disp2 = 0;
-    BallSums& operator+=(const BallSums& o) {
-        body_work += o.body_work, local_damping += o.local_damping;
-        contact_slip += o.contact_slip, contact_dashpot += o.contact_dashpot;
-        max_disp2 = std::max(max_disp2, o.max_disp2);
-        return *this;
-    }
-};
-
 inline double sign(double v) { return v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0); }
 
 }  // namespace
@@ -123,114 +111,161 @@ void DemSystem::step() {
     if (rebuilt && settings.timestep_auto) dt = estimate_timestep();
 }
 
-void DemSystem::compute_forces(bool kick) {
-    Particles& p = balls;
+void DemSystem::pack_kinematics() {
+    const Particles& p = balls;
     const std::size_t n = p.size();
+    kinematics_.resize(n);
+#pragma omp parallel for schedule(static)
+    for (std::size_t b = 0; b < n; ++b)
+        kinematics_[b] = {p.x[b], p.y[b], p.z[b], p.radius[b], p.vx[b], p.vy[b], p.vz[b], p.mass[b],
+                          p.wx[b], p.wy[b], p.wz[b], 0.0};
+}
+
+void DemSystem::compute_forces(bool kick) {
+    pack_kinematics();
+    const Dissipation ball = ball_contact_forces();
+    const Dissipation wall = wall_contact_forces();
+    if (ball.overlap_fault || wall.overlap_fault) fault_ = StepFault::overlap;
+    if (kick) {
+        energy_ledger.slip += ball.slip + wall.slip;
+        energy_ledger.dashpot += ball.dashpot + wall.dashpot;
+    }
+    gather_and_kick(kick);
+}
+
+DemSystem::Dissipation DemSystem::ball_contact_forces() {
+    const BallKinematics* kin = kinematics_.data();
     const LinearModel& model = settings.contact;
     const double step_dt = dt;
     const double overlap_limit = settings.max_overlap;
-    int overlap_fault = 0;
-
-    // Ball-ball contacts: one evaluation per row, results into the row's columns.
     ContactTable& c = contacts;
     const std::size_t rows = c.size();
-#pragma omp parallel for schedule(static) reduction(| : overlap_fault)
-    for (std::size_t k = 0; k < rows; ++k) {
-        const uint32_t a = c.i[k], b = c.j[k];
-        const double ex = p.x[b] - p.x[a], ey = p.y[b] - p.y[a], ez = p.z[b] - p.z[a];
-        const double ra = p.radius[a], rb = p.radius[b];
-        const double rsum = ra + rb;
-        const double d2 = ex * ex + ey * ey + ez * ez;
-        if (d2 >= rsum * rsum) {
-            // Apart: no force, and the shear spring starts from zero at the next touch.
-            c.sx[k] = c.sy[k] = c.sz[k] = 0;
-            c.fx[k] = c.fy[k] = c.fz[k] = 0;
-            c.mix[k] = c.miy[k] = c.miz[k] = 0;
-            c.mjx[k] = c.mjy[k] = c.mjz[k] = 0;
-            c.normal_force[k] = c.slip_energy[k] = c.dashpot_energy[k] = 0;
-            continue;
+    // Rows in fixed blocks: the energy sums of a block are added in row order, the blocks in block
+    // order, so the totals do not depend on the thread count.
+    const std::size_t nblocks = (rows + kReductionBlock - 1) / kReductionBlock;
+    std::vector<Dissipation> partial(nblocks);
+#pragma omp parallel for schedule(static)
+    for (std::size_t blk = 0; blk < nblocks; ++blk) {
+        Dissipation sum;
+        const std::size_t end = std::min(rows, (blk + 1) * kReductionBlock);
+        for (std::size_t k = blk * kReductionBlock; k < end; ++k) {
+            const BallKinematics& A = kin[c.i[k]];
+            const BallKinematics& B = kin[c.j[k]];
+            const double ex = B.x - A.x, ey = B.y - A.y, ez = B.z - A.z;
+            const double rsum = A.r + B.r;
+            const double d2 = ex * ex + ey * ey + ez * ez;
+            if (d2 >= rsum * rsum) {
+                // Apart: no force, and the shear spring starts from zero at the next touch.
+                c.sx[k] = c.sy[k] = c.sz[k] = 0;
+                c.force[k] = {};
+                c.normal_force[k] = 0;
+                continue;
+            }
+            const double d = std::sqrt(d2);
+            const double inv = 1.0 / d;
+            const double nx = ex * inv, ny = ey * inv, nz = ez * inv;
+            const double overlap = rsum - d;
+            if (overlap > overlap_limit * std::fmin(A.r, B.r)) sum.overlap_fault = true;
+            // The contact point is in the middle of the overlap: R - delta/2 from each centre (PFC; LIGGGHTS).
+            const double la = A.r - 0.5 * overlap, lb = B.r - 0.5 * overlap;
+            // Velocity of B relative to A at the contact point: (v_B - v_A) - (l_A w_A + l_B w_B) x n.
+            const double qx = la * A.wx + lb * B.wx, qy = la * A.wy + lb * B.wy, qz = la * A.wz + lb * B.wz;
+            LinearInput in;
+            in.nx = nx, in.ny = ny, in.nz = nz;
+            in.overlap = overlap;
+            in.vx = B.vx - A.vx - (qy * nz - qz * ny);
+            in.vy = B.vy - A.vy - (qz * nx - qx * nz);
+            in.vz = B.vz - A.vz - (qx * ny - qy * nx);
+            const Stiffness s = linear_stiffness(model, A.r, B.r);
+            const double mc = A.m * B.m / (A.m + B.m);
+            in.kn = s.kn, in.ks = s.ks;
+            in.cn = dashpot_coefficient(model.dashpot, model.damping_normal, mc, s.kn);
+            in.cs = dashpot_coefficient(model.dashpot, model.damping_shear, mc, s.ks);
+            in.friction = model.friction;
+            in.dashpot_tension = model.dashpot_tension;
+            in.dt = step_dt;
+            const LinearOutput out = linear_force(in, c.sx[k], c.sy[k], c.sz[k]);
+            // Moments about each centre: M_A = (l_A n) x (-F) = l_A c, M_B = (-l_B n) x F = l_B c, c = -(n x F).
+            c.force[k] = {out.fx, out.fy, out.fz, nz * out.fy - ny * out.fz, nx * out.fz - nz * out.fx,
+                          ny * out.fx - nx * out.fy, la, lb};
+            c.normal_force[k] = out.normal_force;
+            sum.slip += out.slip_energy;
+            sum.dashpot += out.dashpot_energy;
         }
-        const double d = std::sqrt(d2);
-        const double inv = 1.0 / d;
-        const double nx = ex * inv, ny = ey * inv, nz = ez * inv;
-        const double overlap = rsum - d;
-        if (overlap > overlap_limit * std::fmin(ra, rb)) overlap_fault = 1;
-        // The contact point is in the middle of the overlap: R - delta/2 from each centre (PFC; LIGGGHTS).
-        const double la = ra - 0.5 * overlap, lb = rb - 0.5 * overlap;
-        // Velocity of b relative to a at the contact point: (v_b - v_a) - (l_a w_a + l_b w_b) x n.
-        const double qx = la * p.wx[a] + lb * p.wx[b], qy = la * p.wy[a] + lb * p.wy[b],
-                     qz = la * p.wz[a] + lb * p.wz[b];
-        LinearInput in;
-        in.nx = nx, in.ny = ny, in.nz = nz;
-        in.overlap = overlap;
-        in.vx = p.vx[b] - p.vx[a] - (qy * nz - qz * ny);
-        in.vy = p.vy[b] - p.vy[a] - (qz * nx - qx * nz);
-        in.vz = p.vz[b] - p.vz[a] - (qx * ny - qy * nx);
-        const Stiffness s = linear_stiffness(model, ra, rb);
-        const double mc = p.mass[a] * p.mass[b] / (p.mass[a] + p.mass[b]);
-        in.kn = s.kn, in.ks = s.ks;
-        in.cn = dashpot_coefficient(model.dashpot, model.damping_normal, mc, s.kn);
-        in.cs = dashpot_coefficient(model.dashpot, model.damping_shear, mc, s.ks);
-        in.friction = model.friction;
-        in.dashpot_tension = model.dashpot_tension;
-        in.dt = step_dt;
-        const LinearOutput out = linear_force(in, c.sx[k], c.sy[k], c.sz[k]);
-        c.fx[k] = out.fx, c.fy[k] = out.fy, c.fz[k] = out.fz;
-        // Moments of the force about each centre: M_a = (l_a n) x (-F), M_b = (-l_b n) x F.
-        const double cx = ny * out.fz - nz * out.fy, cy = nz * out.fx - nx * out.fz, cz = nx * out.fy - ny * out.fx;
-        c.mix[k] = -la * cx, c.miy[k] = -la * cy, c.miz[k] = -la * cz;
-        c.mjx[k] = -lb * cx, c.mjy[k] = -lb * cy, c.mjz[k] = -lb * cz;
-        c.normal_force[k] = out.normal_force;
-        c.slip_energy[k] = out.slip_energy;
-        c.dashpot_energy[k] = out.dashpot_energy;
+        partial[blk] = sum;
     }
+    Dissipation total;
+    for (const Dissipation& d : partial) total += d;
+    return total;
+}
 
-    // Ball-wall contacts: the wall is body 1 (velocity v_wall, no rotation), the ball body 2.
+DemSystem::Dissipation DemSystem::wall_contact_forces() {
+    const BallKinematics* kin = kinematics_.data();
+    const double step_dt = dt;
+    const double overlap_limit = settings.max_overlap;
     WallContactTable& wc = wall_contacts;
     const std::size_t wrows = wc.size();
-#pragma omp parallel for schedule(static) reduction(| : overlap_fault)
-    for (std::size_t k = 0; k < wrows; ++k) {
-        const uint32_t b = wc.ball[k];
-        const Wall& wall = walls[wc.wall[k]];
-        const double nx = wall.normal.x, ny = wall.normal.y, nz = wall.normal.z;
-        const double r = p.radius[b];
-        const double dist = (p.x[b] - wall.point.x) * nx + (p.y[b] - wall.point.y) * ny + (p.z[b] - wall.point.z) * nz;
-        const double overlap = r - dist;
-        if (overlap <= 0) {
-            wc.sx[k] = wc.sy[k] = wc.sz[k] = 0;
-            wc.fx[k] = wc.fy[k] = wc.fz[k] = 0;
-            wc.mx[k] = wc.my[k] = wc.mz[k] = 0;
-            wc.normal_force[k] = wc.slip_energy[k] = wc.dashpot_energy[k] = 0;
-            continue;
+    const std::size_t nblocks = (wrows + kReductionBlock - 1) / kReductionBlock;
+    std::vector<Dissipation> partial(nblocks);
+    // Ball-wall contacts: the wall is body 1 (velocity v_wall, no rotation), the ball body 2.
+#pragma omp parallel for schedule(static)
+    for (std::size_t blk = 0; blk < nblocks; ++blk) {
+        Dissipation sum;
+        const std::size_t end = std::min(wrows, (blk + 1) * kReductionBlock);
+        for (std::size_t k = blk * kReductionBlock; k < end; ++k) {
+            const BallKinematics& B = kin[wc.ball[k]];
+            const Wall& wall = walls[wc.wall[k]];
+            const double nx = wall.normal.x, ny = wall.normal.y, nz = wall.normal.z;
+            const double dist = (B.x - wall.point.x) * nx + (B.y - wall.point.y) * ny + (B.z - wall.point.z) * nz;
+            const double overlap = B.r - dist;
+            if (overlap <= 0) {
+                wc.sx[k] = wc.sy[k] = wc.sz[k] = 0;
+                wc.fx[k] = wc.fy[k] = wc.fz[k] = 0;
+                wc.mx[k] = wc.my[k] = wc.mz[k] = 0;
+                wc.normal_force[k] = 0;
+                continue;
+            }
+            if (overlap > overlap_limit * B.r) sum.overlap_fault = true;
+            const double l = B.r - 0.5 * overlap;
+            const double qx = l * B.wx, qy = l * B.wy, qz = l * B.wz;
+            LinearInput in;
+            in.nx = nx, in.ny = ny, in.nz = nz;
+            in.overlap = overlap;
+            in.vx = B.vx - wall.velocity.x - (qy * nz - qz * ny);
+            in.vy = B.vy - wall.velocity.y - (qz * nx - qx * nz);
+            in.vz = B.vz - wall.velocity.z - (qx * ny - qy * nx);
+            const LinearModel& wm = wall.contact;
+            const Stiffness s = linear_stiffness(wm, B.r, 0.0);
+            in.kn = s.kn, in.ks = s.ks;
+            in.cn = dashpot_coefficient(wm.dashpot, wm.damping_normal, B.m, s.kn);  // m_c = the ball's mass
+            in.cs = dashpot_coefficient(wm.dashpot, wm.damping_shear, B.m, s.ks);
+            in.friction = wm.friction;
+            in.dashpot_tension = wm.dashpot_tension;
+            in.dt = step_dt;
+            const LinearOutput out = linear_force(in, wc.sx[k], wc.sy[k], wc.sz[k]);
+            wc.fx[k] = out.fx, wc.fy[k] = out.fy, wc.fz[k] = out.fz;
+            wc.mx[k] = -l * (ny * out.fz - nz * out.fy);
+            wc.my[k] = -l * (nz * out.fx - nx * out.fz);
+            wc.mz[k] = -l * (nx * out.fy - ny * out.fx);
+            wc.normal_force[k] = out.normal_force;
+            sum.slip += out.slip_energy;
+            sum.dashpot += out.dashpot_energy;
         }
-        if (overlap > overlap_limit * r) overlap_fault = 1;
-        const double l = r - 0.5 * overlap;
-        const double qx = l * p.wx[b], qy = l * p.wy[b], qz = l * p.wz[b];
-        LinearInput in;
-        in.nx = nx, in.ny = ny, in.nz = nz;
-        in.overlap = overlap;
-        in.vx = p.vx[b] - wall.velocity.x - (qy * nz - qz * ny);
-        in.vy = p.vy[b] - wall.velocity.y - (qz * nx - qx * nz);
-        in.vz = p.vz[b] - wall.velocity.z - (qx * ny - qy * nx);
-        const LinearModel& wm = wall.contact;
-        const Stiffness s = linear_stiffness(wm, r, 0.0);
-        const double mc = p.mass[b];
-        in.kn = s.kn, in.ks = s.ks;
-        in.cn = dashpot_coefficient(wm.dashpot, wm.damping_normal, mc, s.kn);
-        in.cs = dashpot_coefficient(wm.dashpot, wm.damping_shear, mc, s.ks);
-        in.friction = wm.friction;
-        in.dashpot_tension = wm.dashpot_tension;
-        in.dt = step_dt;
-        const LinearOutput out = linear_force(in, wc.sx[k], wc.sy[k], wc.sz[k]);
-        wc.fx[k] = out.fx, wc.fy[k] = out.fy, wc.fz[k] = out.fz;
-        const double cx = ny * out.fz - nz * out.fy, cy = nz * out.fx - nx * out.fz, cz = nx * out.fy - ny * out.fx;
-        wc.mx[k] = -l * cx, wc.my[k] = -l * cy, wc.mz[k] = -l * cz;
-        wc.normal_force[k] = out.normal_force;
-        wc.slip_energy[k] = out.slip_energy;
-        wc.dashpot_energy[k] = out.dashpot_energy;
+        partial[blk] = sum;
     }
-    if (overlap_fault) fault_ = StepFault::overlap;
+    Dissipation total;
+    for (const Dissipation& d : partial) total += d;
+    return total;
+}
 
+void DemSystem::gather_and_kick(bool kick) {
+    Particles& p = balls;
+    const std::size_t n = p.size();
+    const double step_dt = dt;
+    const ContactTable& c = contacts;
+    const ContactForce* cf = c.force.data();
+    const WallContactTable& wc = wall_contacts;
+    const std::size_t wrows = wc.size();
     // Gather per ball in a fixed order (rows as i, rows as j, wall rows), add gravity and local
     // damping, then the second half kick. Energy sums go per fixed block of balls.
     const Vec3 g = settings.gravity;
@@ -238,31 +273,28 @@ void DemSystem::compute_forces(bool kick) {
     const double h = 0.5 * step_dt;
     int not_finite = 0;
     const std::size_t nblocks = (n + kReductionBlock - 1) / kReductionBlock;
-    std::vector<BallSums> partial(nblocks);
+    std::vector<double> partial(nblocks);
 #pragma omp parallel for schedule(static) reduction(| : not_finite)
     for (std::size_t blk = 0; blk < nblocks; ++blk) {
-        BallSums sums;
+        double damping = 0;
         const std::size_t end = std::min(n, (blk + 1) * kReductionBlock);
         for (std::size_t b = blk * kReductionBlock; b < end; ++b) {
             const double m = p.mass[b];
             double fx = m * g.x, fy = m * g.y, fz = m * g.z;
             double tx = 0, ty = 0, tz = 0;
             for (uint32_t k = c.first[b]; k < c.first[b + 1]; ++k) {
-                fx -= c.fx[k], fy -= c.fy[k], fz -= c.fz[k];
-                tx += c.mix[k], ty += c.miy[k], tz += c.miz[k];
-                sums.contact_slip += c.slip_energy[k];
-                sums.contact_dashpot += c.dashpot_energy[k];
+                const ContactForce& f = cf[k];
+                fx -= f.fx, fy -= f.fy, fz -= f.fz;
+                tx += f.li * f.cx, ty += f.li * f.cy, tz += f.li * f.cz;
             }
             for (uint32_t q = c.second_offset[b]; q < c.second_offset[b + 1]; ++q) {
-                const uint32_t k = c.second_row[q];
-                fx += c.fx[k], fy += c.fy[k], fz += c.fz[k];
-                tx += c.mjx[k], ty += c.mjy[k], tz += c.mjz[k];
+                const ContactForce& f = cf[c.second_row[q]];
+                fx += f.fx, fy += f.fy, fz += f.fz;
+                tx += f.lj * f.cx, ty += f.lj * f.cy, tz += f.lj * f.cz;
             }
             for (uint32_t k = wc.first[b]; k < wc.first[b + 1]; ++k) {
                 fx += wc.fx[k], fy += wc.fy[k], fz += wc.fz[k];
                 tx += wc.mx[k], ty += wc.my[k], tz += wc.mz[k];
-                sums.contact_slip += wc.slip_energy[k];
-                sums.contact_dashpot += wc.dashpot_energy[k];
             }
             if (!std::isfinite(fx + fy + fz + tx + ty + tz)) not_finite = 1;
             // Local damping (PHYSICS.md 1.3): -alpha |F_i| sign(v_i) per degree of freedom, with the
@@ -278,19 +310,14 @@ void DemSystem::compute_forces(bool kick) {
             p.vx[b] += h * p.fx[b] * im, p.vy[b] += h * p.fy[b] * im, p.vz[b] += h * p.fz[b] * im;
             p.wx[b] += h * p.tx[b] * ii, p.wy[b] += h * p.ty[b] * ii, p.wz[b] += h * p.tz[b] * ii;
             // Dissipation of the damping force with the full-step velocity.
-            sums.local_damping -= (dfx * p.vx[b] + dfy * p.vy[b] + dfz * p.vz[b] + dtx * p.wx[b] +
-                                   dty * p.wy[b] + dtz * p.wz[b]) * step_dt;
+            damping -= (dfx * p.vx[b] + dfy * p.vy[b] + dfz * p.vz[b] + dtx * p.wx[b] + dty * p.wy[b] +
+                        dtz * p.wz[b]) * step_dt;
         }
-        partial[blk] = sums;
+        partial[blk] = damping;
     }
     if (not_finite) fault_ = StepFault::not_finite;
-    BallSums total;
-    for (const BallSums& s : partial) total += s;
-    if (kick) {
-        energy_ledger.local_damping += total.local_damping;
-        energy_ledger.slip += total.contact_slip;
-        energy_ledger.dashpot += total.contact_dashpot;
-    }
+    if (kick)
+        for (double d : partial) energy_ledger.local_damping += d;
 
     // Force of the balls on each wall, and the work the wall's motion does on the balls.
     for (Wall& w : walls) w.force = {};
@@ -446,10 +473,11 @@ double DemSystem::unbalanced_force_ratio() const {
     const double unbalanced = deterministic_sum<double>(p.size(), [&](std::size_t b) {
         const double m = p.mass[b];
         double fx = m * g.x, fy = m * g.y, fz = m * g.z;
-        for (uint32_t k = c.first[b]; k < c.first[b + 1]; ++k) fx -= c.fx[k], fy -= c.fy[k], fz -= c.fz[k];
+        for (uint32_t k = c.first[b]; k < c.first[b + 1]; ++k)
+            fx -= c.force[k].fx, fy -= c.force[k].fy, fz -= c.force[k].fz;
         for (uint32_t q = c.second_offset[b]; q < c.second_offset[b + 1]; ++q) {
-            const uint32_t k = c.second_row[q];
-            fx += c.fx[k], fy += c.fy[k], fz += c.fz[k];
+            const ContactForce& f = c.force[c.second_row[q]];
+            fx += f.fx, fy += f.fy, fz += f.fz;
         }
         for (uint32_t k = wc.first[b]; k < wc.first[b + 1]; ++k) fx += wc.fx[k], fy += wc.fy[k], fz += wc.fz[k];
         return std::sqrt(fx * fx + fy * fy + fz * fz);
@@ -461,7 +489,8 @@ double DemSystem::unbalanced_force_ratio() const {
     };
     Sum contact = deterministic_sum<Sum>(c.size(), [&](std::size_t k) {
         if (c.normal_force[k] <= 0) return Sum{};
-        return Sum{std::sqrt(c.fx[k] * c.fx[k] + c.fy[k] * c.fy[k] + c.fz[k] * c.fz[k]), 1.0};
+        const ContactForce& f = c.force[k];
+        return Sum{std::sqrt(f.fx * f.fx + f.fy * f.fy + f.fz * f.fz), 1.0};
     });
     contact += deterministic_sum<Sum>(wc.size(), [&](std::size_t k) {
         if (wc.normal_force[k] <= 0) return Sum{};

@@ -43,6 +43,13 @@ struct EnergyReport {
     double residual = 0;
 };
 
+/// The per-ball data the contact loops read, packed in 96 bytes and refreshed before every force
+/// evaluation: a row fetches both of its balls, and one or two cache lines per ball cost less than
+/// eleven separate arrays. `balls` stays the one store of the state; this is derived from it.
+struct alignas(32) BallKinematics {
+    double x, y, z, r, vx, vy, vz, m, wx, wy, wz, pad;
+};
+
 /// What went wrong in the last step, if anything; the index of the first offending ball.
 enum class StepFault { none, not_finite, left_domain, overlap };
 
@@ -82,10 +89,24 @@ struct DemSystem {
     void rebuild_neighbors();
 
 private:
+    // The phases of a force evaluation, in this order (each a plain loop over rows or balls).
     void compute_forces(bool kick);
+    struct Dissipation {
+        double slip = 0, dashpot = 0;
+        bool overlap_fault = false;
+        Dissipation& operator+=(const Dissipation& o) {
+            slip += o.slip, dashpot += o.dashpot, overlap_fault = overlap_fault || o.overlap_fault;
+            return *this;
+        }
+    };
+    void pack_kinematics();
+    Dissipation ball_contact_forces();  ///< per ball-ball row; energies of the step, overlap fault
+    Dissipation wall_contact_forces();  ///< per ball-wall row; same
+    void gather_and_kick(bool kick);  ///< per ball: sum rows, gravity, local damping, second half kick
     bool needs_rebuild() const;
     void check_faults();
     NeighborGrid grid_;
+    std::vector<BallKinematics> kinematics_;
     double max_radius_ = 0;
     StepFault fault_ = StepFault::none;
 };

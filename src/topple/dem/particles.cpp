@@ -14,15 +14,11 @@ void Particles::add(long long pid, Vec3 pos, Vec3 vel, Vec3 omega, double r, dou
     fx.push_back(0), fy.push_back(0), fz.push_back(0);
     tx.push_back(0), ty.push_back(0), tz.push_back(0);
     radius.push_back(r);
+    this->density.push_back(density);
     mass.push_back(m);
     inv_mass.push_back(1.0 / m);
     inv_inertia.push_back(1.0 / inertia);
     x0.push_back(pos.x), y0.push_back(pos.y), z0.push_back(pos.z);
-}
-
-double Particles::density(std::size_t k) const {
-    const double r = radius[k];
-    return mass[k] / (4.0 / 3.0 * std::numbers::pi * r * r * r);
 }
 
 }  // namespace topple::dem

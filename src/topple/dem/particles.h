@@ -21,6 +21,7 @@ struct Particles {
     std::vector<double> fx, fy, fz;     ///< [N]
     std::vector<double> tx, ty, tz;     ///< [N m]
     std::vector<double> radius;         ///< [m]
+    std::vector<double> density;        ///< [kg/m3] (kept as given, so that particles.csv reads back exactly)
     std::vector<double> mass;           ///< [kg]
     std::vector<double> inv_mass;       ///< 1/m, 0 for a fixed ball [1/kg]
     std::vector<double> inv_inertia;    ///< 1/I, I = 2/5 m R^2 for a solid sphere [1/(kg m2)]
@@ -34,8 +35,6 @@ struct Particles {
     Vec3 velocity(std::size_t k) const { return {vx[k], vy[k], vz[k]}; }
     Vec3 angular_velocity(std::size_t k) const { return {wx[k], wy[k], wz[k]}; }
     Vec3 force(std::size_t k) const { return {fx[k], fy[k], fz[k]}; }
-    /// Density recovered from mass and radius [kg/m3].
-    double density(std::size_t k) const;
 };
 
 }  // namespace topple::dem

@@ -80,7 +80,7 @@ template <typename Io, typename Sys>
 void particle_columns(Io&& io, Sys& s) {
     auto& p = s.balls;
     io(p.id), io(p.x), io(p.y), io(p.z), io(p.vx), io(p.vy), io(p.vz), io(p.wx), io(p.wy), io(p.wz);
-    io(p.fx), io(p.fy), io(p.fz), io(p.tx), io(p.ty), io(p.tz), io(p.radius), io(p.mass), io(p.inv_mass);
+    io(p.fx), io(p.fy), io(p.fz), io(p.tx), io(p.ty), io(p.tz), io(p.radius), io(p.density), io(p.mass), io(p.inv_mass);
     io(p.inv_inertia), io(p.x0), io(p.y0), io(p.z0);
     io(s.contacts.i), io(s.contacts.j), io(s.contacts.sx), io(s.contacts.sy), io(s.contacts.sz);
     io(s.wall_contacts.ball), io(s.wall_contacts.wall), io(s.wall_contacts.sx), io(s.wall_contacts.sy);

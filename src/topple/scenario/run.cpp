@@ -97,7 +97,9 @@ void write_plots(RunContext& r) {
         r.log.info("plots skipped: {} not found", script);
         return;
     }
-    const std::string cmd = fmt::format("python3 '{}' '{}' >> '{}/log.txt' 2>&1", script, r.dir, r.dir);
+    // Debian's interpreter first: it is the one scripts/install_deps.sh gives matplotlib to.
+    const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+    const std::string cmd = fmt::format("'{}' '{}' '{}' >> '{}/log.txt' 2>&1", python, script, r.dir, r.dir);
     if (std::system(cmd.c_str()) != 0) r.log.info("plots: the plot script reported a problem (see log.txt)");
 }
 

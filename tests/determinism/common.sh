@@ -1,0 +1,27 @@
+# Shared by the determinism tests: run the fixture, compare outputs byte for byte.
+set -euo pipefail
+TOPPLE=$1
+SRC=$2
+CASE="$SRC/tests/determinism/granular_small.toml"
+WORK=$(mktemp -d "${TMPDIR:-/tmp}/topple_det.XXXXXX")
+trap 'rm -rf "$WORK"' EXIT
+
+# same_outputs DIR_A DIR_B: particles.csv and series.csv identical, byte for byte
+same_outputs() {
+  for f in particles.csv series.csv; do
+    if ! cmp -s "$1/$f" "$2/$f"; then
+      echo "FAIL: $f differs between $1 and $2"; cmp "$1/$f" "$2/$f" | head -3 || true; exit 1
+    fi
+  done
+  echo "identical: particles.csv ($(wc -l < "$1/particles.csv") lines), series.csv ($(wc -l < "$1/series.csv") lines)"
+}
+
+# wait_for_checkpoint DIR PID: until the run in DIR has written a checkpoint (and is still running)
+wait_for_checkpoint() {
+  for _ in $(seq 1 600); do
+    [[ -f "$1/checkpoint/checkpoint.bin" ]] && return 0
+    kill -0 "$2" 2>/dev/null || { echo "FAIL: the run ended before its first checkpoint"; exit 1; }
+    sleep 0.05
+  done
+  echo "FAIL: no checkpoint after 30 s"; exit 1
+}
