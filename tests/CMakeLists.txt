@@ -19,7 +19,9 @@ function(topple_gtest file label)
   if(name MATCHES "_long$")
     list(APPEND labels long)
   endif()
-  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
+  # One thread each: ctest runs tests side by side on the two cores (thread independence is tested by
+  # tests/determinism).
+  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" ENVIRONMENT "OMP_NUM_THREADS=1" DISCOVERY_TIMEOUT 60)
 endfunction()
 
 file(GLOB unit_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp)

@@ -1,6 +1,7 @@
 #include "topple/dem/dem_system.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -12,6 +13,19 @@ namespace topple::dem {
 namespace {
 
 inline double sign(double v) { return v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0); }
+
+/// Adds the seconds since the last call to `into` (a named phase timer, as waLBerla's timing pools).
+class PhaseClock {
+public:
+    void lap(double& into) {
+        const auto now = std::chrono::steady_clock::now();
+        into += std::chrono::duration<double>(now - last_).count();
+        last_ = now;
+    }
+
+private:
+    std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
 
 }  // namespace
 
@@ -71,6 +85,8 @@ bool DemSystem::needs_rebuild() const {
 }
 
 void DemSystem::step() {
+    PhaseClock clock;
+    PhaseTimes& t = phase_times;
     // 1. First half kick and drift (velocity Verlet, PHYSICS.md 1.2), with the forces of the last
     //    evaluation (local damping included). Gravity work is m g . dx, exact for the drift.
     const std::size_t n = balls.size();
@@ -89,6 +105,7 @@ void DemSystem::step() {
         return p.inv_mass[b] > 0 ? p.mass[b] * (g.x * dx + g.y * dy + g.z * dz) : 0.0;
     });
     energy_ledger.body_work += body_work;
+    clock.lap(t.kick_drift);
 
     // 2. Walls move with their prescribed velocity.
     for (std::size_t w = 0; w < walls.size(); ++w) {
@@ -102,12 +119,15 @@ void DemSystem::step() {
         rebuild_neighbors();
         rebuilt = true;
     }
+    clock.lap(t.rebuild);
 
     // 4. Forces at the new positions, then the second half kick.
     compute_forces(true);
     ++step_index;
     time += dt;
+    clock.lap(t.gather_kick);
     check_faults();
+    clock.lap(t.checks);
     if (rebuilt && settings.timestep_auto) dt = estimate_timestep();
 }
 
@@ -122,9 +142,13 @@ void DemSystem::pack_kinematics() {
 }
 
 void DemSystem::compute_forces(bool kick) {
+    PhaseClock clock;
     pack_kinematics();
+    clock.lap(phase_times.pack);
     const Dissipation ball = ball_contact_forces();
+    clock.lap(phase_times.ball_contacts);
     const Dissipation wall = wall_contact_forces();
+    clock.lap(phase_times.wall_contacts);
     if (ball.overlap_fault || wall.overlap_fault) fault_ = StepFault::overlap;
     if (kick) {
         energy_ledger.slip += ball.slip + wall.slip;
@@ -135,67 +159,73 @@ void DemSystem::compute_forces(bool kick) {
 
 DemSystem::Dissipation DemSystem::ball_contact_forces() {
     const BallKinematics* kin = kinematics_.data();
-    const LinearModel& model = settings.contact;
+    const LinearModel model = settings.contact;
     const double step_dt = dt;
     const double overlap_limit = settings.max_overlap;
     ContactTable& c = contacts;
     const std::size_t rows = c.size();
-    // Rows in fixed blocks: the energy sums of a block are added in row order, the blocks in block
-    // order, so the totals do not depend on the thread count.
-    const std::size_t nblocks = (rows + kReductionBlock - 1) / kReductionBlock;
-    std::vector<Dissipation> partial(nblocks);
-#pragma omp parallel for schedule(static)
-    for (std::size_t blk = 0; blk < nblocks; ++blk) {
-        Dissipation sum;
-        const std::size_t end = std::min(rows, (blk + 1) * kReductionBlock);
-        for (std::size_t k = blk * kReductionBlock; k < end; ++k) {
-            const BallKinematics& A = kin[c.i[k]];
-            const BallKinematics& B = kin[c.j[k]];
-            const double ex = B.x - A.x, ey = B.y - A.y, ez = B.z - A.z;
-            const double rsum = A.r + B.r;
-            const double d2 = ex * ex + ey * ey + ez * ez;
-            if (d2 >= rsum * rsum) {
-                // Apart: no force, and the shear spring starts from zero at the next touch.
-                c.sx[k] = c.sy[k] = c.sz[k] = 0;
-                c.force[k] = {};
-                c.normal_force[k] = 0;
-                continue;
-            }
-            const double d = std::sqrt(d2);
-            const double inv = 1.0 / d;
-            const double nx = ex * inv, ny = ey * inv, nz = ez * inv;
-            const double overlap = rsum - d;
-            if (overlap > overlap_limit * std::fmin(A.r, B.r)) sum.overlap_fault = true;
-            // The contact point is in the middle of the overlap: R - delta/2 from each centre (PFC; LIGGGHTS).
-            const double la = A.r - 0.5 * overlap, lb = B.r - 0.5 * overlap;
-            // Velocity of B relative to A at the contact point: (v_B - v_A) - (l_A w_A + l_B w_B) x n.
-            const double qx = la * A.wx + lb * B.wx, qy = la * A.wy + lb * B.wy, qz = la * A.wz + lb * B.wz;
-            LinearInput in;
-            in.nx = nx, in.ny = ny, in.nz = nz;
-            in.overlap = overlap;
-            in.vx = B.vx - A.vx - (qy * nz - qz * ny);
-            in.vy = B.vy - A.vy - (qz * nx - qx * nz);
-            in.vz = B.vz - A.vz - (qx * ny - qy * nx);
-            const Stiffness s = linear_stiffness(model, A.r, B.r);
-            const double mc = A.m * B.m / (A.m + B.m);
-            in.kn = s.kn, in.ks = s.ks;
-            in.cn = dashpot_coefficient(model.dashpot, model.damping_normal, mc, s.kn);
-            in.cs = dashpot_coefficient(model.dashpot, model.damping_shear, mc, s.ks);
-            in.friction = model.friction;
-            in.dashpot_tension = model.dashpot_tension;
-            in.dt = step_dt;
-            const LinearOutput out = linear_force(in, c.sx[k], c.sy[k], c.sz[k]);
-            // Moments about each centre: M_A = (l_A n) x (-F) = l_A c, M_B = (-l_B n) x F = l_B c, c = -(n x F).
-            c.force[k] = {out.fx, out.fy, out.fz, nz * out.fy - ny * out.fz, nx * out.fz - nz * out.fx,
-                          ny * out.fx - nx * out.fy, la, lb};
-            c.normal_force[k] = out.normal_force;
-            sum.slip += out.slip_energy;
-            sum.dashpot += out.dashpot_energy;
-        }
-        partial[blk] = sum;
+    const uint32_t* ri = c.i.data();
+    const uint32_t* rj = c.j.data();
+    double* sx = c.sx.data();
+    double* sy = c.sy.data();
+    double* sz = c.sz.data();
+    ContactForce* force = c.force.data();
+    double* normal_force = c.normal_force.data();
+    row_slip_.resize(rows);
+    row_dashpot_.resize(rows);
+    double* slip = row_slip_.data();
+    double* dashpot = row_dashpot_.data();
+    int overlap_fault = 0;
+    // One evaluation per row, written without branches (apart rows select zeros), so that the loop
+    // vectorizes; every lane does the same IEEE operations as the scalar code, so the bits are the same.
+#pragma omp parallel for simd schedule(static) reduction(| : overlap_fault)
+    for (std::size_t k = 0; k < rows; ++k) {
+        const BallKinematics& A = kin[ri[k]];
+        const BallKinematics& B = kin[rj[k]];
+        const double ex = B.x - A.x, ey = B.y - A.y, ez = B.z - A.z;
+        const double rsum = A.r + B.r;
+        const double d2 = ex * ex + ey * ey + ez * ez;
+        const bool touching = d2 < rsum * rsum;
+        const double d = std::sqrt(d2);
+        const double inv = 1.0 / d;
+        const double nx = ex * inv, ny = ey * inv, nz = ez * inv;
+        const double overlap = rsum - d;
+        overlap_fault |= (touching && overlap > overlap_limit * std::fmin(A.r, B.r)) ? 1 : 0;
+        // The contact point is in the middle of the overlap: R - delta/2 from each centre (PFC; LIGGGHTS).
+        const double la = A.r - 0.5 * overlap, lb = B.r - 0.5 * overlap;
+        // Velocity of B relative to A at the contact point: (v_B - v_A) - (l_A w_A + l_B w_B) x n.
+        const double qx = la * A.wx + lb * B.wx, qy = la * A.wy + lb * B.wy, qz = la * A.wz + lb * B.wz;
+        LinearInput in;
+        in.nx = nx, in.ny = ny, in.nz = nz;
+        in.overlap = overlap;
+        in.vx = B.vx - A.vx - (qy * nz - qz * ny);
+        in.vy = B.vy - A.vy - (qz * nx - qx * nz);
+        in.vz = B.vz - A.vz - (qx * ny - qy * nx);
+        const Stiffness s = linear_stiffness(model, A.r, B.r);
+        const double mc = A.m * B.m / (A.m + B.m);
+        in.kn = s.kn, in.ks = s.ks;
+        in.cn = dashpot_coefficient(model.dashpot, model.damping_normal, mc, s.kn);
+        in.cs = dashpot_coefficient(model.dashpot, model.damping_shear, mc, s.ks);
+        in.friction = model.friction;
+        in.dashpot_tension = model.dashpot_tension;
+        in.dt = step_dt;
+        // Apart: no force, and the shear spring starts from zero at the next touch.
+        double hx = touching ? sx[k] : 0.0, hy = touching ? sy[k] : 0.0, hz = touching ? sz[k] : 0.0;
+        const LinearOutput out = linear_force(in, hx, hy, hz);
+        const double on = touching ? 1.0 : 0.0;
+        sx[k] = on * hx, sy[k] = on * hy, sz[k] = on * hz;
+        // Moments about each centre: M_A = (l_A n) x (-F) = l_A c, M_B = (-l_B n) x F = l_B c, c = -(n x F).
+        const double fx = on * out.fx, fy = on * out.fy, fz = on * out.fz;
+        force[k] = {fx, fy, fz, nz * fy - ny * fz, nx * fz - nz * fx, ny * fx - nx * fy, la, lb};
+        normal_force[k] = on * out.normal_force;
+        slip[k] = on * out.slip_energy;
+        dashpot[k] = on * out.dashpot_energy;
     }
     Dissipation total;
-    for (const Dissipation& d : partial) total += d;
+    total.overlap_fault = overlap_fault != 0;
+    // Summed in fixed blocks: the total does not depend on the thread count (core/parallel.h).
+    total.slip = deterministic_sum<double>(rows, [&](std::size_t k) { return slip[k]; });
+    total.dashpot = deterministic_sum<double>(rows, [&](std::size_t k) { return dashpot[k]; });
     return total;
 }
 

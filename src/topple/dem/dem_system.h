@@ -50,6 +50,12 @@ struct alignas(32) BallKinematics {
     double x, y, z, r, vx, vy, vz, m, wx, wy, wz, pad;
 };
 
+/// Wall-clock seconds spent in each phase of the step (for benchmarks and profiles; never in outputs
+/// that are compared between runs).
+struct PhaseTimes {
+    double kick_drift = 0, rebuild = 0, pack = 0, ball_contacts = 0, wall_contacts = 0, gather_kick = 0, checks = 0;
+};
+
 /// What went wrong in the last step, if anything; the index of the first offending ball.
 enum class StepFault { none, not_finite, left_domain, overlap };
 
@@ -67,7 +73,8 @@ struct DemSystem {
     std::vector<double> ref_x, ref_y, ref_z;
     std::vector<double> wall_travel;
     long long rebuilds = 0;
-    double radius_bound = 0;            ///< the cell grid is sized for radii up to max(this, largest radius)
+    double radius_bound = 0;
+    PhaseTimes phase_times;            ///< the cell grid is sized for radii up to max(this, largest radius)
 
     /// Builds the neighbour lists and evaluates the forces at t = 0 (no motion). Call once after
     /// setting balls and walls, or after restoring a checkpoint (restored = true keeps the ledger and
@@ -92,7 +99,7 @@ private:
     // The phases of a force evaluation, in this order (each a plain loop over rows or balls).
     void compute_forces(bool kick);
     struct Dissipation {
-        double slip = 0, dashpot = 0;
+        double slip = 0, dashpot = 0;  ///< [J]
         bool overlap_fault = false;
         Dissipation& operator+=(const Dissipation& o) {
             slip += o.slip, dashpot += o.dashpot, overlap_fault = overlap_fault || o.overlap_fault;
@@ -107,6 +114,7 @@ private:
     void check_faults();
     NeighborGrid grid_;
     std::vector<BallKinematics> kinematics_;
+    std::vector<double> row_slip_, row_dashpot_;  ///< per row: energy dissipated in the last step
     double max_radius_ = 0;
     StepFault fault_ = StepFault::none;
 };

@@ -137,6 +137,10 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run) {
     nlohmann::ordered_json walls = nlohmann::ordered_json::object();
     for (const dem::Wall& w : s.walls) walls[w.name] = {w.force.x, w.force.y, w.force.z};
     j["wall_forces"] = walls;
+    const dem::PhaseTimes& t = s.phase_times;
+    j["phase_seconds"] = {{"kick_drift", t.kick_drift}, {"rebuild", t.rebuild}, {"pack", t.pack},
+                          {"ball_contacts", t.ball_contacts}, {"wall_contacts", t.wall_contacts},
+                          {"gather_kick", t.gather_kick}, {"checks", t.checks}};
     double weight = 0;
     for (std::size_t b = 0; b < s.balls.size(); ++b) weight += s.balls.mass[b] * norm(s.settings.gravity);
     j["weight"] = weight;

@@ -71,51 +71,47 @@ struct LinearOutput {
 /// place: rotated into the new tangent plane (projection, magnitude kept, PHYSICS.md 2.1), then
 /// F_s <- F_s - k_s v_t dt, then limited to mu k_n delta_n (Coulomb, PFC: the linear normal force).
 /// The shear dashpot acts only while the contact sticks (PFC and LIGGGHTS both do so).
+/// Written without branches (every choice is a select), so that the contact loop vectorizes; the
+/// selects give the same bits as the branches would.
 inline LinearOutput linear_force(const LinearInput& in, double& sx, double& sy, double& sz) {
-    LinearOutput out{};
+    LinearOutput out;
     const double vn = in.vx * in.nx + in.vy * in.ny + in.vz * in.nz;  // > 0 when separating
     const double vtx = in.vx - vn * in.nx, vty = in.vy - vn * in.ny, vtz = in.vz - vn * in.nz;
 
     // Rotate the stored shear force into the current tangent plane, keeping its magnitude.
     const double old2 = sx * sx + sy * sy + sz * sz;
-    if (old2 > 0) {
-        const double sn = sx * in.nx + sy * in.ny + sz * in.nz;
-        double px = sx - sn * in.nx, py = sy - sn * in.ny, pz = sz - sn * in.nz;
-        const double p2 = px * px + py * py + pz * pz;
-        if (p2 > 0) {
-            const double scale = std::sqrt(old2 / p2);
-            px *= scale, py *= scale, pz *= scale;
-        }
-        sx = px, sy = py, sz = pz;
-    }
-    const double rx = sx, ry = sy, rz = sz;  // rotated old force, for the slip energy
-    sx -= in.ks * vtx * in.dt;
-    sy -= in.ks * vty * in.dt;
-    sz -= in.ks * vtz * in.dt;
+    const double sn = sx * in.nx + sy * in.ny + sz * in.nz;
+    const double px = sx - sn * in.nx, py = sy - sn * in.ny, pz = sz - sn * in.nz;
+    const double p2 = px * px + py * py + pz * pz;
+    const double keep = p2 > 0 ? std::sqrt(old2 / (p2 > 0 ? p2 : 1.0)) : 0.0;
+    const double rx = px * keep, ry = py * keep, rz = pz * keep;  // rotated old force
+    double tx = rx - in.ks * vtx * in.dt;
+    double ty = ry - in.ks * vty * in.dt;
+    double tz = rz - in.ks * vtz * in.dt;
 
     const double fn_spring = in.kn * in.overlap;
-    double fn = fn_spring - in.cn * vn;
-    if (!in.dashpot_tension && fn < 0) fn = 0;
+    const double fn_total = fn_spring - in.cn * vn;
+    const double fn = (in.dashpot_tension || fn_total > 0) ? fn_total : 0.0;
     const double fn_dashpot = fn - fn_spring;
 
-    double dx = 0, dy = 0, dz = 0;  // shear dashpot force
+    // Coulomb: the spring is held at the limit when the trial force exceeds it. The slip displacement
+    // is the part of the increment that is not elastic: d_slip = v_t dt + (F_new - F_old)/k_s
+    // (PHYSICS.md 5); the shear dashpot is off while slipping.
     const double limit = in.friction * fn_spring;
-    const double s2 = sx * sx + sy * sy + sz * sz;
-    if (s2 > limit * limit) {
-        // Slip: the spring is held at the Coulomb limit. The slip displacement is the part of the
-        // increment that is not elastic: d_slip = v_t dt + (F_new - F_old)/k_s (PHYSICS.md 5).
-        const double scale = limit / std::sqrt(s2);
-        sx *= scale, sy *= scale, sz *= scale;
-        const double ux = vtx * in.dt + (sx - rx) / in.ks;
-        const double uy = vty * in.dt + (sy - ry) / in.ks;
-        const double uz = vtz * in.dt + (sz - rz) / in.ks;
-        out.slip_energy = -0.5 * ((rx + sx) * ux + (ry + sy) * uy + (rz + sz) * uz);
-    } else {
-        dx = -in.cs * vtx, dy = -in.cs * vty, dz = -in.cs * vtz;
-    }
-    out.fx = fn * in.nx + sx + dx;
-    out.fy = fn * in.ny + sy + dy;
-    out.fz = fn * in.nz + sz + dz;
+    const double t2 = tx * tx + ty * ty + tz * tz;
+    const bool slip = t2 > limit * limit;
+    const double scale = slip ? limit / std::sqrt(slip ? t2 : 1.0) : 1.0;
+    tx *= scale, ty *= scale, tz *= scale;
+    const double ux = vtx * in.dt + (tx - rx) / in.ks;
+    const double uy = vty * in.dt + (ty - ry) / in.ks;
+    const double uz = vtz * in.dt + (tz - rz) / in.ks;
+    out.slip_energy = slip ? -0.5 * ((rx + tx) * ux + (ry + ty) * uy + (rz + tz) * uz) : 0.0;
+    const double cs = slip ? 0.0 : in.cs;
+    const double dx = -cs * vtx, dy = -cs * vty, dz = -cs * vtz;
+    sx = tx, sy = ty, sz = tz;
+    out.fx = fn * in.nx + tx + dx;
+    out.fy = fn * in.ny + ty + dy;
+    out.fz = fn * in.nz + tz + dz;
     out.normal_force = fn_spring;
     out.dashpot_energy = -(fn_dashpot * vn + dx * vtx + dy * vty + dz * vtz) * in.dt;
     return out;
