@@ -51,3 +51,11 @@ foreach(t ${determinism_tests})
            COMMAND bash ${t} $<TARGET_FILE:topple> ${PROJECT_SOURCE_DIR})
   set_tests_properties(determinism.${name} PROPERTIES LABELS determinism TIMEOUT 600)
 endforeach()
+
+# Command-line behaviour (run directory, diverging runs, help).
+file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
+foreach(t ${cli_tests})
+  get_filename_component(name ${t} NAME_WE)
+  add_test(NAME cli.${name} COMMAND bash ${t} $<TARGET_FILE:topple> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli.${name} PROPERTIES LABELS unit TIMEOUT 300)
+endforeach()

@@ -11,12 +11,17 @@ namespace topple {
 
 inline constexpr std::size_t kReductionBlock = 1024;
 
+/// Loops shorter than this run on one thread: starting a parallel region costs microseconds, more than
+/// a few thousand light iterations (a 10-ball case ran 20x slower on 2 threads without it). Used in
+/// `if(...)` clauses; it changes who computes, never what is computed.
+inline constexpr std::size_t kParallelMin = 4096;
+
 /// Sum of f(k) for k in [0, n), bitwise independent of the thread count. T must support += and T{}.
 template <typename T, typename F>
 T deterministic_sum(std::size_t n, F&& f) {
     const std::size_t nblocks = (n + kReductionBlock - 1) / kReductionBlock;
     std::vector<T> partial(nblocks, T{});
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
     for (std::size_t b = 0; b < nblocks; ++b) {
         T s{};
         const std::size_t end = std::min(n, (b + 1) * kReductionBlock);

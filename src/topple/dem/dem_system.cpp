@@ -76,7 +76,7 @@ bool DemSystem::needs_rebuild() const {
         if (t > half_skin) return true;
     const std::size_t n = balls.size();
     double max2 = 0;
-#pragma omp parallel for schedule(static) reduction(max : max2)
+#pragma omp parallel for schedule(static) reduction(max : max2) if (n > kParallelMin)
     for (std::size_t b = 0; b < n; ++b) {
         const double dx = balls.x[b] - ref_x[b], dy = balls.y[b] - ref_y[b], dz = balls.z[b] - ref_z[b];
         max2 = std::max(max2, dx * dx + dy * dy + dz * dz);
@@ -135,7 +135,7 @@ void DemSystem::pack_kinematics() {
     const Particles& p = balls;
     const std::size_t n = p.size();
     kinematics_.resize(n);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
     for (std::size_t b = 0; b < n; ++b)
         kinematics_[b] = {p.x[b], p.y[b], p.z[b], p.radius[b], p.vx[b], p.vy[b], p.vz[b], p.mass[b],
                           p.wx[b], p.wy[b], p.wz[b], 0.0};
@@ -178,7 +178,7 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
     int overlap_fault = 0;
     // One evaluation per row, written without branches (apart rows select zeros), so that the loop
     // vectorizes; every lane does the same IEEE operations as the scalar code, so the bits are the same.
-#pragma omp parallel for simd schedule(static) reduction(| : overlap_fault)
+#pragma omp parallel for schedule(static) reduction(| : overlap_fault) if (rows > kParallelMin)
     for (std::size_t k = 0; k < rows; ++k) {
         const BallKinematics& A = kin[ri[k]];
         const BallKinematics& B = kin[rj[k]];
@@ -238,7 +238,7 @@ DemSystem::Dissipation DemSystem::wall_contact_forces() {
     const std::size_t nblocks = (wrows + kReductionBlock - 1) / kReductionBlock;
     std::vector<Dissipation> partial(nblocks);
     // Ball-wall contacts: the wall is body 1 (velocity v_wall, no rotation), the ball body 2.
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (wrows > kParallelMin)
     for (std::size_t blk = 0; blk < nblocks; ++blk) {
         Dissipation sum;
         const std::size_t end = std::min(wrows, (blk + 1) * kReductionBlock);
@@ -304,7 +304,7 @@ void DemSystem::gather_and_kick(bool kick) {
     int not_finite = 0;
     const std::size_t nblocks = (n + kReductionBlock - 1) / kReductionBlock;
     std::vector<double> partial(nblocks);
-#pragma omp parallel for schedule(static) reduction(| : not_finite)
+#pragma omp parallel for schedule(static) reduction(| : not_finite) if (n > kParallelMin)
     for (std::size_t blk = 0; blk < nblocks; ++blk) {
         double damping = 0;
         const std::size_t end = std::min(n, (blk + 1) * kReductionBlock);
@@ -367,7 +367,7 @@ void DemSystem::check_faults() {
     const Vec3 lo = settings.domain_min, hi = settings.domain_max;
     // The domain test is cheap; the scan for the first offending ball runs only when a fault is seen.
     bool outside = false;
-#pragma omp parallel for schedule(static) reduction(|| : outside)
+#pragma omp parallel for schedule(static) reduction(|| : outside) if (n > kParallelMin)
     for (std::size_t b = 0; b < n; ++b) {
         outside = outside || !(p.x[b] >= lo.x && p.x[b] <= hi.x && p.y[b] >= lo.y && p.y[b] <= hi.y &&
                                p.z[b] >= lo.z && p.z[b] <= hi.z);
@@ -429,7 +429,7 @@ double DemSystem::estimate_timestep() const {
         return std::sqrt(1.0 + zeta * zeta) - zeta;
     };
     double dt_min = std::numeric_limits<double>::max();
-#pragma omp parallel for schedule(static) reduction(min : dt_min)
+#pragma omp parallel for schedule(static) reduction(min : dt_min) if (n > kParallelMin)
     for (std::size_t b = 0; b < n; ++b) {
         // Sum over the Verlet pairs (touching or within the skin): a contact that forms before the next
         // rebuild is already counted.

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "topple/core/parallel.h"
+
 namespace topple::dem {
 
 void NeighborGrid::configure(Vec3 lo, Vec3 hi, double r_max, double skin, std::size_t balls) {
@@ -72,7 +74,7 @@ void NeighborGrid::find_pairs(const Particles& p, double skin, std::vector<uint3
         }
     };
     count_.assign(n + 1, 0);
-#pragma omp parallel for schedule(dynamic, 256)
+#pragma omp parallel for schedule(dynamic, 256) if (n > kParallelMin)
     for (std::size_t a = 0; a < n; ++a) {
         uint32_t c = 0;
         visit(a, [&](uint32_t) { ++c; });
@@ -82,7 +84,7 @@ void NeighborGrid::find_pairs(const Particles& p, double skin, std::vector<uint3
     const std::size_t total = count_[n];
     pi.resize(total);
     pj.resize(total);
-#pragma omp parallel for schedule(dynamic, 256)
+#pragma omp parallel for schedule(dynamic, 256) if (n > kParallelMin)
     for (std::size_t a = 0; a < n; ++a) {
         uint32_t at = count_[a];
         visit(a, [&](uint32_t b) {

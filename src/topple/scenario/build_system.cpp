@@ -2,7 +2,6 @@
 
 #include <cmath>
 
-#include "topple/core/rng.h"
 #include "topple/scenario/packing.h"
 
 namespace topple::scenario {
@@ -80,18 +79,16 @@ dem::DemSystem build_system(const Case& c, PackingReport& packing) {
                                                            ps.radius_min, ps.radius_max, density, c.run.seed))
             sys.balls.add(p.id, p.x, p.v, p.w, p.radius, p.density);
     } else {
-        // Radius expansion: as many balls as the target porosity asks, at random positions (overlaps
-        // are allowed: the balls start small), then grown.
+        // Radius expansion: as many balls as the target porosity asks, placed without overlap at a
+        // fraction of their size, then grown.
         const Vec3 lo = ps.region_min, hi = ps.region_max, size = hi - lo;
-        const long long n = balls_for_porosity(size.x * size.y * size.z, ps.porosity, ps.radius_min, ps.radius_max);
-        for (long long k = 0; k < n; ++k) {
-            const double r = seeded_radius(c.run.seed, k, ps.radius_min, ps.radius_max);
-            Vec3 x;
-            for (int a = 0; a < 3; ++a)
-                x[a] = lo[a] + r + uniform01(c.run.seed, 10 + a, static_cast<uint64_t>(k)) * (size[a] - 2 * r);
-            sys.balls.add(k, x, {}, {}, r, density);
-        }
-        const ExpansionResult e = expand_radii(sys, lo, hi);
+        const long long n = balls_for_porosity(size.x * size.y * size.z, ps.porosity, ps.radius_min, ps.radius_max,
+                                                 c.run.seed);
+        const double s0 = expansion_start_scale(ps.porosity);
+        for (const ParticleInit& p : place_without_overlap(c.file, lo, hi, n, s0 * ps.radius_min, s0 * ps.radius_max,
+                                                           density, c.run.seed))
+            sys.balls.add(p.id, p.x, p.v, p.w, p.radius / s0, p.density);
+        const ExpansionResult e = expand_radii(sys, lo, hi, s0);
         packing.porosity = e.porosity;
         packing.coordination = e.coordination;
         packing.steps = e.steps;

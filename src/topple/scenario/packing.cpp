@@ -70,15 +70,26 @@ std::vector<ParticleInit> place_without_overlap(const std::string& case_file, Ve
     return balls;
 }
 
-long long balls_for_porosity(double volume, double porosity, double r_min, double r_max) {
-    // Mean of r^3 for r uniform in [r_min, r_max]: (r_max^4 - r_min^4) / (4 (r_max - r_min)).
-    const double mean_r3 =
-        r_max > r_min ? (std::pow(r_max, 4) - std::pow(r_min, 4)) / (4 * (r_max - r_min)) : r_min * r_min * r_min;
-    const double mean_volume = 4.0 / 3.0 * std::numbers::pi * mean_r3;
-    return std::max(1LL, static_cast<long long>(std::llround((1 - porosity) * volume / mean_volume)));
+long long balls_for_porosity(double volume, double porosity, double r_min, double r_max, uint64_t seed) {
+    const double solid_target = (1 - porosity) * volume;
+    double solid = 0;
+    long long n = 0;
+    while (solid < solid_target) {
+        const double r = seeded_radius(seed, n, r_min, r_max);
+        const double v = 4.0 / 3.0 * std::numbers::pi * r * r * r;
+        // Stop at the count whose total is nearer the target.
+        if (solid + v - solid_target > solid_target - solid) break;
+        solid += v;
+        ++n;
+    }
+    return std::max(1LL, n);
 }
 
-ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi) {
+double expansion_start_scale(double target_porosity) {
+    return std::min(1.0, std::cbrt((1 - 0.8) / std::max(1e-9, 1 - target_porosity)));
+}
+
+ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start_scale) {
     dem::Particles& p = sys.balls;
     const std::size_t n = p.size();
     const std::vector<double> final_radius = p.radius;
@@ -87,9 +98,7 @@ ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi) {
     const Vec3 size = hi - lo;
     const double volume = size.x * size.y * size.z;
 
-    // Start at a porosity of about 0.8, so that few balls overlap.
     const double target = 1 - solid / volume;
-    const double start_scale = std::min(1.0, std::cbrt((1 - 0.8) / std::max(1e-9, 1 - target)));
     const dem::DemSettings saved = sys.settings;
     std::vector<dem::LinearModel> saved_walls;
     for (auto& w : sys.walls) saved_walls.push_back(w.contact), w.contact.friction = 0;

@@ -20,18 +20,23 @@ double seeded_radius(uint64_t seed, long long k, double r_min, double r_max);
 std::vector<ParticleInit> place_without_overlap(const std::string& case_file, Vec3 lo, Vec3 hi, long long count,
                                                 double r_min, double r_max, double density, uint64_t seed);
 
-/// Number of balls of the seeded distribution that fill a volume at the given porosity.
-long long balls_for_porosity(double volume, double porosity, double r_min, double r_max);
+/// Number of balls of the seeded radius sequence (seeded_radius) whose volumes first add up to
+/// (1 - porosity) volume: the porosity reached is then within one ball's volume of the target.
+long long balls_for_porosity(double volume, double porosity, double r_min, double r_max, uint64_t seed);
 
 struct ExpansionResult {
     double porosity, coordination;
     long long steps;
 };
 
-/// Grows the balls of `sys` (already holding them at their final radius, mass and inertia) from a
-/// fraction of their radius to full size without friction, with local damping 0.7, then relaxes until
+/// The fraction of their final radius at which the balls of a radius expansion are placed: the size
+/// at which they would fill the region to a porosity of 0.8, so that they can be placed without overlap.
+double expansion_start_scale(double target_porosity);
+
+/// Grows the balls of `sys` (already holding them at their final radius, mass and inertia, placed
+/// without overlap at `start_scale` times that radius) from that fraction of their radius to full size without friction, with local damping 0.7, then relaxes until
 /// the unbalanced-force ratio is below 1e-3 (or a step cap). Restores the case's friction and damping;
 /// resets velocities, the ledger and the clock so that the run starts at step 0 from rest.
-ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi);
+ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start_scale);
 
 }  // namespace topple::scenario
