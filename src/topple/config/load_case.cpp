@@ -1,0 +1,613 @@
+#include "topple/config/load_case.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <climits>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <sstream>
+
+#include "topple/config/particle_csv.h"
+#include "topple/config/toml_reader.h"
+#include "topple/core/error.h"
+
+namespace topple {
+
+namespace {
+
+using namespace config_detail;
+namespace fs = std::filesystem;
+
+// A case file is a few kilobytes; a much larger file is not a case file, and reading it whole would
+// only waste memory.
+constexpr std::uintmax_t max_case_bytes = 16u << 20;
+// toml11 parses nested arrays and inline tables recursively: bound the depth so that no input can
+// overflow the stack.
+constexpr int max_nesting = 64;
+
+// ---------------------------------------------------------------------------------------------------------------
+// Reading and parsing the text
+
+std::string read_case_text(const std::string& path) {
+    std::error_code ec;
+    const fs::file_status status = fs::status(path, ec);
+    if (ec || !fs::exists(status)) throw InputError(path, 0, "", "cannot open the case file: no such file");
+    if (fs::is_directory(status)) throw InputError(path, 0, "", "cannot read the case file: it is a folder");
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path, 0, "", "cannot open the case file");
+    std::string text;
+    char buffer[1 << 16];
+    while (in.read(buffer, sizeof buffer) || in.gcount() > 0) {
+        text.append(buffer, static_cast<std::size_t>(in.gcount()));
+        if (text.size() > max_case_bytes) {
+            throw InputError(path, 0, "", fmt::format("the case file is larger than {} MiB", max_case_bytes >> 20));
+        }
+    }
+    return text;
+}
+
+/// Refuses brackets nested deeper than max_nesting (outside strings and comments).
+void check_nesting(const std::string& text, const std::string& name) {
+    int depth = 0, line = 1;
+    const std::size_t n = text.size();
+    for (std::size_t i = 0; i < n; ++i) {
+        const char c = text[i];
+        if (c == '\n') {
+            ++line;
+        } else if (c == '#') {
+            while (i + 1 < n && text[i + 1] != '\n') ++i;
+        } else if (c == '"' || c == '\'') {
+            // Skip the string; a malformed one is toml11's to report, this only has to stay in bounds.
+            const bool multiline = i + 2 < n && text[i + 1] == c && text[i + 2] == c;
+            const std::string close(multiline ? 3 : 1, c);
+            i += close.size();
+            while (i < n && text.compare(i, close.size(), close) != 0) {
+                if (text[i] == '\n' && !multiline) break;  // unterminated: toml11 will say so
+                if (text[i] == '\n') ++line;
+                if (c == '"' && text[i] == '\\') ++i;
+                ++i;
+            }
+            if (i < n && text[i] == '\n') {
+                --i;  // the newline ends the string: let the outer loop count it
+            } else {
+                i += close.size() - 1;
+            }
+        } else if (c == '[' || c == '{') {
+            if (++depth > max_nesting) {
+                throw InputError(name, line, "", fmt::format("brackets nested deeper than {} levels", max_nesting));
+            }
+        } else if ((c == ']' || c == '}') && depth > 0) {
+            --depth;
+        }
+    }
+}
+
+/// "toml::parse_array: value having invalid format" -> "value having invalid format".
+std::string syntax_message(const std::string& what) {
+    std::string first = what.substr(0, what.find('\n'));
+    std::string rest = what.size() > first.size() ? what.substr(first.size()) : "";
+    if (first.rfind("[error] ", 0) == 0) first.erase(0, 8);
+    if (first.rfind("toml::", 0) == 0 && first.find(": ") != std::string::npos) first.erase(0, first.find(": ") + 2);
+    // Some toml11 messages say what is wrong only in the note under the source line ("^--- ...").
+    const std::size_t note = rest.rfind("^--- ");
+    if (first.find_first_not_of(' ') == std::string::npos && note != std::string::npos) {
+        first = rest.substr(note + 5, rest.find('\n', note) - note - 5);
+    }
+    return "malformed TOML: " + first + rest;
+}
+
+TomlValue parse_toml(const std::string& text, const std::string& name) {
+    check_nesting(text, name);
+    std::istringstream in(text);
+    try {
+        return toml::parse<toml::discard_comments, std::map, std::vector>(in, name);
+    } catch (const toml::syntax_error& e) {
+        throw InputError(name, static_cast<int>(e.location().line()), "", syntax_message(e.what()));
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// --set overrides
+
+struct KeyStep {
+    std::string key;
+    std::optional<std::size_t> index;  ///< "walls[2]": an element of an array of tables
+};
+
+[[noreturn]] void override_error(const std::string& key, const std::string& message) {
+    throw InputError(override_source, 0, key, message);
+}
+
+std::vector<KeyStep> parse_key_path(const std::string& path) {
+    std::vector<KeyStep> steps;
+    std::size_t start = 0;
+    while (true) {
+        const std::size_t dot = path.find('.', start);
+        std::string part = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+        KeyStep step;
+        const std::size_t bracket = part.find('[');
+        if (bracket != std::string::npos) {
+            const std::string digits = part.substr(bracket + 1, part.size() - bracket - 2);
+            if (part.back() != ']' || digits.empty() || digits.size() > 9 ||
+                !std::all_of(digits.begin(), digits.end(), [](char d) { return d >= '0' && d <= '9'; })) {
+                override_error(path, "malformed key path: '" + part + "' (an index is written walls[0])");
+            }
+            step.index = std::stoul(digits);
+            part.erase(bracket);
+        }
+        if (!is_bare_name(part)) {
+            override_error(path,
+                           "malformed key path: each part must be a name of A-Z a-z 0-9 _ - (found '" + part + "')");
+        }
+        step.key = part;
+        steps.push_back(step);
+        if (dot == std::string::npos) break;
+        start = dot + 1;
+    }
+    return steps;
+}
+
+/// Parses "v = TEXT" under the override source name, so that every value from --set says so.
+std::optional<TomlValue> parse_override_toml(const std::string& text) {
+    try {
+        check_nesting(text, override_source);
+        std::istringstream in("v = " + text + "\n");
+        TomlValue doc = toml::parse<toml::discard_comments, std::map, std::vector>(in, override_source);
+        if (doc.is_table() && doc.as_table().size() == 1 && doc.as_table().count("v") == 1) return doc.as_table()["v"];
+    } catch (const std::exception&) {
+        // Not a TOML value: the caller takes the text as a string.
+    }
+    return std::nullopt;
+}
+
+TomlValue override_value(const std::string& path, const std::string& text) {
+    if (auto v = parse_override_toml(text)) return *v;
+    if (auto v = parse_override_toml(toml_string(text))) return *v;
+    override_error(path, "the value is neither a TOML value nor a valid UTF-8 string");
+}
+
+void apply_override(TomlValue& root, const std::string& assignment) {
+    const std::size_t eq = assignment.find('=');
+    if (eq == std::string::npos) {
+        override_error("", "'" + assignment + "' is not of the form key.path=value");
+    }
+    auto trim = [](const std::string& s) {
+        const auto a = s.find_first_not_of(" \t"), b = s.find_last_not_of(" \t");
+        return a == std::string::npos ? std::string() : s.substr(a, b - a + 1);
+    };
+    const std::string path = trim(assignment.substr(0, eq));
+    const std::vector<KeyStep> steps = parse_key_path(path);
+
+    TomlValue* node = &root;
+    std::string walked;
+    for (std::size_t i = 0; i < steps.size(); ++i) {
+        const KeyStep& s = steps[i];
+        if (!node->is_table()) override_error(path, "'" + walked + "' is not a table");
+        walked += (walked.empty() ? "" : ".") + s.key;
+        auto& table = node->as_table();
+        const bool last = i + 1 == steps.size();
+        if (last && !s.index) {
+            table[s.key] = override_value(path, trim(assignment.substr(eq + 1)));
+            return;
+        }
+        if (table.count(s.key) == 0) {
+            if (s.index) override_error(path, "there is no '" + walked + "' array to index");
+            table[s.key] = *parse_override_toml("{}");  // a new table, located at --set
+        }
+        node = &table[s.key];
+        if (s.index) {
+            if (!node->is_array()) override_error(path, "'" + walked + "' is not an array");
+            const std::size_t size = node->as_array().size();
+            if (*s.index >= size) {
+                override_error(path, fmt::format("'{}' has {} element{}: index {} does not exist", walked, size,
+                                                 size == 1 ? "" : "s", *s.index));
+            }
+            node = &node->as_array()[*s.index];
+            walked += fmt::format("[{}]", *s.index);
+            if (last) {
+                *node = override_value(path, trim(assignment.substr(eq + 1)));
+                return;
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Sections
+
+const char* const axis_names[3] = {"x", "y", "z"};
+
+/// Refuses max unless max > min in every component (a box of positive volume).
+void require_increasing(const TableReader& t, const std::string& max_key, const Vec3& min, const Vec3& max) {
+    for (int k = 0; k < 3; ++k) {
+        if (!(max[k] > min[k])) {
+            t.fail(max_key, fmt::format("max {} must exceed min {} in every component ({}: {} <= {})", format_vec3(max),
+                                        format_vec3(min), axis_names[k], format_number(max[k]), format_number(min[k])));
+        }
+    }
+}
+
+/// Refuses the point at key unless it lies inside the domain (boundary included).
+void require_inside(const TableReader& t, const std::string& key, const Vec3& p, const DomainSection& domain) {
+    for (int k = 0; k < 3; ++k) {
+        if (p[k] < domain.min[k] || p[k] > domain.max[k]) {
+            t.fail(key, fmt::format("{} is outside the domain (min {}, max {}) in {}", format_vec3(p),
+                                    format_vec3(domain.min), format_vec3(domain.max), axis_names[k]));
+        }
+    }
+}
+
+RunSection read_run(const TableReader& t, const std::string& stem) {
+    t.refuse_unknown({"name", "steps", "seed", "threads"});
+    RunSection run;
+    const bool named = t.has("name");
+    run.name = t.string("name", stem);
+    // The name becomes a folder below runs/: no separators, no "..", nothing a shell would mangle.
+    if (!is_bare_name(run.name, true) || run.name == "." || run.name == "..") {
+        t.fail("name", named ? "value " + toml_string(run.name) +
+                                   " is not allowed: a run name uses only A-Z a-z 0-9 _ . - (and is not . or ..)"
+                             : "the default run name, the case file's stem " + toml_string(run.name) +
+                                   ", has characters other than A-Z a-z 0-9 _ . -: set run.name");
+    }
+    run.steps = t.integer("steps", IntRange{0});
+    run.seed = static_cast<uint64_t>(t.integer("seed", IntRange{0}, 1));
+    run.threads = static_cast<int>(t.integer("threads", IntRange{0, INT_MAX}, 0));
+    return run;
+}
+
+DomainSection read_domain(const TableReader& t) {
+    t.refuse_unknown({"min", "max"});
+    DomainSection d;
+    d.min = t.vec3("min");
+    d.max = t.vec3("max");
+    require_increasing(t, "max", d.min, d.max);
+    return d;
+}
+
+std::vector<Material> read_materials(const Source& source, const TableReader& root) {
+    const TableReader t = root.table("materials");
+    if (t.value().as_table().empty()) {
+        t.fail("", "at least one material is required: add a table [materials.NAME] with density = ...");
+    }
+    std::vector<Material> materials;
+    for (const auto& [name, v] : t.value().as_table()) {
+        if (!is_bare_name(name)) t.fail(name, "a material name uses only A-Z a-z 0-9 _ -");
+        if (!v.is_table()) {
+            t.fail(name,
+                   "expected a table [materials." + name + "] with the material's keys, found " + describe_value(v));
+        }
+        const TableReader m = as_table(source, v, t.key_path(name));
+        m.refuse_unknown({"density"});
+        materials.push_back(Material{name, m.real("density", positive("kg/m3"))});
+    }
+    return materials;
+}
+
+const Material& find_material(const std::vector<Material>& materials, const std::string& name) {
+    for (const Material& m : materials) {
+        if (m.name == name) return m;
+    }
+    throw std::logic_error("material checked on load");
+}
+
+ParticlesSection read_particles(const TableReader& t, const std::vector<Material>& materials,
+                                const DomainSection& domain, const fs::path& case_dir) {
+    t.refuse_unknown({"source", "material", "file", "method", "count", "porosity", "radius_min", "radius_max",
+                      "region_min", "region_max"});
+    ParticlesSection p;
+    const std::string source = t.choice("source", {"csv", "generate"});
+    p.material = t.string("material");
+    std::vector<std::string> names;
+    for (const Material& m : materials) names.push_back(m.name);
+    if (std::find(names.begin(), names.end(), p.material) == names.end()) {
+        t.fail("material", "value " + toml_string(p.material) + " names no material" + did_you_mean(p.material, names) +
+                               "; materials defined: " + join(names));
+    }
+
+    if (source == "csv") {
+        p.source = ParticleSource::csv;
+        t.refuse_unused({"source", "material", "file"}, "with source = \"csv\"");
+        p.file = t.string("file");
+        if (p.file.empty()) t.fail("file", "the path is empty");
+        p.file_resolved = fs::absolute(case_dir / p.file).lexically_normal().string();
+        return p;
+    }
+
+    p.source = ParticleSource::generate;
+    const std::string method = t.choice("method", {"deposition", "radius_expansion"}, "deposition");
+    p.method = method == "deposition" ? PackingMethod::deposition : PackingMethod::radius_expansion;
+    std::vector<std::string> used = {"source",     "material",   "method",    "radius_min",
+                                     "radius_max", "region_min", "region_max"};
+    used.push_back(p.method == PackingMethod::deposition ? "count" : "porosity");
+    t.refuse_unused(used, "with source = \"generate\" and method = " + toml_string(method));
+
+    p.radius_min = t.real("radius_min", positive("m"));
+    p.radius_max = t.real("radius_max", at_least(p.radius_min, "m", "must be >= radius_min"));
+    p.region_min = t.vec3("region_min");
+    p.region_max = t.vec3("region_max");
+    require_inside(t, "region_min", p.region_min, domain);
+    require_inside(t, "region_max", p.region_max, domain);
+    for (int k = 0; k < 3; ++k) {
+        const double extent = p.region_max[k] - p.region_min[k];
+        if (!(extent > 2 * p.radius_max)) {
+            t.fail("region_max", fmt::format("the region must be wider than 2*radius_max = {} m in every component, "
+                                             "but in {} it spans {} m (region_min {}, region_max {})",
+                                             format_number(2 * p.radius_max), axis_names[k], format_number(extent),
+                                             format_vec3(p.region_min), format_vec3(p.region_max)));
+        }
+    }
+    if (p.method == PackingMethod::deposition) {
+        p.count = t.integer("count", IntRange{1});
+    } else {
+        p.porosity = t.real("porosity", Range{0.2, 0.95, false, false, "", ""}, 0.4);
+    }
+    return p;
+}
+
+ContactSection read_contact(const TableReader& t) {
+    const std::vector<std::string> known = {
+        "model",          "kn", "ks", "emod", "kratio", "friction", "damping_mode", "damping_normal", "damping_shear",
+        "dashpot_tension"};
+    t.refuse_unknown(known);
+    ContactSection c;
+    c.model = t.choice("model", {"linear"}, "linear");
+
+    // Stiffness: exactly one of the pairs (kn, ks) and (emod, kratio), both keys of it.
+    const bool direct = t.has("kn") || t.has("ks");
+    const bool deform = t.has("emod") || t.has("kratio");
+    if (direct && deform) {
+        const std::string d = t.has("kn") ? "kn" : "ks";
+        const std::string e = t.has("emod") ? "emod" : "kratio";
+        t.fail(e, "give either kn and ks (direct stiffness) or emod and kratio (deformability), not both: found " + d +
+                      " and " + e);
+    }
+    if (!direct && !deform) {
+        t.fail("kn", "required key is missing: give the stiffness as kn and ks [N/m], or as emod [Pa] and kratio");
+    }
+    if (direct) {
+        c.stiffness = StiffnessMode::direct;
+        for (const char* k : {"kn", "ks"}) {
+            if (!t.has(k)) t.fail(k, "required key is missing: direct stiffness needs both kn and ks");
+        }
+        c.kn = t.real("kn", positive("N/m"));
+        c.ks = t.real("ks", positive("N/m"));
+    } else {
+        c.stiffness = StiffnessMode::deformability;
+        for (const char* k : {"emod", "kratio"}) {
+            if (!t.has(k)) t.fail(k, "required key is missing: deformability needs both emod and kratio");
+        }
+        c.emod = t.real("emod", positive("Pa"));
+        c.kratio = t.real("kratio", positive("", "kn/ks"));
+    }
+
+    c.friction = t.real("friction", non_negative(""), 0.0);
+    const std::string mode = t.choice("damping_mode", {"none", "critical", "gamma"}, "none");
+    if (mode == "none") {
+        c.damping_mode = DampingMode::none;
+        std::vector<std::string> used = known;
+        std::erase(used, "damping_normal");
+        std::erase(used, "damping_shear");
+        t.refuse_unused(used, "with damping_mode = \"none\"");
+    } else if (mode == "critical") {
+        c.damping_mode = DampingMode::critical;
+        const Range ratio{0.0, 1.0, false, true, "", "ratio of critical damping"};
+        c.damping_normal = t.real("damping_normal", ratio, 0.0);
+        c.damping_shear = t.real("damping_shear", ratio, 0.0);
+    } else {
+        c.damping_mode = DampingMode::gamma;
+        c.damping_normal = t.real("damping_normal", non_negative("1/s"), 0.0);
+        c.damping_shear = t.real("damping_shear", non_negative("1/s"), 0.0);
+    }
+    c.dashpot_tension = t.boolean("dashpot_tension", true);
+    return c;
+}
+
+/// The unit vector along v. A vector already of unit length (within rounding) is kept as it is, so that
+/// loading a resolved case again gives the same bits.
+Vec3 unit_normal(const TableReader& t, const std::string& key, Vec3 v) {
+    const double biggest = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
+    if (!(biggest > 0)) t.fail(key, "the normal " + format_vec3(v) + " has zero length");
+    if (std::abs(norm(v) - 1.0) <= 4 * std::numeric_limits<double>::epsilon()) return v;
+    const Vec3 scaled{v.x / biggest, v.y / biggest, v.z / biggest};  // no overflow or underflow in norm()
+    return normalized(scaled);
+}
+
+std::vector<WallSpec> read_walls(const Source& source, const TableReader& root) {
+    const TomlValue* list = root.find("walls");
+    if (list == nullptr) return {};
+    if (!list->is_array()) root.fail("walls", "expected an array of tables [[walls]], found " + describe_value(*list));
+    std::vector<WallSpec> walls;
+    std::map<std::string, std::size_t> index_of_name;
+    for (std::size_t i = 0; i < list->as_array().size(); ++i) {
+        const TableReader t = as_table(source, list->as_array()[i], fmt::format("walls[{}]", i));
+        t.refuse_unknown({"name", "type", "point", "normal", "min", "max", "velocity", "friction"});
+        WallSpec w;
+        w.name = t.string("name");
+        if (w.name.empty()) t.fail("name", "the name is empty");
+        const auto [it, fresh] = index_of_name.emplace(w.name, i);
+        if (!fresh) {
+            t.fail("name", fmt::format("value {} is used by walls[{}] too: wall names must be unique",
+                                       toml_string(w.name), it->second));
+        }
+        const std::string type = t.choice("type", {"plane", "box"});
+        if (type == "plane") {
+            w.type = WallType::plane;
+            t.refuse_unused({"name", "type", "point", "normal", "velocity", "friction"}, "with type = \"plane\"");
+            w.point = t.vec3("point");
+            w.normal = unit_normal(t, "normal", t.vec3("normal"));
+        } else {
+            w.type = WallType::box;
+            t.refuse_unused({"name", "type", "min", "max", "velocity", "friction"}, "with type = \"box\"");
+            w.min = t.vec3("min");
+            w.max = t.vec3("max");
+            require_increasing(t, "max", w.min, w.max);
+        }
+        w.velocity = t.vec3("velocity", Vec3{});
+        w.friction = t.real("friction", non_negative("", "0 makes the wall smooth"), -1.0);
+        walls.push_back(w);
+    }
+    return walls;
+}
+
+DemSection read_dem(const TableReader& t) {
+    t.refuse_unknown({"timestep", "safety_factor", "local_damping", "gravity", "skin", "max_overlap"});
+    DemSection d;
+    if (const TomlValue* v = t.find("timestep")) {
+        if (v->is_string()) {
+            if (v->as_string().str != "auto") {
+                t.fail("timestep",
+                       "value " + toml_string(v->as_string().str) + " is not allowed: give \"auto\" or a float > 0 s");
+            }
+        } else if (!v->is_integer() && !v->is_floating()) {
+            t.fail("timestep", "expected \"auto\" or a float > 0 s, found " + describe_value(*v));
+        } else {
+            d.timestep_auto = false;
+            d.timestep = t.real("timestep", positive("s"));  // the stability limit is checked with the particles
+        }
+    }
+    d.safety_factor = t.real("safety_factor", Range{0.0, 1.0, true, false, "", ""}, 0.8);
+    d.local_damping = t.real("local_damping", Range{0.0, 1.0, false, true, "", ""}, 0.0);
+    d.gravity = t.vec3("gravity", Vec3{0, 0, -9.81});
+    d.skin = t.real("skin", non_negative("m", "0 = 0.1 * mean radius"), 0.0);
+    d.max_overlap = t.real("max_overlap", Range{0.0, 1.0, true, false, "", "fraction of the smaller radius"}, 0.5);
+    return d;
+}
+
+OutputSection read_output(const TableReader& t) {
+    t.refuse_unknown({"series_every", "snapshot_every", "checkpoint_every", "progress_seconds", "plots"});
+    OutputSection o;
+    o.series_every = t.integer("series_every", IntRange{1}, 100);
+    o.snapshot_every = t.integer("snapshot_every", IntRange{0}, 0);
+    o.checkpoint_every = t.integer("checkpoint_every", IntRange{0}, 0);
+    o.progress_seconds = t.real("progress_seconds", positive("s"), 10.0);
+    o.plots = t.boolean("plots", true);
+    return o;
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Checks across sections
+
+/// The balls the timestep limit and the skin are judged on: the CSV rows, or the generator's smallest ball.
+struct BallSizes {
+    double min_mass_over_k = 0;  ///< min over balls of m / (kn + ks)
+    double mass_at_min = 0;      ///< m of that ball
+    double radius_at_min = 0;    ///< r of that ball
+    double mean_radius = 0;
+};
+
+/// kn + ks of one ball: constant for direct stiffness; for deformability kn = A E / L with A = pi r^2 and
+/// L = 2 r, so kn = pi r E / 2, and ks = kn / kratio.
+double ball_stiffness(const ContactSection& c, double r) {
+    if (c.stiffness == StiffnessMode::direct) return c.kn + c.ks;
+    const double kn = std::numbers::pi * r * c.emod / 2;
+    return kn + kn / c.kratio;
+}
+
+BallSizes ball_sizes(const ParticlesSection& p, double material_density, const ContactSection& c) {
+    BallSizes s;
+    auto consider = [&](double r, double density) {
+        const double m = 4.0 / 3.0 * std::numbers::pi * r * r * r * density;
+        const double ratio = m / ball_stiffness(c, r);
+        if (s.radius_at_min == 0 || ratio < s.min_mass_over_k) {
+            s.min_mass_over_k = ratio;
+            s.mass_at_min = m;
+            s.radius_at_min = r;
+        }
+    };
+    if (p.source == ParticleSource::csv) {
+        double sum = 0;
+        for (const ParticleInit& b : p.initial) {
+            consider(b.radius, b.density);
+            sum += b.radius;
+        }
+        s.mean_radius = sum / static_cast<double>(p.initial.size());
+    } else {
+        consider(p.radius_min, material_density);
+        s.mean_radius = 0.5 * (p.radius_min + p.radius_max);
+    }
+    return s;
+}
+
+void check_dem_limits(const TableReader& t, const Case& c, double material_density) {
+    const BallSizes s = ball_sizes(c.particles, material_density, c.contact);
+    if (!c.dem.timestep_auto) {
+        const double limit = std::sqrt(s.min_mass_over_k);
+        std::string note;
+        if (c.contact.stiffness == StiffnessMode::direct) {
+            note = fmt::format("stability limit sqrt(m_min/(kn+ks)), m_min = {:.6g} kg", s.mass_at_min);
+        } else {
+            note = fmt::format(
+                "stability limit sqrt(m/(kn+ks)) of the ball of radius {:.6g} m and mass {:.6g} kg, "
+                "kn = pi*r*emod/2, ks = kn/kratio",
+                s.radius_at_min, s.mass_at_min);
+        }
+        t.check_range("timestep", c.dem.timestep, Range{0.0, limit, true, false, "s", note});
+    }
+    if (c.dem.skin > 0) {
+        const std::string note =
+            fmt::format("must be below the mean radius {:.6g} m; 0 = 0.1 * mean radius", s.mean_radius);
+        t.check_range("skin", c.dem.skin, Range{0.0, s.mean_radius, false, true, "m", note});
+    }
+}
+
+Case load_case_unguarded(const std::string& path, const std::vector<std::string>& overrides) {
+    TomlValue tree = parse_toml(read_case_text(path), path);
+    for (const std::string& o : overrides) apply_override(tree, o);
+
+    const Source source(path);
+    const TableReader root(source, tree, "", true);
+    root.refuse_unknown({"run", "domain", "materials", "particles", "contact", "walls", "dem", "output"});
+
+    Case c;
+    c.file = path;
+    c.stem = fs::path(path).stem().string();
+    c.run = read_run(root.table("run"), c.stem);
+    c.domain = read_domain(root.table("domain"));
+    c.materials = read_materials(source, root);
+    const TableReader particles = root.table("particles");
+    c.particles = read_particles(particles, c.materials, c.domain, fs::path(path).parent_path());
+    c.contact = read_contact(root.table("contact"));
+    c.walls = read_walls(source, root);
+    // [dem] and [output] may be left out: read an empty table (no source, so no line), which gives every default.
+    const TomlValue empty(TomlValue::table_type{});
+    const TableReader dem = root.optional_table("dem").value_or(TableReader(source, empty, "dem"));
+    c.dem = read_dem(dem);
+    c.output = read_output(root.optional_table("output").value_or(TableReader(source, empty, "output")));
+
+    const double material_density = find_material(c.materials, c.particles.material).density;
+    if (c.particles.source == ParticleSource::csv) {
+        std::error_code ec;
+        if (!fs::is_regular_file(c.particles.file_resolved, ec)) {
+            particles.fail("file", "cannot open the particle CSV file " + c.particles.file_resolved +
+                                       (fs::exists(c.particles.file_resolved, ec) ? ": not a file" : ": no such file"));
+        }
+        c.particles.initial = load_particle_csv(c.particles.file_resolved, material_density, c.domain);
+    }
+    check_dem_limits(dem, c, material_density);
+    return c;
+}
+
+}  // namespace
+
+Case load_case(const std::string& path, const std::vector<std::string>& overrides) {
+    // Whatever the input, the caller gets an InputError: toml11 and the standard library throw their
+    // own types on inputs the checks above did not foresee.
+    try {
+        return load_case_unguarded(path, overrides);
+    } catch (const InputError&) {
+        throw;
+    } catch (const toml::syntax_error& e) {
+        throw InputError(path, static_cast<int>(e.location().line()), "", syntax_message(e.what()));
+    } catch (const std::exception& e) {
+        throw InputError(path, 0, "", std::string("cannot read the case: ") + e.what());
+    } catch (...) {
+        throw InputError(path, 0, "", "cannot read the case: unknown error");
+    }
+}
+
+}  // namespace topple

@@ -1,0 +1,22 @@
+#pragma once
+// Case file (TOML) -> Case, and back. Every key and its range: docs/CASES.md.
+#include <string>
+#include <vector>
+
+#include "topple/config/case.h"
+
+namespace topple {
+
+/// Reads the case file at path, applies overrides ("key.path=value", from --set; the value is read as
+/// a TOML value, and as a string when it is not one), fills defaults, validates every key, loads the
+/// particle CSV when particles.source = "csv", and returns the case. Any problem, malformed TOML
+/// included, throws InputError naming file, line and key; nothing else escapes.
+Case load_case(const std::string& path, const std::vector<std::string>& overrides = {});
+
+/// The case as TOML text with every default written out (what `topple check` prints and a run keeps as
+/// case.resolved.toml). load_case of this text gives the same case. The particle CSV is referred to by
+/// its resolved absolute path, so the text can be loaded from any folder; generated particles are
+/// given by their generator settings (the generator is seeded).
+std::string resolved_toml(const Case& c);
+
+}  // namespace topple

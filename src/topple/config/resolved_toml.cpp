@@ -1,0 +1,151 @@
+// resolved_toml(): the Case back as TOML text, every default written out.
+#include <fmt/format.h>
+
+#include "topple/config/load_case.h"
+#include "topple/config/toml_reader.h"
+
+namespace topple {
+
+namespace {
+
+using config_detail::toml_float;
+using config_detail::toml_string;
+
+/// Builds the text line by line; each value written so that toml11 reads back the same bits.
+class TomlWriter {
+  public:
+    void section(const std::string& header) { text_ += (text_.empty() ? "" : "\n") + header + "\n"; }
+    void comment(const std::string& c) { text_ += "# " + c + "\n"; }
+    void real(const std::string& key, double x) { line(key, toml_float(x)); }
+    void integer(const std::string& key, long long n) { line(key, fmt::format("{}", n)); }
+    void boolean(const std::string& key, bool b) { line(key, b ? "true" : "false"); }
+    void string(const std::string& key, const std::string& s) { line(key, toml_string(s)); }
+    void vec3(const std::string& key, const Vec3& v) {
+        line(key, fmt::format("[{}, {}, {}]", toml_float(v.x), toml_float(v.y), toml_float(v.z)));
+    }
+    const std::string& text() const { return text_; }
+
+  private:
+    void line(const std::string& key, const std::string& value) { text_ += key + " = " + value + "\n"; }
+    std::string text_;
+};
+
+const char* damping_name(DampingMode m) {
+    switch (m) {
+        case DampingMode::critical:
+            return "critical";
+        case DampingMode::gamma:
+            return "gamma";
+        default:
+            return "none";
+    }
+}
+
+}  // namespace
+
+std::string resolved_toml(const Case& c) {
+    TomlWriter w;
+    w.comment("Topple case " + toml_string(c.file) +
+              ", resolved: every key with its value, defaults included (docs/CASES.md).");
+
+    w.section("[run]");
+    w.string("name", c.run.name);
+    w.integer("steps", c.run.steps);
+    w.integer("seed", static_cast<long long>(c.run.seed));
+    w.integer("threads", c.run.threads);
+
+    w.section("[domain]");
+    w.vec3("min", c.domain.min);
+    w.vec3("max", c.domain.max);
+
+    for (const Material& m : c.materials) {
+        w.section("[materials." + m.name + "]");
+        w.real("density", m.density);
+    }
+
+    const ParticlesSection& p = c.particles;
+    w.section("[particles]");
+    if (p.source == ParticleSource::csv) {
+        w.string("source", "csv");
+        w.string("material", p.material);
+        // The absolute path, so that the text loads from wherever it is saved (a run folder included).
+        w.comment(fmt::format("written as {} in the case file; {} particles", toml_string(p.file), p.initial.size()));
+        w.string("file", p.file_resolved);
+    } else {
+        w.string("source", "generate");
+        w.string("material", p.material);
+        const bool deposition = p.method == PackingMethod::deposition;
+        w.string("method", deposition ? "deposition" : "radius_expansion");
+        w.real("radius_min", p.radius_min);
+        w.real("radius_max", p.radius_max);
+        w.vec3("region_min", p.region_min);
+        w.vec3("region_max", p.region_max);
+        if (deposition) {
+            w.integer("count", p.count);
+        } else {
+            w.real("porosity", p.porosity);
+        }
+    }
+
+    const ContactSection& k = c.contact;
+    w.section("[contact]");
+    w.string("model", k.model);
+    if (k.stiffness == StiffnessMode::direct) {
+        w.real("kn", k.kn);
+        w.real("ks", k.ks);
+    } else {
+        w.real("emod", k.emod);
+        w.real("kratio", k.kratio);
+    }
+    w.real("friction", k.friction);
+    w.string("damping_mode", damping_name(k.damping_mode));
+    if (k.damping_mode != DampingMode::none) {
+        w.real("damping_normal", k.damping_normal);
+        w.real("damping_shear", k.damping_shear);
+    }
+    w.boolean("dashpot_tension", k.dashpot_tension);
+
+    for (const WallSpec& wall : c.walls) {
+        w.section("[[walls]]");
+        w.string("name", wall.name);
+        if (wall.type == WallType::plane) {
+            w.string("type", "plane");
+            w.vec3("point", wall.point);
+            w.vec3("normal", wall.normal);
+        } else {
+            w.string("type", "box");
+            w.vec3("min", wall.min);
+            w.vec3("max", wall.max);
+        }
+        w.vec3("velocity", wall.velocity);
+        if (wall.friction >= 0) {
+            w.real("friction", wall.friction);
+        } else {
+            w.comment("friction: as [contact] friction (" + toml_float(k.friction) + ")");
+        }
+    }
+
+    const DemSection& d = c.dem;
+    w.section("[dem]");
+    if (d.timestep_auto) {
+        w.string("timestep", "auto");
+    } else {
+        w.real("timestep", d.timestep);
+    }
+    w.real("safety_factor", d.safety_factor);
+    w.real("local_damping", d.local_damping);
+    w.vec3("gravity", d.gravity);
+    w.real("skin", d.skin);
+    w.real("max_overlap", d.max_overlap);
+
+    const OutputSection& o = c.output;
+    w.section("[output]");
+    w.integer("series_every", o.series_every);
+    w.integer("snapshot_every", o.snapshot_every);
+    w.integer("checkpoint_every", o.checkpoint_every);
+    w.real("progress_seconds", o.progress_seconds);
+    w.boolean("plots", o.plots);
+    return w.text();
+}
+
+}  // namespace topple

@@ -1,0 +1,750 @@
+// load_case and resolved_toml: values and defaults, round trip, --set overrides, every kind of error
+// (with its file:line and key), the particle CSV, and a fuzz test that nothing but InputError escapes.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+// GCC 12 reports a false -Wmaybe-uninitialized inside libstdc++'s <regex> at -O1 (the asan preset).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <regex>
+#pragma GCC diagnostic pop
+
+#include "topple/config/load_case.h"
+#include "topple/config/particle_csv.h"
+#include "topple/core/error.h"
+#include "topple/core/rng.h"
+
+namespace fs = std::filesystem;
+using topple::Case;
+using topple::InputError;
+using topple::load_case;
+
+namespace {
+
+const fs::path data_dir = fs::path(TOPPLE_SOURCE_DIR) / "tests/unit/data/config";
+
+std::string read_text(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+    std::ofstream out(p, std::ios::binary);
+    out << text;
+}
+
+/// A fresh folder for one test, holding a copy of the good case's CSV.
+fs::path fresh_dir(const std::string& name) {
+    const fs::path dir = fs::path(testing::TempDir()) / ("topple_config_" + name + "_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    fs::copy_file(data_dir / "good_particles.csv", dir / "good_particles.csv");
+    return dir;
+}
+
+std::string good_text() { return read_text(data_dir / "good_case.toml"); }
+
+/// Replaces the first occurrence of from in text (which must be there) by to.
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << "fixture lacks: " << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+    return text;
+}
+
+/// The 1-based line of the first occurrence of needle in text.
+int line_of(const std::string& text, const std::string& needle) {
+    const auto at = text.find(needle);
+    EXPECT_NE(at, std::string::npos) << needle;
+    return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n'));
+}
+
+/// Loads text as dir/name and returns the InputError it must throw.
+InputError load_error(const fs::path& dir, const std::string& name, const std::string& text,
+                      const std::vector<std::string>& overrides = {}) {
+    const fs::path file = dir / name;
+    write_text(file, text);
+    try {
+        load_case(file.string(), overrides);
+    } catch (const InputError& e) {
+        return e;
+    }
+    ADD_FAILURE() << "no InputError for " << name << ":\n" << text;
+    return InputError("", 0, "", "");
+}
+
+void expect_vec3(const topple::Vec3& a, const topple::Vec3& b, const std::string& what) {
+    EXPECT_EQ(a.x, b.x) << what;
+    EXPECT_EQ(a.y, b.y) << what;
+    EXPECT_EQ(a.z, b.z) << what;
+}
+
+/// Field by field, bitwise: the round trip must give exactly the same case. Case::file and stem name the
+/// file read, and particles.file is written as its resolved path: those are compared by file_resolved.
+void expect_same_case(const Case& a, const Case& b) {
+    EXPECT_EQ(a.run.name, b.run.name);
+    EXPECT_EQ(a.run.steps, b.run.steps);
+    EXPECT_EQ(a.run.seed, b.run.seed);
+    EXPECT_EQ(a.run.threads, b.run.threads);
+    expect_vec3(a.domain.min, b.domain.min, "domain.min");
+    expect_vec3(a.domain.max, b.domain.max, "domain.max");
+    ASSERT_EQ(a.materials.size(), b.materials.size());
+    for (std::size_t i = 0; i < a.materials.size(); ++i) {
+        EXPECT_EQ(a.materials[i].name, b.materials[i].name);
+        EXPECT_EQ(a.materials[i].density, b.materials[i].density);
+    }
+    const auto &p = a.particles, &q = b.particles;
+    EXPECT_EQ(p.source, q.source);
+    EXPECT_EQ(p.file_resolved, q.file_resolved);
+    EXPECT_EQ(p.material, q.material);
+    EXPECT_EQ(p.method, q.method);
+    EXPECT_EQ(p.count, q.count);
+    EXPECT_EQ(p.porosity, q.porosity);
+    EXPECT_EQ(p.radius_min, q.radius_min);
+    EXPECT_EQ(p.radius_max, q.radius_max);
+    expect_vec3(p.region_min, q.region_min, "region_min");
+    expect_vec3(p.region_max, q.region_max, "region_max");
+    ASSERT_EQ(p.initial.size(), q.initial.size());
+    for (std::size_t i = 0; i < p.initial.size(); ++i) {
+        EXPECT_EQ(p.initial[i].id, q.initial[i].id);
+        expect_vec3(p.initial[i].x, q.initial[i].x, "x");
+        expect_vec3(p.initial[i].v, q.initial[i].v, "v");
+        expect_vec3(p.initial[i].w, q.initial[i].w, "w");
+        EXPECT_EQ(p.initial[i].radius, q.initial[i].radius);
+        EXPECT_EQ(p.initial[i].density, q.initial[i].density);
+    }
+    const auto &c = a.contact, &d = b.contact;
+    EXPECT_EQ(c.model, d.model);
+    EXPECT_EQ(c.stiffness, d.stiffness);
+    EXPECT_EQ(c.kn, d.kn);
+    EXPECT_EQ(c.ks, d.ks);
+    EXPECT_EQ(c.emod, d.emod);
+    EXPECT_EQ(c.kratio, d.kratio);
+    EXPECT_EQ(c.friction, d.friction);
+    EXPECT_EQ(c.damping_mode, d.damping_mode);
+    EXPECT_EQ(c.damping_normal, d.damping_normal);
+    EXPECT_EQ(c.damping_shear, d.damping_shear);
+    EXPECT_EQ(c.dashpot_tension, d.dashpot_tension);
+    ASSERT_EQ(a.walls.size(), b.walls.size());
+    for (std::size_t i = 0; i < a.walls.size(); ++i) {
+        const auto &v = a.walls[i], &w = b.walls[i];
+        EXPECT_EQ(v.name, w.name);
+        EXPECT_EQ(v.type, w.type);
+        expect_vec3(v.point, w.point, "wall point");
+        expect_vec3(v.normal, w.normal, "wall normal");
+        expect_vec3(v.min, w.min, "wall min");
+        expect_vec3(v.max, w.max, "wall max");
+        expect_vec3(v.velocity, w.velocity, "wall velocity");
+        EXPECT_EQ(v.friction, w.friction);
+    }
+    EXPECT_EQ(a.dem.timestep_auto, b.dem.timestep_auto);
+    EXPECT_EQ(a.dem.timestep, b.dem.timestep);
+    EXPECT_EQ(a.dem.safety_factor, b.dem.safety_factor);
+    EXPECT_EQ(a.dem.local_damping, b.dem.local_damping);
+    expect_vec3(a.dem.gravity, b.dem.gravity, "gravity");
+    EXPECT_EQ(a.dem.skin, b.dem.skin);
+    EXPECT_EQ(a.dem.max_overlap, b.dem.max_overlap);
+    EXPECT_EQ(a.output.series_every, b.output.series_every);
+    EXPECT_EQ(a.output.snapshot_every, b.output.snapshot_every);
+    EXPECT_EQ(a.output.checkpoint_every, b.output.checkpoint_every);
+    EXPECT_EQ(a.output.progress_seconds, b.output.progress_seconds);
+    EXPECT_EQ(a.output.plots, b.output.plots);
+}
+
+/// A case with generated particles, deformability stiffness and every optional key left out.
+const char* minimal_generate_case = R"([run]
+steps = 10
+
+[domain]
+min = [-1, -1, 0]
+max = [1, 1, 3]
+
+[materials.sand]
+density = 2650
+
+[particles]
+source = "generate"
+material = "sand"
+radius_min = 0.01
+radius_max = 0.02
+region_min = [-0.5, -0.5, 0]
+region_max = [0.5, 0.5, 1]
+count = 500
+
+[contact]
+emod = 1e8
+kratio = 2
+)";
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------------------------
+// Good cases
+
+TEST(ConfigLoad, GoodCaseValuesAndDefaults) {
+    const fs::path dir = fresh_dir("good");
+    write_text(dir / "good.toml", good_text());
+    const Case c = load_case((dir / "good.toml").string());
+    EXPECT_EQ(c.file, (dir / "good.toml").string());
+    EXPECT_EQ(c.stem, "good");
+    EXPECT_EQ(c.run.name, "good_case");
+    EXPECT_EQ(c.run.steps, 2000);
+    EXPECT_EQ(c.run.seed, 7u);
+    EXPECT_EQ(c.run.threads, 0);
+    expect_vec3(c.domain.max, {0.1, 0.1, 0.2}, "domain.max");
+    ASSERT_EQ(c.materials.size(), 2u);
+    EXPECT_EQ(c.materials[0].name, "glass");  // sorted by name
+    EXPECT_EQ(c.materials[0].density, 2500.0);
+    EXPECT_EQ(c.materials[1].name, "steel");
+    EXPECT_EQ(c.materials[1].density, 7850.0);  // an integer where a float is expected
+
+    EXPECT_EQ(c.particles.source, topple::ParticleSource::csv);
+    EXPECT_EQ(c.particles.file, "good_particles.csv");
+    EXPECT_EQ(c.particles.file_resolved, fs::absolute(dir / "good_particles.csv").lexically_normal().string());
+    ASSERT_EQ(c.particles.initial.size(), 5u);
+    for (std::size_t i = 0; i < 5; ++i) {
+        EXPECT_EQ(c.particles.initial[i].id, static_cast<long long>(i));  // no id column: row index
+        EXPECT_EQ(c.particles.initial[i].density, 2500.0);                // no density column: material's
+    }
+    EXPECT_EQ(c.particles.initial[1].radius, 0.006);
+    EXPECT_EQ(c.particles.initial[1].v.z, -0.1);
+    EXPECT_EQ(c.particles.initial[4].x.z, 0.08);
+
+    EXPECT_EQ(c.contact.model, "linear");
+    EXPECT_EQ(c.contact.stiffness, topple::StiffnessMode::direct);
+    EXPECT_EQ(c.contact.kn, 1e5);
+    EXPECT_EQ(c.contact.ks, 5e4);
+    EXPECT_EQ(c.contact.friction, 0.5);
+    EXPECT_EQ(c.contact.damping_mode, topple::DampingMode::critical);
+    EXPECT_EQ(c.contact.damping_normal, 0.2);
+    EXPECT_EQ(c.contact.damping_shear, 0.1);
+    EXPECT_TRUE(c.contact.dashpot_tension);
+
+    ASSERT_EQ(c.walls.size(), 2u);
+    EXPECT_EQ(c.walls[0].name, "floor");
+    EXPECT_EQ(c.walls[0].type, topple::WallType::plane);
+    expect_vec3(c.walls[0].normal, {0, 0, 1}, "normalised");
+    expect_vec3(c.walls[0].velocity, {0, 0, 0}, "default velocity");
+    EXPECT_EQ(c.walls[0].friction, -1.0);  // as contact.friction
+    EXPECT_EQ(c.walls[1].type, topple::WallType::box);
+    EXPECT_EQ(c.walls[1].friction, 0.0);
+
+    EXPECT_FALSE(c.dem.timestep_auto);
+    EXPECT_EQ(c.dem.timestep, 1e-5);
+    EXPECT_EQ(c.dem.safety_factor, 0.8);
+    EXPECT_EQ(c.dem.local_damping, 0.0);
+    EXPECT_EQ(c.dem.skin, 0.0);
+    EXPECT_EQ(c.dem.max_overlap, 0.5);
+    EXPECT_EQ(c.output.series_every, 50);
+    EXPECT_EQ(c.output.snapshot_every, 0);
+    EXPECT_EQ(c.output.checkpoint_every, 0);
+    EXPECT_EQ(c.output.progress_seconds, 10.0);
+    EXPECT_TRUE(c.output.plots);
+}
+
+TEST(ConfigLoad, MinimalGenerateCaseDefaults) {
+    const fs::path dir = fresh_dir("minimal");
+    write_text(dir / "pile-1.toml", minimal_generate_case);
+    const Case c = load_case((dir / "pile-1.toml").string());
+    EXPECT_EQ(c.run.name, "pile-1");  // the file's stem
+    EXPECT_EQ(c.run.seed, 1u);
+    EXPECT_EQ(c.particles.source, topple::ParticleSource::generate);
+    EXPECT_EQ(c.particles.method, topple::PackingMethod::deposition);
+    EXPECT_EQ(c.particles.count, 500);
+    EXPECT_TRUE(c.particles.initial.empty());  // the packing code generates them
+    EXPECT_EQ(c.contact.stiffness, topple::StiffnessMode::deformability);
+    EXPECT_EQ(c.contact.emod, 1e8);
+    EXPECT_EQ(c.contact.kratio, 2.0);
+    EXPECT_EQ(c.contact.friction, 0.0);
+    EXPECT_EQ(c.contact.damping_mode, topple::DampingMode::none);
+    EXPECT_TRUE(c.walls.empty());
+    EXPECT_TRUE(c.dem.timestep_auto);
+    expect_vec3(c.dem.gravity, {0, 0, -9.81}, "default gravity");
+    EXPECT_EQ(c.output.series_every, 100);
+}
+
+TEST(ConfigLoad, ParticleCsvWithAllColumnsInAnyOrder) {
+    const fs::path dir = fresh_dir("csv_all");
+    write_text(dir / "p.csv",
+               "wz, radius,id,x,y,z,density,vx,vy,vz,wx,wy\r\n"
+               "1,0.01,17,0.5,0.5,0.5,3000,1,2,3,4,5\r\n"
+               "\r\n"
+               "0,0.02,3,0.2,0.3,+0.4,2000,0,0,0,0,0\r\n");
+    topple::DomainSection domain{{0, 0, 0}, {1, 1, 1}};
+    const auto balls = topple::load_particle_csv((dir / "p.csv").string(), 999, domain);
+    ASSERT_EQ(balls.size(), 2u);
+    EXPECT_EQ(balls[0].id, 17);
+    EXPECT_EQ(balls[0].radius, 0.01);
+    EXPECT_EQ(balls[0].density, 3000.0);
+    expect_vec3(balls[0].v, {1, 2, 3}, "v");
+    expect_vec3(balls[0].w, {4, 5, 1}, "w");
+    EXPECT_EQ(balls[1].id, 3);
+    EXPECT_EQ(balls[1].x.z, 0.4);
+}
+
+TEST(ConfigLoad, LargeCsvOfTheRepositoryLoads) {
+    const fs::path dir = fresh_dir("large");
+    const std::string text = R"([run]
+steps = 1
+[domain]
+min = [0, 0, 0]
+max = [0.24, 0.06, 0.3]
+[materials.glass]
+density = 2380
+[particles]
+source = "csv"
+material = "glass"
+file = ")" + (fs::path(TOPPLE_SOURCE_DIR) / "cases/data/settled_bed.csv").string() +
+                             R"("
+[contact]
+kn = 1e5
+ks = 1e5
+)";
+    write_text(dir / "bed.toml", text);
+    const Case c = load_case((dir / "bed.toml").string());
+    EXPECT_EQ(c.particles.initial.size(), 25555u);
+    EXPECT_EQ(c.particles.initial[0].id, 1);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Round trip
+
+TEST(ConfigLoad, ResolvedTomlRoundTrip) {
+    const fs::path dir = fresh_dir("roundtrip");
+    write_text(dir / "good.toml", good_text());
+    const Case a = load_case((dir / "good.toml").string());
+    const std::string text = resolved_toml(a);
+    // Saved elsewhere (as a run saves it below runs/): the CSV path must still resolve.
+    fs::create_directories(dir / "runs/good_case");
+    write_text(dir / "runs/good_case/case.resolved.toml", text);
+    const Case b = load_case((dir / "runs/good_case/case.resolved.toml").string());
+    expect_same_case(a, b);
+    // From the resolved text on, the text itself is stable (the first line names the file read).
+    const std::string again = resolved_toml(b);
+    write_text(dir / "again.toml", again);
+    const std::string third = resolved_toml(load_case((dir / "again.toml").string()));
+    EXPECT_EQ(third.substr(third.find('\n')), again.substr(again.find('\n')));
+    EXPECT_NE(text.find("safety_factor = 0.8"), std::string::npos) << text;  // defaults written out
+    EXPECT_EQ(text.find("0.02,0.02"), std::string::npos) << "no particle list in the resolved case";
+}
+
+TEST(ConfigLoad, ResolvedTomlRoundTripOfGeneratedCases) {
+    const fs::path dir = fresh_dir("roundtrip_gen");
+    const std::string radius_expansion =
+        replaced(minimal_generate_case, "count = 500", "method = \"radius_expansion\"\nporosity = 0.35");
+    const std::vector<std::pair<std::string, std::vector<std::string>>> variants = {
+        {minimal_generate_case, {}},
+        {radius_expansion, {}},
+        {minimal_generate_case,
+         {"contact.damping_mode=\"gamma\"", "contact.damping_normal=12.5", "contact.dashpot_tension=false",
+          "dem.skin=0.0011", "dem.local_damping=0.7", "dem.gravity=[0.1, -2e-3, -1.0e1]", "run.threads=3",
+          "dem.timestep=1.2345678901234567e-5"}},
+    };
+    for (const auto& [text, sets] : variants) {
+        write_text(dir / "gen.toml", text);
+        const Case a = load_case((dir / "gen.toml").string(), sets);
+        write_text(dir / "gen.resolved.toml", resolved_toml(a));
+        const Case b = load_case((dir / "gen.resolved.toml").string());
+        expect_same_case(a, b);
+    }
+}
+
+TEST(ConfigLoad, RoundTripKeepsAnAwkwardNormalBitwise) {
+    const fs::path dir = fresh_dir("normal");
+    const std::string text = replaced(good_text(), "normal = [0, 0, 2]", "normal = [0.3, -0.7, 0.11]");
+    write_text(dir / "good.toml", text);
+    const Case a = load_case((dir / "good.toml").string());
+    EXPECT_NEAR(topple::norm(a.walls[0].normal), 1.0, 1e-15);
+    write_text(dir / "again.toml", resolved_toml(a));
+    expect_same_case(a, load_case((dir / "again.toml").string()));
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Overrides
+
+TEST(ConfigLoad, OverridesSetValues) {
+    const fs::path dir = fresh_dir("overrides");
+    write_text(dir / "good.toml", good_text());
+    const Case c = load_case(
+        (dir / "good.toml").string(),
+        {"dem.timestep=2e-5", "run.name=\"x\"", "dem.gravity=[0,0,-5]", "output.plots = false", "walls[1].friction=0.3",
+         "dem.safety_factor=0.5", "run.name=plain_text", "materials.glass.density=2600", "output.progress_seconds=1"});
+    EXPECT_EQ(c.dem.timestep, 2e-5);
+    EXPECT_EQ(c.run.name, "plain_text");  // not TOML: taken as a string; the later override wins
+    expect_vec3(c.dem.gravity, {0, 0, -5}, "gravity");
+    EXPECT_FALSE(c.output.plots);
+    EXPECT_EQ(c.walls[1].friction, 0.3);
+    EXPECT_EQ(c.dem.safety_factor, 0.5);
+    EXPECT_EQ(c.particles.initial[0].density, 2600.0);
+    EXPECT_EQ(c.output.progress_seconds, 1.0);
+}
+
+TEST(ConfigLoad, OverrideErrorsNameSet) {
+    const fs::path dir = fresh_dir("override_errors");
+    const std::string text = good_text();
+    struct Bad {
+        std::string set, key, message;
+    };
+    const std::vector<Bad> bad = {
+        {"dem.timestpe=1e-5", "dem.timestpe", "unknown key \\(did you mean 'timestep'\\?\\)"},
+        {"dme.timestep=1e-5", "dme", "unknown key \\(did you mean 'dem'\\?\\)"},
+        {"dem.timestep=-1", "dem.timestep", "value -1 is out of range: allowed > 0 s"},
+        {"run.steps=1.5", "run.steps", "expected an integer, found float 1.5"},
+        {"walls[5].friction=0.1", "walls[5].friction", "'walls' has 2 elements: index 5 does not exist"},
+        {"run.steps.x=1", "run.steps.x", "'run.steps' is not a table"},
+        {"dem..timestep=1", "dem..timestep", "malformed key path"},
+        {"dem.timestep", "", "is not of the form key.path=value"},
+    };
+    for (const Bad& b : bad) {
+        SCOPED_TRACE(b.set);
+        const InputError e = load_error(dir, "good.toml", text, {b.set});
+        EXPECT_EQ(e.file(), "--set") << b.set << ": " << e.what();
+        EXPECT_EQ(e.line(), 0) << b.set;
+        EXPECT_EQ(e.key(), b.key) << b.set << ": " << e.what();
+        EXPECT_TRUE(std::regex_search(e.what(), std::regex(b.message))) << b.set << ": " << e.what();
+    }
+    // Not TOML and not a valid string either (bytes that are not UTF-8): still an InputError at --set.
+    const InputError e = load_error(dir, "good.toml", text, {"run.name=\xff\xfe"});
+    EXPECT_EQ(e.file(), "--set") << e.what();
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Errors in the case file: each names the file, the line of the offending key (or of its table) and the key.
+
+TEST(ConfigLoad, ErrorsNameFileLineAndKey) {
+    const fs::path dir = fresh_dir("errors");
+    const std::string good = good_text();
+    struct Bad {
+        std::string from, to;  ///< one edit of the good case
+        std::string line_of;   ///< text on the line the error must name ("" = no line)
+        std::string key, message;
+    };
+    const std::vector<Bad> bad = {
+        // malformed TOML
+        {"steps = 2000", "steps = 2000 2000", "steps = 2000 2000", "", "malformed TOML"},
+        {"[dem]", "[dem", "[dem", "", "malformed TOML"},
+        {"seed = 7", "seed = 7\nseed = 8", "seed = 8", "", "malformed TOML"},
+        // unknown keys, with did-you-mean when close
+        {"seed = 7", "sede = 7", "sede = 7", "run.sede", "unknown key \\(did you mean 'seed'\\?\\); allowed here:"},
+        {"[output]", "[outptu]", "[outptu]", "outptu", "unknown key \\(did you mean 'output'\\?\\)"},
+        {"friction = 0.5", "frobnicate = 0.5", "frobnicate", "contact.frobnicate", "unknown key; allowed here"},
+        {"damping_shear = 0.1", "damping_shear = 0.1\nextra = 1", "extra = 1", "contact.extra", "unknown key"},
+        {"friction = 0.0", "friction = 0.0\nnormal = [0, 0, 1]", "normal = [0, 0, 1]\n", "walls[1].normal",
+         "not used with type = \"box\""},
+        // wrong types
+        {"steps = 2000", "steps = 1.5", "steps = 1.5", "run.steps", "expected an integer, found float 1.5"},
+        {"steps = 2000", "steps = \"many\"", "steps =", "run.steps", "expected an integer, found string \"many\""},
+        {"density = 2500.0", "density = \"heavy\"", "density = \"heavy\"", "materials.glass.density",
+         "expected a float \\(an integer is accepted\\), found string"},
+        {"gravity = [0, 0, -9.81]", "gravity = [0, -9.81]", "gravity =", "dem.gravity",
+         "expected an array of 3 numbers \\[x, y, z\\], found array of 2 values"},
+        {"gravity = [0, 0, -9.81]", "gravity = [0, \"down\", -9.81]", "gravity =", "dem.gravity",
+         "component y: expected a number"},
+        {"series_every = 50", "series_every = true", "series_every", "output.series_every", "expected an integer"},
+        {"[output]", "[output]\nplots = 1", "plots = 1", "output.plots", "expected a boolean"},
+        {"[run]\nname = \"good_case\"\nsteps = 2000\nseed = 7\n", "run = 3\n", "run = 3", "run",
+         "expected a table, found integer 3"},
+        {"steps = 2000", "steps = 2000\nname2 = nan", "name2", "run.name2", "unknown key"},
+        {"gravity = [0, 0, -9.81]", "gravity = [0, 0, nan]", "gravity =", "dem.gravity", "not a finite number"},
+        // missing required keys
+        {"steps = 2000\n", "", "[run]", "run.steps", "required key is missing"},
+        {"[domain]\nmin = [0.0, 0.0, 0.0]\nmax = [0.1, 0.1, 0.2]\n", "", "", "domain", "required key is missing"},
+        {"source = \"csv\"\n", "", "[particles]", "particles.source", "required key is missing"},
+        {"kn = 1.0e5\nks = 5.0e4\n", "", "[contact]", "contact.kn", "give the stiffness as kn and ks"},
+        {"name = \"floor\"\n", "", "[[walls]]", "walls[0].name", "required key is missing"},
+        // ranges
+        {"steps = 2000", "steps = -1", "steps = -1", "run.steps", "value -1 is out of range: allowed >= 0"},
+        {"seed = 7", "seed = -7", "seed = -7", "run.seed", "out of range: allowed >= 0"},
+        {"density = 7850", "density = 0", "density = 0", "materials.steel.density", "allowed > 0 kg/m3"},
+        {"friction = 0.5", "friction = -0.5", "friction = -0.5", "contact.friction", "allowed >= 0"},
+        {"damping_normal = 0.2", "damping_normal = 1.0", "damping_normal", "contact.damping_normal",
+         "allowed \\[0, 1\\) \\(ratio of critical damping\\)"},
+        {"series_every = 50", "series_every = 0", "series_every", "output.series_every", "allowed >= 1"},
+        {"[dem]", "[dem]\nsafety_factor = 1.5", "safety_factor", "dem.safety_factor", "allowed \\(0, 1\\]"},
+        {"[dem]", "[dem]\nlocal_damping = 1", "local_damping", "dem.local_damping", "allowed \\[0, 1\\)"},
+        {"[dem]", "[dem]\nmax_overlap = 0", "max_overlap", "dem.max_overlap", "allowed \\(0, 1\\]"},
+        {"[dem]", "[dem]\nskin = 0.006", "skin", "dem.skin", "allowed \\[0, 0.0056\\) m \\(must be below the mean"},
+        {"[output]", "[output]\nprogress_seconds = 0", "progress_seconds", "output.progress_seconds", "allowed > 0 s"},
+        {"friction = 0.0", "friction = -1.0", "friction = -1.0", "walls[1].friction", "allowed >= 0"},
+        // choices and names
+        {"damping_mode = \"critical\"", "damping_mode = \"critcal\"", "damping_mode", "contact.damping_mode",
+         "value \"critcal\" is not allowed \\(did you mean 'critical'\\?\\): allowed \"none\", \"critical\", "
+         "\"gamma\""},
+        {"[contact]", "[contact]\nmodel = \"hertz\"", "model =", "contact.model", "allowed \"linear\""},
+        {"type = \"plane\"", "type = \"sphere\"", "type = \"sphere\"", "walls[0].type", "not allowed"},
+        {"name = \"good_case\"", "name = \"a/b\"", "name = \"a/b\"", "run.name", "only A-Z a-z 0-9 _ . -"},
+        {"name = \"good_case\"", "name = \"..\"", "name = \"..\"", "run.name", "not . or .."},
+        {"[materials.steel]", "[materials.\"stain less\"]", "[materials.", "materials.\"stain less\"",
+         "a material name uses only"},
+        {"material = \"glass\"", "material = \"glas\"", "material = \"glas\"", "particles.material",
+         "names no material \\(did you mean 'glass'\\?\\); materials defined: glass, steel"},
+        {"[materials.steel]\ndensity = 7850\n\n[materials.glass]\ndensity = 2500.0\n", "[materials]\n", "[materials]",
+         "materials", "at least one material is required"},
+        {"timestep = 1e-5", "timestep = \"fast\"", "\"fast\"", "dem.timestep", "give \"auto\" or a float > 0 s"},
+        // consistency
+        {"max = [0.1, 0.1, 0.2]", "max = [0.1, 0.1, -0.2]", "max = [0.1, 0.1, -0.2]", "domain.max",
+         "must exceed min \\[0, 0, 0\\] in every component \\(z: -0.2 <= 0\\)"},
+        {"max = [0.1, 0.1, 0.2]\nfriction", "max = [0.1, -1, 0.2]\nfriction", "max = [0.1, -1, 0.2]", "walls[1].max",
+         "must exceed min"},
+        {"normal = [0, 0, 2]", "normal = [0, 0, 0]", "normal = [0, 0, 0]", "walls[0].normal", "zero length"},
+        {"name = \"box\"", "name = \"floor\"", "name = \"floor\"\ntype = \"box\"", "walls[1].name",
+         "value \"floor\" is used by walls\\[0\\] too"},
+        {"kn = 1.0e5", "kn = 1.0e5\nemod = 1e9", "emod = 1e9", "contact.emod", "not both: found kn and emod"},
+        {"ks = 5.0e4\n", "", "[contact]", "contact.ks", "direct stiffness needs both kn and ks"},
+        {"kn = 1.0e5\nks = 5.0e4", "emod = 1e9", "[contact]", "contact.kratio", "needs both emod and kratio"},
+        {"damping_mode = \"critical\"", "damping_mode = \"none\"", "damping_normal", "contact.damping_normal",
+         "not used with damping_mode = \"none\""},
+        {"timestep = 1e-5", "timestep = 1e-3", "timestep = 1e-3", "dem.timestep",
+         "value 0.001 is out of range: allowed \\(0, 9.34\\d*e-05\\] s \\(stability limit "
+         "sqrt\\(m_min/\\(kn\\+ks\\)\\)"},
+        {"timestep = 1e-5", "timestep = 0", "timestep = 0", "dem.timestep", "allowed > 0 s"},
+        {"source = \"csv\"", "source = \"csv\"\ncount = 5", "count = 5", "particles.count",
+         "not used with source = \"csv\""},
+        {"file = \"good_particles.csv\"", "file = \"missing.csv\"", "file = \"missing.csv\"", "particles.file",
+         "cannot open the particle CSV file .*missing.csv: no such file"},
+    };
+    for (const Bad& b : bad) {
+        const std::string text = replaced(good, b.from, b.to);
+        const InputError e = load_error(dir, "case.toml", text);
+        const std::string what = e.what();
+        EXPECT_EQ(e.file(), (dir / "case.toml").string()) << what;
+        EXPECT_EQ(e.line(), b.line_of.empty() ? 0 : line_of(text, b.line_of)) << what;
+        EXPECT_EQ(e.key(), b.key) << what;
+        EXPECT_TRUE(std::regex_search(what, std::regex(b.message))) << "expected /" << b.message << "/ in:\n" << what;
+        // The message shows file:line first, as an editor or terminal can jump to it.
+        const std::string where = e.line() > 0 ? e.file() + ":" + std::to_string(e.line()) + ": " : e.file() + ": ";
+        EXPECT_EQ(what.rfind(where, 0), 0u) << what;
+    }
+}
+
+TEST(ConfigLoad, DeformabilityStabilityLimitUsesTheSmallestBall) {
+    const fs::path dir = fresh_dir("deform_limit");
+    // r = 0.01, rho = 2650: m = 4/3 pi r^3 rho; kn = pi r E / 2, ks = kn / 2.
+    const double pi = std::numbers::pi;
+    const double r = 0.01, m = 4.0 / 3.0 * pi * r * r * r * 2650, kn = pi * r * 1e8 / 2;
+    const double limit = std::sqrt(m / (kn + kn / 2));
+    auto with_timestep = [](double dt) {
+        char line[64];
+        std::snprintf(line, sizeof line, "[dem]\ntimestep = %.17g\n", dt);
+        return std::string(minimal_generate_case) + line;
+    };
+    const std::string text = with_timestep(limit * 1.01);
+    const InputError e = load_error(dir, "gen.toml", text);
+    EXPECT_EQ(e.key(), "dem.timestep");
+    char expected[64];
+    std::snprintf(expected, sizeof expected, "(0, %.6g] s", limit);
+    EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what() << " / " << expected;
+    write_text(dir / "ok.toml", with_timestep(limit * 0.99));
+    EXPECT_NO_THROW(load_case((dir / "ok.toml").string()));
+}
+
+TEST(ConfigLoad, GenerateErrors) {
+    const fs::path dir = fresh_dir("generate_errors");
+    const std::string good = minimal_generate_case;
+    struct Bad {
+        std::string from, to, key, message;
+    };
+    const std::vector<Bad> bad = {
+        {"radius_min = 0.01", "radius_min = -0.01", "particles.radius_min",
+         "value -0.01 is out of range: allowed > 0 m"},
+        {"radius_max = 0.02", "radius_max = 0.005", "particles.radius_max",
+         "allowed >= 0.01 m \\(must be >= radius_min"},
+        {"region_min = [-0.5, -0.5, 0]", "region_min = [-0.5, -1.5, 0]", "particles.region_min",
+         "outside the domain .* in y"},
+        {"region_max = [0.5, 0.5, 1]", "region_max = [0.5, 0.5, 4]", "particles.region_max", "outside the domain"},
+        {"region_max = [0.5, 0.5, 1]", "region_max = [0.5, 0.5, 0.03]", "particles.region_max",
+         "wider than 2\\*radius_max = 0.04 m .* in z it spans 0.03 m"},
+        {"count = 500", "count = 0", "particles.count", "allowed >= 1"},
+        {"count = 500\n", "", "particles.count", "required key is missing"},
+        {"count = 500", "count = 500\nporosity = 0.3", "particles.porosity", "not used with source = \"generate\""},
+        {"count = 500", "method = \"radius_expansion\"\nporosity = 0.1", "particles.porosity",
+         "allowed \\[0.2, 0.95\\]"},
+        {"count = 500", "method = \"radius_expansion\"\ncount = 3", "particles.count",
+         "not used with source = \"generate\" and method = \"radius_expansion\""},
+        {"count = 500", "method = \"random\"", "particles.method", "allowed \"deposition\", \"radius_expansion\""},
+        {"count = 500", "file = \"x.csv\"", "particles.file", "not used with source = \"generate\""},
+        {"kratio = 2", "kratio = 0", "contact.kratio", "allowed > 0 \\(kn/ks\\)"},
+        {"emod = 1e8", "emod = -1e8", "contact.emod", "allowed > 0 Pa"},
+    };
+    for (const Bad& b : bad) {
+        const std::string text = replaced(good, b.from, b.to);
+        const InputError e = load_error(dir, "gen.toml", text);
+        EXPECT_EQ(e.key(), b.key) << e.what();
+        EXPECT_GT(e.line(), 0) << e.what();
+        EXPECT_TRUE(std::regex_search(e.what(), std::regex(b.message))) << "expected /" << b.message << "/ in:\n"
+                                                                        << e.what();
+    }
+}
+
+TEST(ConfigLoad, MissingAndUnreadableCaseFiles) {
+    const fs::path dir = fresh_dir("missing_case");
+    try {
+        load_case((dir / "nope.toml").string());
+        FAIL();
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.file(), (dir / "nope.toml").string());
+        EXPECT_NE(std::string(e.what()).find("no such file"), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(load_case(dir.string()), InputError);  // a folder
+    const InputError e = load_error(dir, "deep.toml", "a = " + std::string(100000, '[') + "\n");
+    EXPECT_EQ(e.line(), 1);
+    EXPECT_NE(std::string(e.what()).find("nested deeper"), std::string::npos) << e.what();
+    const InputError empty = load_error(dir, "empty.toml", "");
+    EXPECT_EQ(empty.key(), "run");
+    EXPECT_EQ(empty.line(), 0);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// The particle CSV: each error names the CSV file, its 1-based line (the header is line 1) and the column.
+
+TEST(ConfigLoad, CsvErrors) {
+    const fs::path dir = fresh_dir("csv_errors");
+    struct Bad {
+        std::string csv;
+        int line;
+        std::string message;
+    };
+    const std::vector<Bad> bad = {
+        {"", 1, "empty file: expected a header line naming at least x,y,z,radius"},
+        {"\n\n", 1, "empty file"},
+        {"x,y,z\n0.02,0.02,0.02\n", 1, "header: required column 'radius' missing"},
+        {"x,y,z,radius,colour\n", 1, "header: column 'colour' is unknown"},
+        {"x,y,z,raduis\n", 1, "column 'raduis' is unknown \\(did you mean 'radius'\\?\\)"},
+        {"x,y,z,radius,x\n", 1, "column 'x' appears twice"},
+        {"x,y,z,radius\n", 1, "a header but no particle rows"},
+        {"x,y,z,radius\n0.02,0.02,0.02,0.005\n0.05,0.02,0.005\n", 3, "3 fields but the header has 4 columns"},
+        {"x,y,z,radius\n0.02,0.02,0.02,0.005,1\n", 2, "5 fields but the header has 4 columns"},
+        {"x,y,z,radius\n0.02,0.02,abc,0.005\n", 2, "column 'z': 'abc' is not a number"},
+        {"x,y,z,radius\n0.02,0.02,,0.005\n", 2, "column 'z': '' is not a number"},
+        {"x,y,z,radius\n0.02,0.02,0.02,0.005x\n", 2, "column 'radius': '0.005x' is not a number"},
+        {"x,y,z,radius\n0.02,nan,0.02,0.005\n", 2, "column 'y': value nan is not a finite number"},
+        {"x,y,z,radius,vx\n0.02,0.02,0.02,0.005,-inf\n", 2, "column 'vx': value -inf is not a finite number"},
+        {"x,y,z,radius\n0.02,0.02,0.02,1e999\n", 2, "column 'radius': value 1e999 is not a finite number"},
+        {"x,y,z,radius\n0.02,0.02,0.02,0.005\n0.02,0.02,0.02,-0.005\n", 3,
+         "column 'radius' \\(particle id 1\\): value -0.005 is out of range: allowed > 0 m"},
+        {"x,y,z,radius\n0.02,0.02,0.02,0\n", 2, "column 'radius' \\(particle id 0\\): value 0 is out of range"},
+        {"x,y,z,radius,density\n0.02,0.02,0.02,0.005,0\n", 2, "column 'density' \\(particle id 0\\): value 0"},
+        {"id,x,y,z,radius\n4,0.02,0.02,0.02,0.005\n5,0.05,0.02,0.02,0.005\n4,0.08,0.02,0.02,0.005\n", 4,
+         "column 'id': id 4 is used twice \\(first on line 2\\)"},
+        {"id,x,y,z,radius\n1.5,0.02,0.02,0.02,0.005\n", 2, "column 'id': '1.5' is not an integer"},
+        {"id,x,y,z,radius\n-3,0.02,0.02,0.02,0.005\n", 2, "column 'id': value -3 is out of range"},
+        {"id,x,y,z,radius\n9,0.02,0.02,0.02,0.005\n8,0.02,0.02,0.5,0.005\n", 3,
+         "particle id 8: centre \\[0.02, 0.02, 0.5\\] is outside the domain \\(min \\[0, 0, 0\\], max \\[0.1, 0.1, "
+         "0.2\\]\\)"},
+    };
+    const std::string text = good_text();
+    for (const Bad& b : bad) {
+        write_text(dir / "good_particles.csv", b.csv);
+        const InputError e = load_error(dir, "case.toml", text);
+        const std::string csv = fs::absolute(dir / "good_particles.csv").lexically_normal().string();
+        EXPECT_EQ(e.file(), csv) << e.what();
+        EXPECT_EQ(e.line(), b.line) << e.what();
+        EXPECT_TRUE(std::regex_search(e.what(), std::regex(b.message))) << "expected /" << b.message << "/ in:\n"
+                                                                        << e.what();
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Fuzz: random edits of the good case must give a Case or an InputError, never anything else.
+
+namespace {
+
+/// One seeded random edit of text.
+std::string mutate(const std::string& text, uint64_t seed) {
+    uint64_t counter = 0;
+    auto draw = [&](std::size_t n) {
+        return n == 0 ? 0 : static_cast<std::size_t>(topple::uniform01(seed, 77, counter++) * static_cast<double>(n));
+    };
+    static const std::string interesting = "[]{}=\"'#,.\n\\ -+_eE0123456789aztrufls";
+    std::string s = text;
+    const int edits = 1 + static_cast<int>(draw(4));
+    for (int k = 0; k < edits; ++k) {
+        const std::size_t at = draw(s.size() + 1);
+        switch (draw(8)) {
+            case 0:  // delete a run of characters
+                s.erase(std::min(at, s.size()), 1 + draw(8));
+                break;
+            case 1: {  // duplicate a run
+                const std::string piece = s.substr(std::min(at, s.size()), 1 + draw(20));
+                s.insert(std::min(at, s.size()), piece);
+                break;
+            }
+            case 2:  // replace a character by one TOML cares about
+                if (at < s.size()) s[at] = interesting[draw(interesting.size())];
+                break;
+            case 3:  // truncate
+                s.resize(std::min(at, s.size()));
+                break;
+            case 4: {  // insert random bytes
+                std::string bytes;
+                for (std::size_t i = 0, n = 1 + draw(6); i < n; ++i) bytes += static_cast<char>(draw(256));
+                s.insert(std::min(at, s.size()), bytes);
+                break;
+            }
+            case 5: {  // swap two lines
+                std::vector<std::string> lines;
+                std::stringstream in(s);
+                for (std::string line; std::getline(in, line);) lines.push_back(line);
+                if (lines.size() > 1) std::swap(lines[draw(lines.size())], lines[draw(lines.size())]);
+                s.clear();
+                for (const auto& line : lines) s += line + "\n";
+                break;
+            }
+            case 6: {  // change a number: sign, size or kind
+                static const char* const numbers[] = {"-1",  "0",           "1e300", "-0.0", "nan", "inf",
+                                                      "1.5", "99999999999", "\"x\"", "true", "[]",  "{}"};
+                const auto digit = s.find_first_of("0123456789", std::min(at, s.size()));
+                if (digit != std::string::npos) s.replace(digit, 1, numbers[draw(12)]);
+                break;
+            }
+            default:  // insert an interesting character
+                s.insert(std::min(at, s.size()), 1, interesting[draw(interesting.size())]);
+        }
+    }
+    return s;
+}
+
+}  // namespace
+
+TEST(ConfigLoad, FuzzedCasesGiveACaseOrAnInputError) {
+    const fs::path dir = fresh_dir("fuzz");
+    const std::string good = good_text();
+    const std::vector<std::string> sets_pool = {
+        "dem.timestep=\"auto\"", "walls[0].friction=0.2", "run.steps=5", "x.y=", "dem.gravity=[1,2", "=3",
+        "walls[9].name=\"q\""};
+    int loaded = 0, refused = 0;
+    for (uint64_t seed = 1; seed <= 800; ++seed) {
+        const std::string text = mutate(good, seed);
+        write_text(dir / "fuzz.toml", text);
+        std::vector<std::string> sets;
+        if (seed % 5 == 0) sets.push_back(sets_pool[seed / 5 % sets_pool.size()]);
+        if (seed % 7 == 0) sets.push_back(mutate(sets_pool[seed / 7 % sets_pool.size()], seed));
+        try {
+            const Case c = load_case((dir / "fuzz.toml").string(), sets);
+            write_text(dir / "fuzz.resolved.toml", resolved_toml(c));
+            expect_same_case(c, load_case((dir / "fuzz.resolved.toml").string()));  // any accepted case round-trips
+            ++loaded;
+        } catch (const InputError& e) {
+            EXPECT_FALSE(std::string(e.what()).empty());
+            ++refused;
+        } catch (const std::exception& e) {
+            ADD_FAILURE() << "seed " << seed << ": " << typeid(e).name() << " escaped: " << e.what() << "\n" << text;
+        } catch (...) {
+            ADD_FAILURE() << "seed " << seed << ": a non-std exception escaped\n" << text;
+        }
+    }
+    EXPECT_GT(loaded, 20);  // the edits leave some cases valid, so both paths are exercised
+    EXPECT_GT(refused, 200);
+}
