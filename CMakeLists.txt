@@ -24,6 +24,9 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 # at -O0 and -O3, with or without FMA hardware. (Thread-count independence does not need this,
 # but reproducing a run on another build does.)
 add_compile_options(-ffp-contract=off)
+# Neither changes a result: sqrt sets no errno (we never read it) and FP operations are assumed not to
+# trap (they do not: exceptions are masked). Both let the contact loop if-convert and vectorize.
+add_compile_options(-fno-math-errno -fno-trapping-math)
 if(TOPPLE_NATIVE AND CMAKE_BUILD_TYPE STREQUAL "Release")
   add_compile_options(-march=native)
 endif()

@@ -157,6 +157,132 @@ void DemSystem::compute_forces(bool kick) {
     gather_and_kick(kick);
 }
 
+namespace {
+
+// Rows are evaluated in chunks of kChunk, in three passes per chunk (gather, arithmetic, scatter):
+// the arithmetic then reads contiguous staging arrays that stay in the L1/L2 cache, and vectorizes
+// without gather instructions. Each lane does the scalar IEEE operations, so the bits do not depend on
+// the vector width, and the chunks are fixed, so they do not depend on the thread count either.
+constexpr std::size_t kChunk = 256;
+
+/// The touching rows of one chunk, in structure-of-arrays.
+struct ContactStaging {
+    std::size_t count = 0;
+    uint32_t row[kChunk];
+    double ex[kChunk], ey[kChunk], ez[kChunk];        // x_B - x_A
+    double ra[kChunk], rb[kChunk], ma[kChunk], mb[kChunk];
+    double dvx[kChunk], dvy[kChunk], dvz[kChunk];     // v_B - v_A
+    double wax[kChunk], way[kChunk], waz[kChunk], wbx[kChunk], wby[kChunk], wbz[kChunk];
+    double sx[kChunk], sy[kChunk], sz[kChunk];        // shear force history in, then out
+    double fx[kChunk], fy[kChunk], fz[kChunk], cx[kChunk], cy[kChunk], cz[kChunk], la[kChunk], lb[kChunk];
+    double fn[kChunk], slip[kChunk], dashpot[kChunk];
+    int overlap_fault[kChunk];
+};
+
+/// The linear law on the staged rows of a chunk. The model's choices are template parameters, resolved
+/// once per call (DESIGN.md: no model switch inside the hot loop), so the loop vectorizes.
+template <bool Deform, Dashpot Mode, bool Tension>
+void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double step_dt, double overlap_limit) {
+    const std::size_t count = st.count;  // a local bound: the stores below cannot change it
+    const double kn_direct = model.kn, ks_direct = model.ks, emod = model.emod, kratio = model.kratio;
+    const double beta_n = model.damping_normal, beta_s = model.damping_shear, friction = model.friction;
+    // restrict: the staging arrays do not overlap
+    const double* __restrict ex = st.ex;
+    const double* __restrict ey = st.ey;
+    const double* __restrict ez = st.ez;
+    const double* __restrict ra_ = st.ra;
+    const double* __restrict rb_ = st.rb;
+    const double* __restrict ma = st.ma;
+    const double* __restrict mb = st.mb;
+    const double* __restrict dvx = st.dvx;
+    const double* __restrict dvy = st.dvy;
+    const double* __restrict dvz = st.dvz;
+    const double* __restrict wax = st.wax;
+    const double* __restrict way = st.way;
+    const double* __restrict waz = st.waz;
+    const double* __restrict wbx = st.wbx;
+    const double* __restrict wby = st.wby;
+    const double* __restrict wbz = st.wbz;
+    double* __restrict sx = st.sx;
+    double* __restrict sy = st.sy;
+    double* __restrict sz = st.sz;
+    double* __restrict fx = st.fx;
+    double* __restrict fy = st.fy;
+    double* __restrict fz = st.fz;
+    double* __restrict cx = st.cx;
+    double* __restrict cy = st.cy;
+    double* __restrict cz = st.cz;
+    double* __restrict la_ = st.la;
+    double* __restrict lb_ = st.lb;
+    double* __restrict fn = st.fn;
+    double* __restrict slip = st.slip;
+    double* __restrict dashpot = st.dashpot;
+    int* __restrict overlap_fault = st.overlap_fault;
+#pragma omp simd
+    for (std::size_t q = 0; q < count; ++q) {
+        const double d = std::sqrt(ex[q] * ex[q] + ey[q] * ey[q] + ez[q] * ez[q]);
+        const double inv = 1.0 / d;
+        const double nx = ex[q] * inv, ny = ey[q] * inv, nz = ez[q] * inv;
+        const double ra = ra_[q], rb = rb_[q];
+        const double overlap = ra + rb - d;
+        overlap_fault[q] = overlap > overlap_limit * (ra < rb ? ra : rb) ? 1 : 0;
+        // The contact point is in the middle of the overlap: R - delta/2 from each centre (PFC; LIGGGHTS).
+        const double la = ra - 0.5 * overlap, lb = rb - 0.5 * overlap;
+        // Velocity of B relative to A at the contact point: (v_B - v_A) - (l_A w_A + l_B w_B) x n.
+        const double qx = la * wax[q] + lb * wbx[q], qy = la * way[q] + lb * wby[q], qz = la * waz[q] + lb * wbz[q];
+        LinearInput in;
+        in.nx = nx, in.ny = ny, in.nz = nz;
+        in.overlap = overlap;
+        in.vx = dvx[q] - (qy * nz - qz * ny);
+        in.vy = dvy[q] - (qz * nx - qx * nz);
+        in.vz = dvz[q] - (qx * ny - qy * nx);
+        const Stiffness s = Deform ? deformability_stiffness(emod, kratio, ra, rb) : Stiffness{kn_direct, ks_direct};
+        const double mc = ma[q] * mb[q] / (ma[q] + mb[q]);
+        in.kn = s.kn, in.ks = s.ks;
+        in.cn = dashpot_coefficient<Mode>(beta_n, mc, s.kn);
+        in.cs = dashpot_coefficient<Mode>(beta_s, mc, s.ks);
+        in.friction = friction;
+        in.dashpot_tension = Tension;
+        in.dt = step_dt;
+        const LinearOutput out = linear_force(in, sx[q], sy[q], sz[q]);
+        // Moments about each centre: M_A = (l_A n) x (-F) = l_A c, M_B = (-l_B n) x F = l_B c, c = -(n x F).
+        fx[q] = out.fx, fy[q] = out.fy, fz[q] = out.fz;
+        cx[q] = nz * out.fy - ny * out.fz;
+        cy[q] = nx * out.fz - nz * out.fx;
+        cz[q] = ny * out.fx - nx * out.fy;
+        la_[q] = la, lb_[q] = lb;
+        fn[q] = out.normal_force;
+        slip[q] = out.slip_energy;
+        dashpot[q] = out.dashpot_energy;
+    }
+}
+
+template <bool Deform, Dashpot Mode>
+void evaluate_staged_tension(ContactStaging& st, const LinearModel& m, double dt, double limit) {
+    if (m.dashpot_tension)
+        evaluate_staged_rows<Deform, Mode, true>(st, m, dt, limit);
+    else
+        evaluate_staged_rows<Deform, Mode, false>(st, m, dt, limit);
+}
+
+template <bool Deform>
+void evaluate_staged_mode(ContactStaging& st, const LinearModel& m, double dt, double limit) {
+    switch (m.dashpot) {
+        case Dashpot::none: return evaluate_staged_tension<Deform, Dashpot::none>(st, m, dt, limit);
+        case Dashpot::critical: return evaluate_staged_tension<Deform, Dashpot::critical>(st, m, dt, limit);
+        case Dashpot::gamma: return evaluate_staged_tension<Deform, Dashpot::gamma>(st, m, dt, limit);
+    }
+}
+
+void evaluate_staged(ContactStaging& st, const LinearModel& m, double dt, double limit) {
+    if (m.deformability)
+        evaluate_staged_mode<true>(st, m, dt, limit);
+    else
+        evaluate_staged_mode<false>(st, m, dt, limit);
+}
+
+}  // namespace
+
 DemSystem::Dissipation DemSystem::ball_contact_forces() {
     const BallKinematics* kin = kinematics_.data();
     const LinearModel model = settings.contact;
@@ -164,68 +290,58 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
     const double overlap_limit = settings.max_overlap;
     ContactTable& c = contacts;
     const std::size_t rows = c.size();
-    const uint32_t* ri = c.i.data();
-    const uint32_t* rj = c.j.data();
-    double* sx = c.sx.data();
-    double* sy = c.sy.data();
-    double* sz = c.sz.data();
-    ContactForce* force = c.force.data();
-    double* normal_force = c.normal_force.data();
-    row_slip_.resize(rows);
-    row_dashpot_.resize(rows);
-    double* slip = row_slip_.data();
-    double* dashpot = row_dashpot_.data();
-    int overlap_fault = 0;
-    // One evaluation per row, written without branches (apart rows select zeros), so that the loop
-    // vectorizes; every lane does the same IEEE operations as the scalar code, so the bits are the same.
-#pragma omp parallel for schedule(static) reduction(| : overlap_fault) if (rows > kParallelMin)
-    for (std::size_t k = 0; k < rows; ++k) {
-        const BallKinematics& A = kin[ri[k]];
-        const BallKinematics& B = kin[rj[k]];
-        const double ex = B.x - A.x, ey = B.y - A.y, ez = B.z - A.z;
-        const double rsum = A.r + B.r;
-        const double d2 = ex * ex + ey * ey + ez * ez;
-        const bool touching = d2 < rsum * rsum;
-        const double d = std::sqrt(d2);
-        const double inv = 1.0 / d;
-        const double nx = ex * inv, ny = ey * inv, nz = ez * inv;
-        const double overlap = rsum - d;
-        overlap_fault |= (touching && overlap > overlap_limit * std::fmin(A.r, B.r)) ? 1 : 0;
-        // The contact point is in the middle of the overlap: R - delta/2 from each centre (PFC; LIGGGHTS).
-        const double la = A.r - 0.5 * overlap, lb = B.r - 0.5 * overlap;
-        // Velocity of B relative to A at the contact point: (v_B - v_A) - (l_A w_A + l_B w_B) x n.
-        const double qx = la * A.wx + lb * B.wx, qy = la * A.wy + lb * B.wy, qz = la * A.wz + lb * B.wz;
-        LinearInput in;
-        in.nx = nx, in.ny = ny, in.nz = nz;
-        in.overlap = overlap;
-        in.vx = B.vx - A.vx - (qy * nz - qz * ny);
-        in.vy = B.vy - A.vy - (qz * nx - qx * nz);
-        in.vz = B.vz - A.vz - (qx * ny - qy * nx);
-        const Stiffness s = linear_stiffness(model, A.r, B.r);
-        const double mc = A.m * B.m / (A.m + B.m);
-        in.kn = s.kn, in.ks = s.ks;
-        in.cn = dashpot_coefficient(model.dashpot, model.damping_normal, mc, s.kn);
-        in.cs = dashpot_coefficient(model.dashpot, model.damping_shear, mc, s.ks);
-        in.friction = model.friction;
-        in.dashpot_tension = model.dashpot_tension;
-        in.dt = step_dt;
-        // Apart: no force, and the shear spring starts from zero at the next touch.
-        double hx = touching ? sx[k] : 0.0, hy = touching ? sy[k] : 0.0, hz = touching ? sz[k] : 0.0;
-        const LinearOutput out = linear_force(in, hx, hy, hz);
-        const double on = touching ? 1.0 : 0.0;
-        sx[k] = on * hx, sy[k] = on * hy, sz[k] = on * hz;
-        // Moments about each centre: M_A = (l_A n) x (-F) = l_A c, M_B = (-l_B n) x F = l_B c, c = -(n x F).
-        const double fx = on * out.fx, fy = on * out.fy, fz = on * out.fz;
-        force[k] = {fx, fy, fz, nz * fy - ny * fz, nx * fz - nz * fx, ny * fx - nx * fy, la, lb};
-        normal_force[k] = on * out.normal_force;
-        slip[k] = on * out.slip_energy;
-        dashpot[k] = on * out.dashpot_energy;
+    const std::size_t nchunks = (rows + kChunk - 1) / kChunk;
+    std::vector<Dissipation> partial(nchunks);
+#pragma omp parallel if (rows > kParallelMin)
+    {
+        ContactStaging st;  // per thread
+#pragma omp for schedule(static)
+        for (std::size_t chunk = 0; chunk < nchunks; ++chunk) {
+            const std::size_t begin = chunk * kChunk, end = std::min(rows, begin + kChunk);
+            // 1. Gather the touching rows; an apart row gets zero force and loses its shear history
+            //    (written only when it was touching, so rows that stay apart cost one distance test).
+            std::size_t m = 0;
+            for (std::size_t k = begin; k < end; ++k) {
+                const BallKinematics& A = kin[c.i[k]];
+                const BallKinematics& B = kin[c.j[k]];
+                const double ex = B.x - A.x, ey = B.y - A.y, ez = B.z - A.z;
+                const double rsum = A.r + B.r;
+                if (ex * ex + ey * ey + ez * ez >= rsum * rsum) {
+                    if (c.normal_force[k] != 0 || c.sx[k] != 0 || c.sy[k] != 0 || c.sz[k] != 0) {
+                        c.sx[k] = c.sy[k] = c.sz[k] = 0;
+                        c.force[k] = {};
+                        c.normal_force[k] = 0;
+                    }
+                    continue;
+                }
+                st.row[m] = static_cast<uint32_t>(k);
+                st.ex[m] = ex, st.ey[m] = ey, st.ez[m] = ez;
+                st.ra[m] = A.r, st.rb[m] = B.r, st.ma[m] = A.m, st.mb[m] = B.m;
+                st.dvx[m] = B.vx - A.vx, st.dvy[m] = B.vy - A.vy, st.dvz[m] = B.vz - A.vz;
+                st.wax[m] = A.wx, st.way[m] = A.wy, st.waz[m] = A.wz;
+                st.wbx[m] = B.wx, st.wby[m] = B.wy, st.wbz[m] = B.wz;
+                st.sx[m] = c.sx[k], st.sy[m] = c.sy[k], st.sz[m] = c.sz[k];
+                ++m;
+            }
+            st.count = m;
+            // 2. The contact law on contiguous data.
+            evaluate_staged(st, model, step_dt, overlap_limit);
+            // 3. Scatter back to the rows; energies summed in row order.
+            Dissipation sum;
+            for (std::size_t q = 0; q < m; ++q) {
+                const uint32_t k = st.row[q];
+                c.sx[k] = st.sx[q], c.sy[k] = st.sy[q], c.sz[k] = st.sz[q];
+                c.force[k] = {st.fx[q], st.fy[q], st.fz[q], st.cx[q], st.cy[q], st.cz[q], st.la[q], st.lb[q]};
+                c.normal_force[k] = st.fn[q];
+                sum.slip += st.slip[q];
+                sum.dashpot += st.dashpot[q];
+                sum.overlap_fault = sum.overlap_fault || st.overlap_fault[q] != 0;
+            }
+            partial[chunk] = sum;
+        }
     }
     Dissipation total;
-    total.overlap_fault = overlap_fault != 0;
-    // Summed in fixed blocks: the total does not depend on the thread count (core/parallel.h).
-    total.slip = deterministic_sum<double>(rows, [&](std::size_t k) { return slip[k]; });
-    total.dashpot = deterministic_sum<double>(rows, [&](std::size_t k) { return dashpot[k]; });
+    for (const Dissipation& d : partial) total += d;
     return total;
 }
 

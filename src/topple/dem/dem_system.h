@@ -114,7 +114,6 @@ private:
     void check_faults();
     NeighborGrid grid_;
     std::vector<BallKinematics> kinematics_;
-    std::vector<double> row_slip_, row_dashpot_;  ///< per row: energy dissipated in the last step
     double max_radius_ = 0;
     StepFault fault_ = StepFault::none;
 };

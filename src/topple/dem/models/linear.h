@@ -28,20 +28,32 @@ struct Stiffness {
 /// Contact stiffness of a ball pair (r2 > 0) or of a ball on a wall (r2 = 0).
 /// Deformability (PHYSICS.md 2.3): A = pi rbar^2, rbar = min(R1, R2) or R1 for a wall;
 /// L = R1 + R2, or R1 for a wall; kn = A E*/L, ks = kn/kratio.
-inline Stiffness linear_stiffness(const LinearModel& m, double r1, double r2) {
-    if (!m.deformability) return {m.kn, m.ks};
+inline Stiffness deformability_stiffness(double emod, double kratio, double r1, double r2) {
     const double rbar = r2 > 0 ? std::fmin(r1, r2) : r1;
     const double length = r2 > 0 ? r1 + r2 : r1;
-    const double kn = std::numbers::pi * rbar * rbar * m.emod / length;
-    return {kn, kn / m.kratio};
+    const double kn = std::numbers::pi * rbar * rbar * emod / length;
+    return {kn, kn / kratio};
+}
+
+inline Stiffness linear_stiffness(const LinearModel& m, double r1, double r2) {
+    return m.deformability ? deformability_stiffness(m.emod, m.kratio, r1, r2) : Stiffness{m.kn, m.ks};
 }
 
 /// Dashpot coefficient c [N s/m] of one direction: 2 beta sqrt(m_c k) (PFC, ratio of critical damping)
 /// or gamma m_c (LIGGGHTS hooke/stiffness), m_c the effective mass of the contact.
+/// The mode is a template parameter in the hot loop (resolved once outside it, DESIGN.md), a runtime
+/// argument elsewhere; one formula serves both.
+template <Dashpot Mode>
+inline double dashpot_coefficient(double ratio_or_gamma, double m_c, double k) {
+    if constexpr (Mode == Dashpot::critical) return 2.0 * ratio_or_gamma * std::sqrt(m_c * k);
+    if constexpr (Mode == Dashpot::gamma) return ratio_or_gamma * m_c;
+    return 0.0;
+}
+
 inline double dashpot_coefficient(Dashpot mode, double ratio_or_gamma, double m_c, double k) {
     switch (mode) {
-        case Dashpot::critical: return 2.0 * ratio_or_gamma * std::sqrt(m_c * k);
-        case Dashpot::gamma: return ratio_or_gamma * m_c;
+        case Dashpot::critical: return dashpot_coefficient<Dashpot::critical>(ratio_or_gamma, m_c, k);
+        case Dashpot::gamma: return dashpot_coefficient<Dashpot::gamma>(ratio_or_gamma, m_c, k);
         case Dashpot::none: break;
     }
     return 0.0;
@@ -73,7 +85,7 @@ struct LinearOutput {
 /// The shear dashpot acts only while the contact sticks (PFC and LIGGGHTS both do so).
 /// Written without branches (every choice is a select), so that the contact loop vectorizes; the
 /// selects give the same bits as the branches would.
-inline LinearOutput linear_force(const LinearInput& in, double& sx, double& sy, double& sz) {
+[[gnu::always_inline]] inline LinearOutput linear_force(const LinearInput& in, double& sx, double& sy, double& sz) {
     LinearOutput out;
     const double vn = in.vx * in.nx + in.vy * in.ny + in.vz * in.nz;  // > 0 when separating
     const double vtx = in.vx - vn * in.nx, vty = in.vy - vn * in.ny, vtz = in.vz - vn * in.nz;
@@ -83,7 +95,9 @@ inline LinearOutput linear_force(const LinearInput& in, double& sx, double& sy, 
     const double sn = sx * in.nx + sy * in.ny + sz * in.nz;
     const double px = sx - sn * in.nx, py = sy - sn * in.ny, pz = sz - sn * in.nz;
     const double p2 = px * px + py * py + pz * pz;
-    const double keep = p2 > 0 ? std::sqrt(old2 / (p2 > 0 ? p2 : 1.0)) : 0.0;
+    // Every operand is computed unconditionally, then selected: the loop if-converts and vectorizes.
+    const double keep_raw = std::sqrt(old2 / (p2 > 0 ? p2 : 1.0));
+    const double keep = p2 > 0 ? keep_raw : 0.0;
     const double rx = px * keep, ry = py * keep, rz = pz * keep;  // rotated old force
     double tx = rx - in.ks * vtx * in.dt;
     double ty = ry - in.ks * vty * in.dt;
@@ -100,12 +114,14 @@ inline LinearOutput linear_force(const LinearInput& in, double& sx, double& sy, 
     const double limit = in.friction * fn_spring;
     const double t2 = tx * tx + ty * ty + tz * tz;
     const bool slip = t2 > limit * limit;
-    const double scale = slip ? limit / std::sqrt(slip ? t2 : 1.0) : 1.0;
+    const double scale_raw = limit / std::sqrt(t2 > 0 ? t2 : 1.0);
+    const double scale = slip ? scale_raw : 1.0;
     tx *= scale, ty *= scale, tz *= scale;
     const double ux = vtx * in.dt + (tx - rx) / in.ks;
     const double uy = vty * in.dt + (ty - ry) / in.ks;
     const double uz = vtz * in.dt + (tz - rz) / in.ks;
-    out.slip_energy = slip ? -0.5 * ((rx + tx) * ux + (ry + ty) * uy + (rz + tz) * uz) : 0.0;
+    const double slip_energy = -0.5 * ((rx + tx) * ux + (ry + ty) * uy + (rz + tz) * uz);
+    out.slip_energy = slip ? slip_energy : 0.0;
     const double cs = slip ? 0.0 : in.cs;
     const double dx = -cs * vtx, dy = -cs * vty, dz = -cs * vtz;
     sx = tx, sy = ty, sz = tz;
