@@ -29,7 +29,8 @@ void merge_sorted(const std::vector<uint32_t>& old_a, const std::vector<uint32_t
 }  // namespace
 
 void ContactTable::resize(std::size_t n) {
-    resize_all(n, i, j, sx, sy, sz, force, normal_force);
+    resize_all(n, i, j, sx, sy, sz, normal_force);
+    second_force.assign(n, SideForce{});
 }
 
 void ContactTable::build_gather_index(std::size_t balls) {
@@ -45,8 +46,14 @@ void ContactTable::build_gather_index(std::size_t balls) {
         second_offset[b + 1] += second_offset[b];
     }
     second_row.resize(rows);
+    second_slot.resize(rows);
     std::vector<uint32_t> fill(second_offset.begin(), second_offset.end() - 1);
-    for (std::size_t k = 0; k < rows; ++k) second_row[fill[j[k]]++] = static_cast<uint32_t>(k);
+    for (std::size_t k = 0; k < rows; ++k) {
+        second_slot[k] = fill[j[k]]++;
+        second_row[second_slot[k]] = static_cast<uint32_t>(k);
+    }
+    // Zeroed: the next force evaluation writes the slot of every touching row, and an apart row has none.
+    second_force.assign(rows, SideForce{});
 }
 
 void merge_pairs(ContactTable& table, const std::vector<uint32_t>& new_i, const std::vector<uint32_t>& new_j,

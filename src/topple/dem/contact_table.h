@@ -4,10 +4,10 @@
 // their history (shear force, accumulated energies) across neighbour-list rebuilds: a rebuild merges
 // the new pair list with the old table, so a pair that stays keeps its history.
 //
-// Forces are computed per row into the row's output columns, then gathered per ball: rows where the
-// ball is i are contiguous ([first[i], first[i+1])), rows where it is j are listed in a CSR index
-// (second_offset, second_row). The gather visits rows in a fixed order, so the sums do not depend on
-// the thread count, and no atomics are needed.
+// Forces are computed per row, then gathered per ball: rows where the ball is i are contiguous
+// ([first[i], first[i+1])) and are summed as they are evaluated; rows where it is j are listed in a CSR
+// index (second_offset, second_row), and each row writes its j-side force into its slot there. Every
+// sum visits rows in a fixed order, so it does not depend on the thread count, and no atomics are needed.
 //
 // Later models (parallel bond, smooth joint) add columns here (a model kind per row, bond state);
 // a bonded row is kept by the merge even when its pair leaves the Verlet list.
@@ -16,13 +16,10 @@
 
 namespace topple::dem {
 
-/// What one row's force evaluation hands to the gather: the force on j (i gets -F), and the moments
-/// M_i = l_i c, M_j = l_j c with c = -(n x F) and l the distance from each centre to the contact point.
-/// Packed in one 64-byte line, since the gather reads the rows of a ball's j side in random order.
-struct alignas(64) ContactForce {
-    double fx, fy, fz;                      ///< [N]
-    double cx, cy, cz;                      ///< -(n x F) [N]
-    double li, lj;                          ///< lever arms [m]
+/// A contact's force and moment on one of its two balls.
+struct SideForce {
+    double fx = 0, fy = 0, fz = 0;          ///< [N]
+    double mx = 0, my = 0, mz = 0;          ///< [N m]
 };
 
 struct ContactTable {
@@ -31,12 +28,16 @@ struct ContactTable {
     // history (carried across rebuilds)
     std::vector<double> sx, sy, sz;         ///< shear force on j [N]
     // output of the last force evaluation
-    std::vector<ContactForce> force;
     std::vector<double> normal_force;       ///< spring normal force k_n delta_n, 0 when apart [N]
+    /// The force and moment of each row on its ball j, stored in the j-sorted order of the gather index
+    /// (slot second_slot[row]), so that the gather reads each ball's j side contiguously. The i side is
+    /// summed per ball while the rows (sorted by i) are evaluated: DemSystem::first_side.
+    std::vector<SideForce> second_force;
     // gather index over balls (rebuilt with the table)
     std::vector<uint32_t> first;            ///< size n+1: rows with i == ball are [first[b], first[b+1])
     std::vector<uint32_t> second_offset;    ///< size n+1
     std::vector<uint32_t> second_row;       ///< rows with j == ball
+    std::vector<uint32_t> second_slot;      ///< inverse of second_row: the slot of each row
 
     std::size_t size() const { return i.size(); }
     /// Resizes every per-row column to n rows (new rows zeroed).

@@ -34,6 +34,7 @@ void DemSystem::initialize(bool restored) {
     for (double r : balls.radius) max_radius_ = std::max(max_radius_, r);
     grid_.configure(settings.domain_min, settings.domain_max, max_radius_, settings.skin, balls.size());
     if (!restored) {
+        sort_spatially();
         rebuild_neighbors();
         dt = settings.timestep_auto ? estimate_timestep() : settings.timestep;
         compute_forces(false);
@@ -46,6 +47,35 @@ void DemSystem::initialize(bool restored) {
         contacts.build_gather_index(balls.size());
         wall_contacts.build_gather_index(balls.size());
     }
+}
+
+void DemSystem::sort_spatially() {
+    // Morton (Z-order) code of each ball's cell (edge 2 R_max): balls that touch get nearby indices, so
+    // the contact loop finds both balls of a row in the L1/L2 cache. Stable: ties keep their order.
+    const std::size_t n = balls.size();
+    if (n == 0 || !contacts.i.empty()) return;  // never reorder under an existing contact table
+    const double cell = 2.0 * max_radius_ + settings.skin;
+    auto spread = [](uint64_t v) {  // 21 bits -> every third bit of 63
+        v &= 0x1fffff;
+        v = (v | v << 32) & 0x1f00000000ffffULL;
+        v = (v | v << 16) & 0x1f0000ff0000ffULL;
+        v = (v | v << 8) & 0x100f00f00f00f00fULL;
+        v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+        v = (v | v << 2) & 0x1249249249249249ULL;
+        return v;
+    };
+    std::vector<uint64_t> key(n);
+    for (std::size_t b = 0; b < n; ++b) {
+        auto c = [&](double v, double lo) {
+            return static_cast<uint64_t>(std::clamp((v - lo) / cell, 0.0, 2097151.0));
+        };
+        key[b] = spread(c(balls.x[b], settings.domain_min.x)) | spread(c(balls.y[b], settings.domain_min.y)) << 1 |
+                 spread(c(balls.z[b], settings.domain_min.z)) << 2;
+    }
+    std::vector<uint32_t> order(n);
+    for (std::size_t b = 0; b < n; ++b) order[b] = static_cast<uint32_t>(b);
+    std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
+    balls.permute(order);
 }
 
 void DemSystem::rebuild_neighbors() {
@@ -164,19 +194,22 @@ namespace {
 // without gather instructions. Each lane does the scalar IEEE operations, so the bits do not depend on
 // the vector width, and the chunks are fixed, so they do not depend on the thread count either.
 constexpr std::size_t kChunk = 256;
+constexpr std::size_t kBallChunk = 64;
+// Staging arrays are padded by one cache line: 2 KiB apart, all of them would fall in the same L1 sets.
+constexpr std::size_t kStaged = kChunk;  // balls per unit of parallel work (their rows as i: ~kChunk)
 
 /// The touching rows of one chunk, in structure-of-arrays.
 struct ContactStaging {
     std::size_t count = 0;
-    uint32_t row[kChunk];
-    double ex[kChunk], ey[kChunk], ez[kChunk];        // x_B - x_A
-    double ra[kChunk], rb[kChunk], ma[kChunk], mb[kChunk];
-    double dvx[kChunk], dvy[kChunk], dvz[kChunk];     // v_B - v_A
-    double wax[kChunk], way[kChunk], waz[kChunk], wbx[kChunk], wby[kChunk], wbz[kChunk];
-    double sx[kChunk], sy[kChunk], sz[kChunk];        // shear force history in, then out
-    double fx[kChunk], fy[kChunk], fz[kChunk], cx[kChunk], cy[kChunk], cz[kChunk], la[kChunk], lb[kChunk];
-    double fn[kChunk], slip[kChunk], dashpot[kChunk];
-    int overlap_fault[kChunk];
+    uint32_t row[kStaged];
+    double ex[kStaged], ey[kStaged], ez[kStaged];        // x_B - x_A
+    double ra[kStaged], rb[kStaged], ma[kStaged], mb[kStaged];
+    double dvx[kStaged], dvy[kStaged], dvz[kStaged];     // v_B - v_A
+    double wax[kStaged], way[kStaged], waz[kStaged], wbx[kStaged], wby[kStaged], wbz[kStaged];
+    double sx[kStaged], sy[kStaged], sz[kStaged];        // shear force history in, then out
+    double fx[kStaged], fy[kStaged], fz[kStaged], cx[kStaged], cy[kStaged], cz[kStaged], la[kStaged], lb[kStaged];
+    double fn[kStaged], slip[kStaged], dashpot[kStaged];
+    int overlap_fault[kStaged];
 };
 
 /// The linear law on the staged rows of a chunk. The model's choices are template parameters, resolved
@@ -289,53 +322,69 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
     const double step_dt = dt;
     const double overlap_limit = settings.max_overlap;
     ContactTable& c = contacts;
-    const std::size_t rows = c.size();
-    const std::size_t nchunks = (rows + kChunk - 1) / kChunk;
+    const std::size_t n = balls.size();
+    first_side_.resize(n);
+    SideForce* first_side = first_side_.data();
+    // Work is split by balls: a chunk owns kBallChunk balls and all their rows as i (contiguous, the
+    // rows are sorted by i), so it alone sums their i sides. Fixed chunks: the same sums for any
+    // thread count.
+    const std::size_t nchunks = (n + kBallChunk - 1) / kBallChunk;
     std::vector<Dissipation> partial(nchunks);
-#pragma omp parallel if (rows > kParallelMin)
+#pragma omp parallel if (c.size() > kParallelMin)
     {
         ContactStaging st;  // per thread
 #pragma omp for schedule(static)
         for (std::size_t chunk = 0; chunk < nchunks; ++chunk) {
-            const std::size_t begin = chunk * kChunk, end = std::min(rows, begin + kChunk);
-            // 1. Gather the touching rows; an apart row gets zero force and loses its shear history
-            //    (written only when it was touching, so rows that stay apart cost one distance test).
-            std::size_t m = 0;
-            for (std::size_t k = begin; k < end; ++k) {
-                const BallKinematics& A = kin[c.i[k]];
-                const BallKinematics& B = kin[c.j[k]];
-                const double ex = B.x - A.x, ey = B.y - A.y, ez = B.z - A.z;
-                const double rsum = A.r + B.r;
-                if (ex * ex + ey * ey + ez * ez >= rsum * rsum) {
-                    if (c.normal_force[k] != 0 || c.sx[k] != 0 || c.sy[k] != 0 || c.sz[k] != 0) {
-                        c.sx[k] = c.sy[k] = c.sz[k] = 0;
-                        c.force[k] = {};
-                        c.normal_force[k] = 0;
-                    }
-                    continue;
-                }
-                st.row[m] = static_cast<uint32_t>(k);
-                st.ex[m] = ex, st.ey[m] = ey, st.ez[m] = ez;
-                st.ra[m] = A.r, st.rb[m] = B.r, st.ma[m] = A.m, st.mb[m] = B.m;
-                st.dvx[m] = B.vx - A.vx, st.dvy[m] = B.vy - A.vy, st.dvz[m] = B.vz - A.vz;
-                st.wax[m] = A.wx, st.way[m] = A.wy, st.waz[m] = A.wz;
-                st.wbx[m] = B.wx, st.wby[m] = B.wy, st.wbz[m] = B.wz;
-                st.sx[m] = c.sx[k], st.sy[m] = c.sy[k], st.sz[m] = c.sz[k];
-                ++m;
-            }
-            st.count = m;
-            // 2. The contact law on contiguous data.
-            evaluate_staged(st, model, step_dt, overlap_limit);
-            // 3. Scatter back to the rows; energies summed in row order.
+            const std::size_t b0 = chunk * kBallChunk, b1 = std::min(n, b0 + kBallChunk);
+            for (std::size_t b = b0; b < b1; ++b) first_side[b] = {};
             Dissipation sum;
-            for (std::size_t q = 0; q < m; ++q) {
-                const uint32_t k = st.row[q];
-                c.sx[k] = st.sx[q], c.sy[k] = st.sy[q], c.sz[k] = st.sz[q];
-                c.force[k] = {st.fx[q], st.fy[q], st.fz[q], st.cx[q], st.cy[q], st.cz[q], st.la[q], st.lb[q]};
-                c.normal_force[k] = st.fn[q];
-                sum.slip += st.slip[q];
-                sum.dashpot += st.dashpot[q];
-                sum.overlap_fault = sum.overlap_fault || st.overlap_fault[q] != 0;
+            for (std::size_t begin = c.first[b0]; begin < c.first[b1]; begin += kChunk) {
+                const std::size_t end = std::min<std::size_t>(c.first[b1], begin + kChunk);
+                // 1. Gather the touching rows. Every row is written to the next staging slot and the slot
+                //    is kept only if the row touches: no branch on touching, which is unpredictable. A row
+                //    that was touching and is now apart loses its force and shear history (rare: a
+                //    well-predicted branch).
+                std::size_t m = 0;
+                for (std::size_t k = begin; k < end; ++k) {
+                    const BallKinematics& A = kin[c.i[k]];
+                    const BallKinematics& B = kin[c.j[k]];
+                    const double ex = B.x - A.x, ey = B.y - A.y, ez = B.z - A.z;
+                    const double rsum = A.r + B.r;
+                    const bool touching = ex * ex + ey * ey + ez * ez < rsum * rsum;
+                    st.row[m] = static_cast<uint32_t>(k);
+                    st.ex[m] = ex, st.ey[m] = ey, st.ez[m] = ez;
+                    st.ra[m] = A.r, st.rb[m] = B.r, st.ma[m] = A.m, st.mb[m] = B.m;
+                    st.dvx[m] = B.vx - A.vx, st.dvy[m] = B.vy - A.vy, st.dvz[m] = B.vz - A.vz;
+                    st.wax[m] = A.wx, st.way[m] = A.wy, st.waz[m] = A.wz;
+                    st.wbx[m] = B.wx, st.wby[m] = B.wy, st.wbz[m] = B.wz;
+                    st.sx[m] = c.sx[k], st.sy[m] = c.sy[k], st.sz[m] = c.sz[k];
+                    m += touching ? 1 : 0;
+                    if (!touching & (c.normal_force[k] != 0)) {
+                        c.sx[k] = c.sy[k] = c.sz[k] = 0;
+                        c.normal_force[k] = 0;
+                        c.second_force[c.second_slot[k]] = {};
+                    }
+                }
+                st.count = m;
+                // 2. The contact law on contiguous data.
+                evaluate_staged(st, model, step_dt, overlap_limit);
+                // 3. Scatter: history back to the row, the j side to its slot, the i side summed per ball
+                //    in row order; energies in row order.
+                for (std::size_t q = 0; q < m; ++q) {
+                    const uint32_t k = st.row[q];
+                    c.sx[k] = st.sx[q], c.sy[k] = st.sy[q], c.sz[k] = st.sz[q];
+                    c.normal_force[k] = st.fn[q];
+                    const double fx = st.fx[q], fy = st.fy[q], fz = st.fz[q];
+                    const double cx = st.cx[q], cy = st.cy[q], cz = st.cz[q];
+                    const double la = st.la[q], lb = st.lb[q];
+                    c.second_force[c.second_slot[k]] = {fx, fy, fz, lb * cx, lb * cy, lb * cz};
+                    SideForce& a = first_side[c.i[k]];
+                    a.fx -= fx, a.fy -= fy, a.fz -= fz;
+                    a.mx += la * cx, a.my += la * cy, a.mz += la * cz;
+                    sum.slip += st.slip[q];
+                    sum.dashpot += st.dashpot[q];
+                    sum.overlap_fault = sum.overlap_fault || st.overlap_fault[q] != 0;
+                }
             }
             partial[chunk] = sum;
         }
@@ -409,7 +458,8 @@ void DemSystem::gather_and_kick(bool kick) {
     const std::size_t n = p.size();
     const double step_dt = dt;
     const ContactTable& c = contacts;
-    const ContactForce* cf = c.force.data();
+    const SideForce* first_side = first_side_.data();
+    const SideForce* second = c.second_force.data();
     const WallContactTable& wc = wall_contacts;
     const std::size_t wrows = wc.size();
     // Gather per ball in a fixed order (rows as i, rows as j, wall rows), add gravity and local
@@ -426,17 +476,13 @@ void DemSystem::gather_and_kick(bool kick) {
         const std::size_t end = std::min(n, (blk + 1) * kReductionBlock);
         for (std::size_t b = blk * kReductionBlock; b < end; ++b) {
             const double m = p.mass[b];
-            double fx = m * g.x, fy = m * g.y, fz = m * g.z;
-            double tx = 0, ty = 0, tz = 0;
-            for (uint32_t k = c.first[b]; k < c.first[b + 1]; ++k) {
-                const ContactForce& f = cf[k];
-                fx -= f.fx, fy -= f.fy, fz -= f.fz;
-                tx += f.li * f.cx, ty += f.li * f.cy, tz += f.li * f.cz;
-            }
+            const SideForce& a = first_side[b];
+            double fx = m * g.x + a.fx, fy = m * g.y + a.fy, fz = m * g.z + a.fz;
+            double tx = a.mx, ty = a.my, tz = a.mz;
             for (uint32_t q = c.second_offset[b]; q < c.second_offset[b + 1]; ++q) {
-                const ContactForce& f = cf[c.second_row[q]];
+                const SideForce& f = second[q];
                 fx += f.fx, fy += f.fy, fz += f.fz;
-                tx += f.lj * f.cx, ty += f.lj * f.cy, tz += f.lj * f.cz;
+                tx += f.mx, ty += f.my, tz += f.mz;
             }
             for (uint32_t k = wc.first[b]; k < wc.first[b + 1]; ++k) {
                 fx += wc.fx[k], fy += wc.fy[k], fz += wc.fz[k];
@@ -618,11 +664,10 @@ double DemSystem::unbalanced_force_ratio() const {
     const WallContactTable& wc = wall_contacts;
     const double unbalanced = deterministic_sum<double>(p.size(), [&](std::size_t b) {
         const double m = p.mass[b];
-        double fx = m * g.x, fy = m * g.y, fz = m * g.z;
-        for (uint32_t k = c.first[b]; k < c.first[b + 1]; ++k)
-            fx -= c.force[k].fx, fy -= c.force[k].fy, fz -= c.force[k].fz;
+        const SideForce& a = first_side_[b];
+        double fx = m * g.x + a.fx, fy = m * g.y + a.fy, fz = m * g.z + a.fz;
         for (uint32_t q = c.second_offset[b]; q < c.second_offset[b + 1]; ++q) {
-            const ContactForce& f = c.force[c.second_row[q]];
+            const SideForce& f = c.second_force[q];
             fx += f.fx, fy += f.fy, fz += f.fz;
         }
         for (uint32_t k = wc.first[b]; k < wc.first[b + 1]; ++k) fx += wc.fx[k], fy += wc.fy[k], fz += wc.fz[k];
@@ -635,7 +680,7 @@ double DemSystem::unbalanced_force_ratio() const {
     };
     Sum contact = deterministic_sum<Sum>(c.size(), [&](std::size_t k) {
         if (c.normal_force[k] <= 0) return Sum{};
-        const ContactForce& f = c.force[k];
+        const SideForce& f = c.second_force[c.second_slot[k]];
         return Sum{std::sqrt(f.fx * f.fx + f.fy * f.fy + f.fz * f.fz), 1.0};
     });
     contact += deterministic_sum<Sum>(wc.size(), [&](std::size_t k) {

@@ -94,6 +94,8 @@ struct DemSystem {
     std::size_t active_wall_contacts() const;
     /// Rebuilds the Verlet lists now (also used by packing when radii change).
     void rebuild_neighbors();
+    /// Reorders the balls along a space-filling curve (only while there is no contact table).
+    void sort_spatially();
 
 private:
     // The phases of a force evaluation, in this order (each a plain loop over rows or balls).
@@ -114,6 +116,7 @@ private:
     void check_faults();
     NeighborGrid grid_;
     std::vector<BallKinematics> kinematics_;
+    std::vector<SideForce> first_side_;  ///< per ball: the sum of its rows as i, from the last evaluation
     double max_radius_ = 0;
     StepFault fault_ = StepFault::none;
 };

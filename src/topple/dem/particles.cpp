@@ -21,4 +21,20 @@ void Particles::add(long long pid, Vec3 pos, Vec3 vel, Vec3 omega, double r, dou
     x0.push_back(pos.x), y0.push_back(pos.y), z0.push_back(pos.z);
 }
 
+namespace {
+template <typename T>
+void apply_order(std::vector<T>& v, const std::vector<uint32_t>& order) {
+    std::vector<T> out(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) out[k] = v[order[k]];
+    v = std::move(out);
+}
+}  // namespace
+
+void Particles::permute(const std::vector<uint32_t>& order) {
+    apply_order(id, order);
+    for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius, &density, &mass,
+                    &inv_mass, &inv_inertia, &x0, &y0, &z0})
+        apply_order(*v, order);
+}
+
 }  // namespace topple::dem

@@ -29,6 +29,8 @@ struct Particles {
 
     std::size_t size() const { return id.size(); }
 
+    /// Reorders every array: ball k of the result is ball order[k] of the input.
+    void permute(const std::vector<uint32_t>& order);
     /// Appends one ball; derives mass and inertia from radius and density.
     void add(long long pid, Vec3 pos, Vec3 vel, Vec3 omega, double r, double density);
     Vec3 position(std::size_t k) const { return {x[k], y[k], z[k]}; }
