@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # A run killed with SIGKILL after a checkpoint, resumed (with another thread count), ends bitwise
 # identical to an uninterrupted run.
-source "$(dirname "$0")/common.sh"
+source "$(dirname "$0")/common.bash"
 "$TOPPLE" run "$CASE" --out "$WORK/full" --threads 2 --quiet > /dev/null
 "$TOPPLE" run "$CASE" --out "$WORK/killed" --threads 1 --quiet > /dev/null &
 pid=$!

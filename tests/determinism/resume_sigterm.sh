@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # SIGTERM writes a checkpoint and exits cleanly (exit code 130) saying how to resume; the resumed run
 # ends bitwise identical to an uninterrupted one. A corrupt, truncated or foreign checkpoint is refused.
-source "$(dirname "$0")/common.sh"
+source "$(dirname "$0")/common.bash"
 "$TOPPLE" run "$CASE" --out "$WORK/full" --threads 1 --quiet > /dev/null
 "$TOPPLE" run "$CASE" --out "$WORK/term" --threads 2 --quiet > "$WORK/term.log" &
 pid=$!

@@ -133,14 +133,11 @@ TEST(ParticlesCsv, EmptyIsHeaderOnly) {
     EXPECT_EQ(io::particles_csv(dem::Particles{}), "id,x,y,z,radius,density,vx,vy,vz,wx,wy,wz\n");
 }
 
-TEST(ParticlesCsv, TwentyFiveThousandRowsAreFast) {
+TEST(ParticlesCsv, TwentyFiveThousandRowsWrittenAtomically) {
+    // (Its speed is measured by bench/, not asserted here: tests never time themselves.)
     const dem::Particles b = awkward_balls(25000, 3);
     TempDir dir;
-    const auto t0 = std::chrono::steady_clock::now();
     io::write_particles_csv(dir.file("particles.csv"), b);
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("25k rows written in %.3f s\n", seconds);
-    EXPECT_LT(seconds, 1.0);  // typically ~0.05 s in a release build
     EXPECT_EQ(io::read_file(dir.file("particles.csv")), io::particles_csv(b));
 }
 

@@ -46,7 +46,8 @@ int main(int argc, char** argv) {
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        // --help prints and exits 0; a wrong command line is an input error like a wrong case (exit 2).
+        return app.exit(e) == 0 ? 0 : scenario::kExitInputError;
     }
 
     try {

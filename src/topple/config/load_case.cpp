@@ -555,7 +555,7 @@ void check_dem_limits(const TableReader& t, const Case& c, double material_densi
     }
 }
 
-Case load_case_unguarded(const std::string& path, const std::vector<std::string>& overrides) {
+Case load_case_unguarded(const std::string& path, const std::vector<std::string>& overrides, CaseUse use) {
     TomlValue tree = parse_toml(read_case_text(path), path);
     for (const std::string& o : overrides) apply_override(tree, o);
 
@@ -579,6 +579,8 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
     c.dem = read_dem(dem);
     c.output = read_output(root.optional_table("output").value_or(TableReader(source, empty, "output")));
 
+    // A resumed run takes its balls from the checkpoint and was checked when it started.
+    if (use == CaseUse::resume) return c;
     const double material_density = find_material(c.materials, c.particles.material).density;
     if (c.particles.source == ParticleSource::csv) {
         std::error_code ec;
@@ -594,11 +596,11 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
 
 }  // namespace
 
-Case load_case(const std::string& path, const std::vector<std::string>& overrides) {
+Case load_case(const std::string& path, const std::vector<std::string>& overrides, CaseUse use) {
     // Whatever the input, the caller gets an InputError: toml11 and the standard library throw their
     // own types on inputs the checks above did not foresee.
     try {
-        return load_case_unguarded(path, overrides);
+        return load_case_unguarded(path, overrides, use);
     } catch (const InputError&) {
         throw;
     } catch (const toml::syntax_error& e) {

@@ -11,7 +11,10 @@ namespace topple {
 /// a TOML value, and as a string when it is not one), fills defaults, validates every key, loads the
 /// particle CSV when particles.source = "csv", and returns the case. Any problem, malformed TOML
 /// included, throws InputError naming file, line and key; nothing else escapes.
-Case load_case(const std::string& path, const std::vector<std::string>& overrides = {});
+/// What the case is read for: a new run (everything, the particle CSV included), or resuming a run
+/// (the balls come from the checkpoint: the CSV is not read, and may be gone).
+enum class CaseUse { run, resume };
+Case load_case(const std::string& path, const std::vector<std::string>& overrides = {}, CaseUse use = CaseUse::run);
 
 /// The case as TOML text with every default written out (what `topple check` prints and a run keeps as
 /// case.resolved.toml). load_case of this text gives the same case. The particle CSV is referred to by

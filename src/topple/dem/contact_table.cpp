@@ -52,8 +52,9 @@ void ContactTable::build_gather_index(std::size_t balls) {
         second_slot[k] = fill[j[k]]++;
         second_row[second_slot[k]] = static_cast<uint32_t>(k);
     }
-    // Zeroed: the next force evaluation writes the slot of every touching row, and an apart row has none.
-    second_force.assign(rows, SideForce{});
+    // A new table's slots are zero (resize); the next force evaluation writes the slot of every touching
+    // row. A table restored from a checkpoint keeps the forces it was saved with.
+    if (second_force.size() != rows) second_force.assign(rows, SideForce{});
 }
 
 void merge_pairs(ContactTable& table, const std::vector<uint32_t>& new_i, const std::vector<uint32_t>& new_j,

@@ -152,10 +152,11 @@ void DemSystem::step() {
     clock.lap(t.rebuild);
 
     // 4. Forces at the new positions, then the second half kick.
-    compute_forces(true);
+    compute_forces(true);  // times its own phases
     ++step_index;
     time += dt;
-    clock.lap(t.gather_kick);
+    double untimed = 0;
+    clock.lap(untimed);
     check_faults();
     clock.lap(t.checks);
     if (rebuilt && settings.timestep_auto) dt = estimate_timestep();
@@ -185,6 +186,7 @@ void DemSystem::compute_forces(bool kick) {
         energy_ledger.dashpot += ball.dashpot + wall.dashpot;
     }
     gather_and_kick(kick);
+    clock.lap(phase_times.gather_kick);
 }
 
 namespace {
@@ -323,8 +325,8 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
     const double overlap_limit = settings.max_overlap;
     ContactTable& c = contacts;
     const std::size_t n = balls.size();
-    first_side_.resize(n);
-    SideForce* first_side = first_side_.data();
+    first_side.resize(n);
+    SideForce* first = first_side.data();
     // Work is split by balls: a chunk owns kBallChunk balls and all their rows as i (contiguous, the
     // rows are sorted by i), so it alone sums their i sides. Fixed chunks: the same sums for any
     // thread count.
@@ -336,7 +338,7 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
 #pragma omp for schedule(static)
         for (std::size_t chunk = 0; chunk < nchunks; ++chunk) {
             const std::size_t b0 = chunk * kBallChunk, b1 = std::min(n, b0 + kBallChunk);
-            for (std::size_t b = b0; b < b1; ++b) first_side[b] = {};
+            for (std::size_t b = b0; b < b1; ++b) first[b] = {};
             Dissipation sum;
             for (std::size_t begin = c.first[b0]; begin < c.first[b1]; begin += kChunk) {
                 const std::size_t end = std::min<std::size_t>(c.first[b1], begin + kChunk);
@@ -378,7 +380,7 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
                     const double cx = st.cx[q], cy = st.cy[q], cz = st.cz[q];
                     const double la = st.la[q], lb = st.lb[q];
                     c.second_force[c.second_slot[k]] = {fx, fy, fz, lb * cx, lb * cy, lb * cz};
-                    SideForce& a = first_side[c.i[k]];
+                    SideForce& a = first[c.i[k]];
                     a.fx -= fx, a.fy -= fy, a.fz -= fz;
                     a.mx += la * cx, a.my += la * cy, a.mz += la * cz;
                     sum.slip += st.slip[q];
@@ -458,7 +460,7 @@ void DemSystem::gather_and_kick(bool kick) {
     const std::size_t n = p.size();
     const double step_dt = dt;
     const ContactTable& c = contacts;
-    const SideForce* first_side = first_side_.data();
+    const SideForce* first = first_side.data();
     const SideForce* second = c.second_force.data();
     const WallContactTable& wc = wall_contacts;
     const std::size_t wrows = wc.size();
@@ -476,7 +478,7 @@ void DemSystem::gather_and_kick(bool kick) {
         const std::size_t end = std::min(n, (blk + 1) * kReductionBlock);
         for (std::size_t b = blk * kReductionBlock; b < end; ++b) {
             const double m = p.mass[b];
-            const SideForce& a = first_side[b];
+            const SideForce& a = first[b];
             double fx = m * g.x + a.fx, fy = m * g.y + a.fy, fz = m * g.z + a.fz;
             double tx = a.mx, ty = a.my, tz = a.mz;
             for (uint32_t q = c.second_offset[b]; q < c.second_offset[b + 1]; ++q) {
@@ -664,7 +666,7 @@ double DemSystem::unbalanced_force_ratio() const {
     const WallContactTable& wc = wall_contacts;
     const double unbalanced = deterministic_sum<double>(p.size(), [&](std::size_t b) {
         const double m = p.mass[b];
-        const SideForce& a = first_side_[b];
+        const SideForce& a = first_side[b];
         double fx = m * g.x + a.fx, fy = m * g.y + a.fy, fz = m * g.z + a.fz;
         for (uint32_t q = c.second_offset[b]; q < c.second_offset[b + 1]; ++q) {
             const SideForce& f = c.second_force[q];

@@ -73,8 +73,12 @@ struct DemSystem {
     std::vector<double> ref_x, ref_y, ref_z;
     std::vector<double> wall_travel;
     long long rebuilds = 0;
-    double radius_bound = 0;
-    PhaseTimes phase_times;            ///< the cell grid is sized for radii up to max(this, largest radius)
+    double radius_bound = 0;            ///< the cell grid is sized for radii up to max(this, largest radius)
+    /// Per ball: the sum of the force and moment of its rows as i, from the last force evaluation (with
+    /// the rows' j sides in contacts.second_force, part of the state a checkpoint keeps).
+    std::vector<SideForce> first_side;
+    /// Wall-clock seconds per phase of the step (benchmarks and profiles only; never in compared outputs).
+    PhaseTimes phase_times;
 
     /// Builds the neighbour lists and evaluates the forces at t = 0 (no motion). Call once after
     /// setting balls and walls, or after restoring a checkpoint (restored = true keeps the ledger and
@@ -116,7 +120,7 @@ private:
     void check_faults();
     NeighborGrid grid_;
     std::vector<BallKinematics> kinematics_;
-    std::vector<SideForce> first_side_;  ///< per ball: the sum of its rows as i, from the last evaluation
+
     double max_radius_ = 0;
     StepFault fault_ = StepFault::none;
 };

@@ -86,6 +86,11 @@ void particle_columns(Io&& io, Sys& s) {
     io(s.wall_contacts.ball), io(s.wall_contacts.wall), io(s.wall_contacts.sx), io(s.wall_contacts.sy);
     io(s.wall_contacts.sz);
     io(s.ref_x), io(s.ref_y), io(s.ref_z), io(s.wall_travel);
+    // The output of the last force evaluation: the next step does not need it (it recomputes every
+    // force), but a summary or a series row written before that step does.
+    io(s.contacts.normal_force), io(s.contacts.second_force), io(s.first_side);
+    io(s.wall_contacts.fx), io(s.wall_contacts.fy), io(s.wall_contacts.fz), io(s.wall_contacts.mx);
+    io(s.wall_contacts.my), io(s.wall_contacts.mz), io(s.wall_contacts.normal_force);
 }
 
 }  // namespace
@@ -161,17 +166,18 @@ Checkpoint read_checkpoint(const std::string& path) {
         if (k >= n) r.fail("contact index out of range");
     for (uint32_t k : s.contacts.j)
         if (k >= n) r.fail("contact index out of range");
-    if (s.contacts.j.size() != s.contacts.i.size() || s.contacts.sx.size() != s.contacts.i.size())
+    const std::size_t rows = s.contacts.i.size();
+    if (s.contacts.j.size() != rows || s.contacts.sx.size() != rows || s.contacts.normal_force.size() != rows ||
+        s.contacts.second_force.size() != rows || s.first_side.size() != n)
         r.fail("contact arrays of different lengths");
     for (uint32_t k : s.wall_contacts.ball)
         if (k >= n) r.fail("wall contact index out of range");
     for (uint32_t k : s.wall_contacts.wall)
         if (k >= nwalls) r.fail("wall contact index out of range");
-    if (s.wall_contacts.wall.size() != s.wall_contacts.ball.size() ||
-        s.wall_contacts.sx.size() != s.wall_contacts.ball.size())
-        r.fail("wall contact arrays of different lengths");
-    s.contacts.resize(s.contacts.i.size());
-    s.wall_contacts.resize(s.wall_contacts.ball.size());
+    const std::size_t wrows = s.wall_contacts.ball.size();
+    for (const auto* v : {&s.wall_contacts.sx, &s.wall_contacts.fx, &s.wall_contacts.mz, &s.wall_contacts.normal_force})
+        if (v->size() != wrows) r.fail("wall contact arrays of different lengths");
+    if (s.wall_contacts.wall.size() != wrows) r.fail("wall contact arrays of different lengths");
     return c;
 }
 

@@ -141,6 +141,7 @@ ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start
     sys.step_index = 0;
     sys.time = 0;
     sys.rebuilds = 0;
+    sys.phase_times = {};
     return {target, coordination, steps};
 }
 

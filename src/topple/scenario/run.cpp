@@ -175,9 +175,10 @@ int step_loop(RunContext& r) {
             progress.finish(s.step_index);
             write_checkpoint(r, last_good);
             r.log.info("error: the run diverged at step {} (ball id {}): {}", e.step(), e.particle_id(), e.what());
-            r.log.info("the last good state (step {}) is checkpointed in {}; inspect it with topple resume {} "
-                       "after changing the case",
-                       last_good.step_index, checkpoint_path(r.dir), r.dir);
+            r.log.info("the last good state (step {}, kept every {} steps) is checkpointed in {} for inspection; "
+                       "`topple resume {}` would replay the same physics: change the case (a smaller "
+                       "dem.timestep, stiffer contacts, walls) and start a new run",
+                       last_good.step_index, good_every, checkpoint_path(r.dir), r.dir);
             return kExitDiverged;
         }
         const long long k = s.step_index;
@@ -270,7 +271,7 @@ int resume_run(const std::string& run_dir, int threads, bool quiet) {
     const std::string case_path = run_dir + "/checkpoint/case.resume.toml";
     io::write_file_atomic(case_path, ck.case_toml);
     try {
-        r.c = load_case(case_path);
+        r.c = load_case(case_path, {}, CaseUse::resume);
     } catch (const InputError& e) {
         std::fprintf(stderr, "error: the case stored in the checkpoint does not load: %s\n", e.what());
         return kExitInputError;
