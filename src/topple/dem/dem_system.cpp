@@ -12,7 +12,8 @@
 namespace topple::dem {
 namespace {
 
-inline double sign(double v) { return v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0); }
+/// sign(v) in {-1, 0, 1}, without a branch (a velocity's sign is unpredictable).
+inline double sign(double v) { return static_cast<double>((v > 0) - (v < 0)); }
 
 /// Adds the seconds since the last call to `into` (a named phase timer, as waLBerla's timing pools).
 class PhaseClock {
