@@ -57,7 +57,7 @@ int main(int argc, char** argv) {
             return 0;
         }
         if (*run) {
-            const Case c = load_case(case_file, sets);
+            Case c = load_case(case_file, sets);
             scenario::RunOptions o;
             o.out_dir = out_dir;
             o.threads = threads;
@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
             if (checkpoint_every >= 0) o.checkpoint_every = checkpoint_every;
             o.force = force;
             o.quiet = quiet;
-            return scenario::run_case(c, o);
+            return scenario::run_case(std::move(c), o);
         }
         if (*resume) return scenario::resume_run(run_dir, threads, quiet);
     } catch (const InputError& e) {

@@ -694,6 +694,25 @@ double DemSystem::unbalanced_force_ratio() const {
     return (unbalanced / static_cast<double>(p.size())) / (contact.f / contact.count);
 }
 
+namespace {
+template <typename... V>
+std::size_t bytes_of(const V&... v) {
+    return (std::size_t{0} + ... + (v.capacity() * sizeof(typename V::value_type)));
+}
+}  // namespace
+
+std::size_t DemSystem::memory_bytes() const {
+    const Particles& p = balls;
+    const ContactTable& c = contacts;
+    const WallContactTable& w = wall_contacts;
+    return bytes_of(p.id, p.x, p.y, p.z, p.vx, p.vy, p.vz, p.wx, p.wy, p.wz, p.fx, p.fy, p.fz, p.tx, p.ty, p.tz,
+                    p.radius, p.density, p.mass, p.inv_mass, p.inv_inertia, p.x0, p.y0, p.z0) +
+           bytes_of(c.i, c.j, c.sx, c.sy, c.sz, c.normal_force, c.second_force, c.first, c.second_offset,
+                    c.second_row, c.second_slot) +
+           bytes_of(w.ball, w.wall, w.sx, w.sy, w.sz, w.fx, w.fy, w.fz, w.mx, w.my, w.mz, w.normal_force, w.first) +
+           bytes_of(ref_x, ref_y, ref_z, wall_travel, first_side, kinematics_) + grid_.memory_bytes();
+}
+
 std::size_t DemSystem::active_contacts() const {
     return deterministic_sum<std::size_t>(contacts.size(),
                                           [&](std::size_t k) { return contacts.normal_force[k] > 0 ? 1u : 0u; });

@@ -96,6 +96,9 @@ struct DemSystem {
     /// Number of touching ball-ball pairs and ball-wall pairs.
     std::size_t active_contacts() const;
     std::size_t active_wall_contacts() const;
+    /// Bytes held by the state's arrays (capacity, not size): balls, contact tables, gather indices,
+    /// neighbour-list state and the derived per-step buffers.
+    std::size_t memory_bytes() const;
     /// Rebuilds the Verlet lists now (also used by packing when radii change).
     void rebuild_neighbors();
     /// Reorders the balls along a space-filling curve (only while there is no contact table).

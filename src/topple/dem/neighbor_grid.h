@@ -17,6 +17,11 @@ public:
     /// All pairs i < j with |x_i - x_j| < R_i + R_j + skin, sorted by (i, j).
     void find_pairs(const Particles& p, double skin, std::vector<uint32_t>& pi, std::vector<uint32_t>& pj);
 
+    /// Bytes held by the grid's arrays.
+    std::size_t memory_bytes() const {
+        return 4 * (cell_start_.capacity() + cell_balls_.capacity() + ball_cell_.capacity() + count_.capacity());
+    }
+
 private:
     int cell_of(double x, double y, double z) const;
     Vec3 lo_;

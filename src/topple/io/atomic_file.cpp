@@ -12,20 +12,24 @@
 
 namespace topple::io {
 
-void write_file_atomic(const std::string& path, std::string_view content) {
+void write_file_atomic(const std::string& path, std::string_view content) { write_file_atomic(path, {content}); }
+
+void write_file_atomic(const std::string& path, std::initializer_list<std::string_view> parts) {
     const std::string tmp = path + ".tmp";
     const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd < 0) throw std::runtime_error("cannot write " + tmp + ": " + std::strerror(errno));
-    std::size_t done = 0;
-    while (done < content.size()) {
-        const ssize_t w = ::write(fd, content.data() + done, content.size() - done);
-        if (w < 0) {
-            if (errno == EINTR) continue;
-            const int err = errno;
-            ::close(fd);
-            throw std::runtime_error("cannot write " + tmp + ": " + std::strerror(err));
+    for (std::string_view content : parts) {
+        std::size_t done = 0;
+        while (done < content.size()) {
+            const ssize_t w = ::write(fd, content.data() + done, content.size() - done);
+            if (w < 0) {
+                if (errno == EINTR) continue;
+                const int err = errno;
+                ::close(fd);
+                throw std::runtime_error("cannot write " + tmp + ": " + std::strerror(err));
+            }
+            done += static_cast<std::size_t>(w);
         }
-        done += static_cast<std::size_t>(w);
     }
     ::fsync(fd);
     ::close(fd);

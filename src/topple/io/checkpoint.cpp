@@ -108,15 +108,14 @@ void write_checkpoint(const std::string& path, const std::string& case_toml, con
         w.put_str(wall.name);
         w.put(wall.point), w.put(wall.velocity), w.put(wall.force), w.put(wall.work);
     }
-    std::string file(kMagic, 8);
+    std::string header(kMagic, 8);
     const uint32_t version = kCheckpointVersion;
     const uint64_t size = w.buf.size();
     const uint64_t hash = XXH64(w.buf.data(), w.buf.size(), 0);
-    file.append(reinterpret_cast<const char*>(&version), 4);
-    file.append(reinterpret_cast<const char*>(&size), 8);
-    file.append(reinterpret_cast<const char*>(&hash), 8);
-    file += w.buf;
-    write_file_atomic(path, file);
+    header.append(reinterpret_cast<const char*>(&version), 4);
+    header.append(reinterpret_cast<const char*>(&size), 8);
+    header.append(reinterpret_cast<const char*>(&hash), 8);
+    write_file_atomic(path, {header, w.buf});
 }
 
 Checkpoint read_checkpoint(const std::string& path) {

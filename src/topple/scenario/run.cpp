@@ -103,7 +103,16 @@ void write_plots(RunContext& r) {
     if (std::system(cmd.c_str()) != 0) r.log.info("plots: the plot script reported a problem (see log.txt)");
 }
 
-void write_summary(RunContext& r, double wall_seconds, long long steps_run) {
+// Resident memory of the process now, from /proc/self/status (VmRSS) [bytes]; 0 where unavailable.
+double resident_bytes() {
+    std::ifstream in("/proc/self/status");
+    std::string line;
+    while (std::getline(in, line))
+        if (line.rfind("VmRSS:", 0) == 0) return 1024.0 * std::strtod(line.c_str() + 6, nullptr);
+    return 0;
+}
+
+void write_summary(RunContext& r, double wall_seconds, long long steps_run, double rss_stepping) {
     const dem::DemSystem& s = r.sys;
     const dem::EnergyReport e = s.energy();
     const double n = static_cast<double>(s.balls.size());
@@ -118,6 +127,11 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run) {
     j["wall_seconds"] = wall_seconds;
     j["particle_steps_per_second"] = wall_seconds > 0 ? n * static_cast<double>(steps_run) / wall_seconds : 0.0;
     j["threads"] = r.threads;
+    // Memory: the DEM state's arrays (balls, contacts, indices, buffers), and the whole process's
+    // resident set at the end of the stepping loop (libraries, the last-good copy kept for a
+    // diverging run, output buffers included).
+    j["memory_bytes_per_particle"] = n > 0 ? static_cast<double>(s.memory_bytes()) / n : 0.0;
+    j["process_rss_bytes_per_particle"] = n > 0 ? rss_stepping / n : 0.0;
     j["contacts"] = s.active_contacts();
     j["contacts_per_particle"] = n > 0 ? 2.0 * static_cast<double>(s.active_contacts()) / n : 0.0;
     j["wall_contacts"] = s.active_wall_contacts();
@@ -189,11 +203,12 @@ int step_loop(RunContext& r) {
         if (!r.quiet) progress.update(k);
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double rss = resident_bytes();
     if (!r.quiet) progress.finish(s.step_index);
     write_snapshot(r);
     io::write_particles_csv(r.dir + "/particles.csv", s.balls);
     write_checkpoint(r, s);
-    write_summary(r, wall, s.step_index - first);
+    write_summary(r, wall, s.step_index - first, rss);
     r.log.info("done: {} steps of {} balls in {:.2f} s ({:.3g} M particle-steps/s, {} threads); results in {}",
                s.step_index - first, s.balls.size(), wall,
                wall > 0 ? static_cast<double>(s.balls.size()) * static_cast<double>(s.step_index - first) / wall * 1e-6
@@ -211,9 +226,9 @@ int choose_threads(int requested, const Case& c) {
 
 }  // namespace
 
-int run_case(const Case& c, const RunOptions& options) {
+int run_case(Case c, const RunOptions& options) {
     RunContext r;
-    r.c = c;
+    r.c = std::move(c);
     if (options.steps) r.c.run.steps = *options.steps;
     if (options.checkpoint_every) r.c.output.checkpoint_every = *options.checkpoint_every;
     r.dir = options.out_dir.empty() ? "runs/" + r.c.run.name : options.out_dir;
@@ -233,7 +248,7 @@ int run_case(const Case& c, const RunOptions& options) {
     r.threads = choose_threads(options.threads, r.c);
     r.case_toml = resolved_toml(r.c);
     io::write_file_atomic(r.dir + "/case.resolved.toml", r.case_toml);
-    r.log.info("topple run {} -> {} ({} threads)", c.file, r.dir, r.threads);
+    r.log.info("topple run {} -> {} ({} threads)", r.c.file, r.dir, r.threads);
 
     PackingReport packing;
     try {
@@ -242,6 +257,8 @@ int run_case(const Case& c, const RunOptions& options) {
         r.log.info("error: {}", e.what());
         return kExitInputError;
     }
+    // The balls live in the system now; the case keeps only its settings.
+    std::vector<ParticleInit>().swap(r.c.particles.initial);
     r.counters.steps_total = r.c.run.steps;
     r.counters.checkpoint_every = r.c.output.checkpoint_every;
     r.counters.packing_porosity = packing.porosity;

@@ -22,7 +22,7 @@ struct RunOptions {
 enum ExitCode { kExitOk = 0, kExitInputError = 2, kExitDiverged = 3, kExitInterrupted = 130 };
 
 /// Runs the case from step 0. Returns an exit code; the messages go to stdout and RUN_DIR/log.txt.
-int run_case(const Case& c, const RunOptions& options);
+int run_case(Case c, const RunOptions& options);
 
 /// Continues the run in `run_dir` from its checkpoint to the end the run was set up for.
 int resume_run(const std::string& run_dir, int threads, bool quiet = false);
