@@ -57,19 +57,31 @@ void ContactTable::build_gather_index(std::size_t balls) {
     if (second_force.size() != rows) second_force.assign(rows, SideForce{});
 }
 
-void merge_pairs(ContactTable& table, const std::vector<uint32_t>& new_i, const std::vector<uint32_t>& new_j,
+namespace {
+
+// One merge for both tables: a new table with the new pairs, the shear history of the pairs that were
+// already there, then its gather index. A and B name the table's two pair columns.
+template <typename Table, auto A, auto B>
+void merge_table(Table& table, const std::vector<uint32_t>& new_a, const std::vector<uint32_t>& new_b,
                  std::size_t balls) {
-    ContactTable next;
-    next.resize(new_i.size());
-    next.i = new_i;
-    next.j = new_j;
-    merge_sorted(table.i, table.j, new_i, new_j, [&](std::size_t o, std::size_t k) {
+    Table next;
+    next.resize(new_a.size());
+    next.*A = new_a;
+    next.*B = new_b;
+    merge_sorted(table.*A, table.*B, new_a, new_b, [&](std::size_t o, std::size_t k) {
         next.sx[k] = table.sx[o];
         next.sy[k] = table.sy[o];
         next.sz[k] = table.sz[o];
     });
     table = std::move(next);
     table.build_gather_index(balls);
+}
+
+}  // namespace
+
+void merge_pairs(ContactTable& table, const std::vector<uint32_t>& new_i, const std::vector<uint32_t>& new_j,
+                 std::size_t balls) {
+    merge_table<ContactTable, &ContactTable::i, &ContactTable::j>(table, new_i, new_j, balls);
 }
 
 void WallContactTable::resize(std::size_t n) {
@@ -78,17 +90,7 @@ void WallContactTable::resize(std::size_t n) {
 
 void merge_wall_pairs(WallContactTable& table, const std::vector<uint32_t>& new_ball,
                       const std::vector<uint32_t>& new_wall, std::size_t balls) {
-    WallContactTable next;
-    next.resize(new_ball.size());
-    next.ball = new_ball;
-    next.wall = new_wall;
-    merge_sorted(table.ball, table.wall, new_ball, new_wall, [&](std::size_t o, std::size_t k) {
-        next.sx[k] = table.sx[o];
-        next.sy[k] = table.sy[o];
-        next.sz[k] = table.sz[o];
-    });
-    table = std::move(next);
-    table.build_gather_index(balls);
+    merge_table<WallContactTable, &WallContactTable::ball, &WallContactTable::wall>(table, new_ball, new_wall, balls);
 }
 
 void WallContactTable::build_gather_index(std::size_t balls) {
