@@ -29,7 +29,7 @@ void merge_sorted(const std::vector<uint32_t>& old_a, const std::vector<uint32_t
 }  // namespace
 
 void ContactTable::resize(std::size_t n) {
-    resize_all(n, i, j, sx, sy, sz, dx, dy, dz, normal_force);
+    resize_all(n, i, j, sx, sy, sz, normal_force);
     second_force.assign(n, SideForce{});
 }
 
@@ -60,7 +60,7 @@ void ContactTable::build_gather_index(std::size_t balls) {
 namespace {
 
 // One merge for both tables: a new table with the new pairs, the shear history of the pairs that were
-// already there (shear and dashpot forces), then its gather index. A and B name the table's two pair columns.
+// already there, then its gather index. A and B name the table's two pair columns.
 template <typename Table, auto A, auto B>
 void merge_table(Table& table, const std::vector<uint32_t>& new_a, const std::vector<uint32_t>& new_b,
                  std::size_t balls) {
@@ -72,9 +72,6 @@ void merge_table(Table& table, const std::vector<uint32_t>& new_a, const std::ve
         next.sx[k] = table.sx[o];
         next.sy[k] = table.sy[o];
         next.sz[k] = table.sz[o];
-        next.dx[k] = table.dx[o];
-        next.dy[k] = table.dy[o];
-        next.dz[k] = table.dz[o];
     });
     table = std::move(next);
     table.build_gather_index(balls);
@@ -88,7 +85,7 @@ void merge_pairs(ContactTable& table, const std::vector<uint32_t>& new_i, const 
 }
 
 void WallContactTable::resize(std::size_t n) {
-    resize_all(n, ball, wall, sx, sy, sz, dx, dy, dz, fx, fy, fz, mx, my, mz, normal_force);
+    resize_all(n, ball, wall, sx, sy, sz, fx, fy, fz, mx, my, mz, normal_force);
 }
 
 void merge_wall_pairs(WallContactTable& table, const std::vector<uint32_t>& new_ball,

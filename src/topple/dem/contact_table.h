@@ -27,7 +27,6 @@ struct ContactTable {
     std::vector<uint32_t> i, j;
     // history (carried across rebuilds)
     std::vector<double> sx, sy, sz;         ///< shear force on j [N]
-    std::vector<double> dx, dy, dz;         ///< dashpot force on j of the last step [N] (energy ledger)
     // output of the last force evaluation
     std::vector<double> normal_force;       ///< spring normal force k_n delta_n, 0 when apart [N]
     /// The force and moment of each row on its ball j, stored in the j-sorted order of the gather index
@@ -56,7 +55,6 @@ void merge_pairs(ContactTable& table, const std::vector<uint32_t>& new_i, const 
 struct WallContactTable {
     std::vector<uint32_t> ball, wall;
     std::vector<double> sx, sy, sz;         ///< shear force on the ball [N]
-    std::vector<double> dx, dy, dz;         ///< dashpot force on the ball of the last step [N]
     std::vector<double> fx, fy, fz;         ///< force on the ball [N]
     std::vector<double> mx, my, mz;         ///< moment on the ball [N m]
     std::vector<double> normal_force;

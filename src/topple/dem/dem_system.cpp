@@ -210,7 +210,6 @@ struct ContactStaging {
     double dvx[kStaged], dvy[kStaged], dvz[kStaged];     // v_B - v_A
     double wax[kStaged], way[kStaged], waz[kStaged], wbx[kStaged], wby[kStaged], wbz[kStaged];
     double sx[kStaged], sy[kStaged], sz[kStaged];        // shear force history in, then out
-    double dpx[kStaged], dpy[kStaged], dpz[kStaged];     // dashpot force of the last step in, then out
     double fx[kStaged], fy[kStaged], fz[kStaged], cx[kStaged], cy[kStaged], cz[kStaged], la[kStaged], lb[kStaged];
     double fn[kStaged], slip[kStaged], dashpot[kStaged];
     int overlap_fault[kStaged];
@@ -243,9 +242,6 @@ void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double s
     double* __restrict sx = st.sx;
     double* __restrict sy = st.sy;
     double* __restrict sz = st.sz;
-    double* __restrict dpx = st.dpx;
-    double* __restrict dpy = st.dpy;
-    double* __restrict dpz = st.dpz;
     double* __restrict fx = st.fx;
     double* __restrict fy = st.fy;
     double* __restrict fz = st.fz;
@@ -284,9 +280,7 @@ void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double s
         in.friction = friction;
         in.dashpot_tension = Tension;
         in.dt = step_dt;
-        in.dashpot_prev_x = dpx[q], in.dashpot_prev_y = dpy[q], in.dashpot_prev_z = dpz[q];
         const LinearOutput out = linear_force(in, sx[q], sy[q], sz[q]);
-        dpx[q] = out.dashpot_x, dpy[q] = out.dashpot_y, dpz[q] = out.dashpot_z;
         // Moments about each centre: M_A = (l_A n) x (-F) = l_A c, M_B = (-l_B n) x F = l_B c, c = -(n x F).
         fx[q] = out.fx, fy[q] = out.fy, fz[q] = out.fz;
         cx[q] = nz * out.fy - ny * out.fz;
@@ -367,11 +361,9 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
                     st.wax[m] = A.wx, st.way[m] = A.wy, st.waz[m] = A.wz;
                     st.wbx[m] = B.wx, st.wby[m] = B.wy, st.wbz[m] = B.wz;
                     st.sx[m] = c.sx[k], st.sy[m] = c.sy[k], st.sz[m] = c.sz[k];
-                    st.dpx[m] = c.dx[k], st.dpy[m] = c.dy[k], st.dpz[m] = c.dz[k];
                     m += touching ? 1 : 0;
                     if (!touching & (c.normal_force[k] != 0)) {
                         c.sx[k] = c.sy[k] = c.sz[k] = 0;
-                        c.dx[k] = c.dy[k] = c.dz[k] = 0;
                         c.normal_force[k] = 0;
                         c.second_force[c.second_slot[k]] = {};
                     }
@@ -384,7 +376,6 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
                 for (std::size_t q = 0; q < m; ++q) {
                     const uint32_t k = st.row[q];
                     c.sx[k] = st.sx[q], c.sy[k] = st.sy[q], c.sz[k] = st.sz[q];
-                    c.dx[k] = st.dpx[q], c.dy[k] = st.dpy[q], c.dz[k] = st.dpz[q];
                     c.normal_force[k] = st.fn[q];
                     const double fx = st.fx[q], fy = st.fy[q], fz = st.fz[q];
                     const double cx = st.cx[q], cy = st.cy[q], cz = st.cz[q];
@@ -427,7 +418,6 @@ DemSystem::Dissipation DemSystem::wall_contact_forces() {
             const double overlap = B.r - dist;
             if (overlap <= 0) {
                 wc.sx[k] = wc.sy[k] = wc.sz[k] = 0;
-                wc.dx[k] = wc.dy[k] = wc.dz[k] = 0;
                 wc.fx[k] = wc.fy[k] = wc.fz[k] = 0;
                 wc.mx[k] = wc.my[k] = wc.mz[k] = 0;
                 wc.normal_force[k] = 0;
@@ -450,9 +440,7 @@ DemSystem::Dissipation DemSystem::wall_contact_forces() {
             in.friction = wm.friction;
             in.dashpot_tension = wm.dashpot_tension;
             in.dt = step_dt;
-            in.dashpot_prev_x = wc.dx[k], in.dashpot_prev_y = wc.dy[k], in.dashpot_prev_z = wc.dz[k];
             const LinearOutput out = linear_force(in, wc.sx[k], wc.sy[k], wc.sz[k]);
-            wc.dx[k] = out.dashpot_x, wc.dy[k] = out.dashpot_y, wc.dz[k] = out.dashpot_z;
             wc.fx[k] = out.fx, wc.fy[k] = out.fy, wc.fz[k] = out.fz;
             wc.mx[k] = -l * (ny * out.fz - nz * out.fy);
             wc.my[k] = -l * (nz * out.fx - nx * out.fz);
@@ -719,9 +707,9 @@ std::size_t DemSystem::memory_bytes() const {
     const WallContactTable& w = wall_contacts;
     return bytes_of(p.id, p.x, p.y, p.z, p.vx, p.vy, p.vz, p.wx, p.wy, p.wz, p.fx, p.fy, p.fz, p.tx, p.ty, p.tz,
                     p.radius, p.density, p.mass, p.inv_mass, p.inv_inertia, p.x0, p.y0, p.z0) +
-           bytes_of(c.i, c.j, c.sx, c.sy, c.sz, c.dx, c.dy, c.dz, c.normal_force, c.second_force, c.first, c.second_offset,
+           bytes_of(c.i, c.j, c.sx, c.sy, c.sz, c.normal_force, c.second_force, c.first, c.second_offset,
                     c.second_row, c.second_slot) +
-           bytes_of(w.ball, w.wall, w.sx, w.sy, w.sz, w.dx, w.dy, w.dz, w.fx, w.fy, w.fz, w.mx, w.my, w.mz, w.normal_force, w.first) +
+           bytes_of(w.ball, w.wall, w.sx, w.sy, w.sz, w.fx, w.fy, w.fz, w.mx, w.my, w.mz, w.normal_force, w.first) +
            bytes_of(ref_x, ref_y, ref_z, wall_travel, first_side, kinematics_) + grid_.memory_bytes();
 }
 

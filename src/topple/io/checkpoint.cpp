@@ -83,9 +83,8 @@ void particle_columns(Io&& io, Sys& s) {
     io(p.fx), io(p.fy), io(p.fz), io(p.tx), io(p.ty), io(p.tz), io(p.radius), io(p.density), io(p.mass), io(p.inv_mass);
     io(p.inv_inertia), io(p.x0), io(p.y0), io(p.z0);
     io(s.contacts.i), io(s.contacts.j), io(s.contacts.sx), io(s.contacts.sy), io(s.contacts.sz);
-    io(s.contacts.dx), io(s.contacts.dy), io(s.contacts.dz);
     io(s.wall_contacts.ball), io(s.wall_contacts.wall), io(s.wall_contacts.sx), io(s.wall_contacts.sy);
-    io(s.wall_contacts.sz), io(s.wall_contacts.dx), io(s.wall_contacts.dy), io(s.wall_contacts.dz);
+    io(s.wall_contacts.sz);
     io(s.ref_x), io(s.ref_y), io(s.ref_z), io(s.wall_travel);
     // The output of the last force evaluation: the next step does not need it (it recomputes every
     // force), but a summary or a series row written before that step does.
@@ -167,8 +166,7 @@ Checkpoint read_checkpoint(const std::string& path) {
     for (uint32_t k : s.contacts.j)
         if (k >= n) r.fail("contact index out of range");
     const std::size_t rows = s.contacts.i.size();
-    if (s.contacts.j.size() != rows || s.contacts.sx.size() != rows || s.contacts.dz.size() != rows ||
-        s.contacts.normal_force.size() != rows ||
+    if (s.contacts.j.size() != rows || s.contacts.sx.size() != rows || s.contacts.normal_force.size() != rows ||
         s.contacts.second_force.size() != rows || s.first_side.size() != n)
         r.fail("contact arrays of different lengths");
     for (uint32_t k : s.wall_contacts.ball)
@@ -176,8 +174,7 @@ Checkpoint read_checkpoint(const std::string& path) {
     for (uint32_t k : s.wall_contacts.wall)
         if (k >= nwalls) r.fail("wall contact index out of range");
     const std::size_t wrows = s.wall_contacts.ball.size();
-    for (const auto* v : {&s.wall_contacts.sx, &s.wall_contacts.dz, &s.wall_contacts.fx, &s.wall_contacts.mz,
-                          &s.wall_contacts.normal_force})
+    for (const auto* v : {&s.wall_contacts.sx, &s.wall_contacts.fx, &s.wall_contacts.mz, &s.wall_contacts.normal_force})
         if (v->size() != wrows) r.fail("wall contact arrays of different lengths");
     if (s.wall_contacts.wall.size() != wrows) r.fail("wall contact arrays of different lengths");
     return c;

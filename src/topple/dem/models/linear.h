@@ -69,10 +69,6 @@ struct LinearInput {
     double friction;          ///< [-]
     bool dashpot_tension;
     double dt;                ///< [s]
-    /// The dashpot force of the previous step on body 2 [N] (0 at a new contact): the dissipation of
-    /// the step is the trapezoid -(F_prev + F_new)/2 . v dt, the work the velocity-Verlet step does
-    /// with these forces, so the energy ledger has no first-order dashpot term.
-    double dashpot_prev_x = 0, dashpot_prev_y = 0, dashpot_prev_z = 0;
 };
 
 /// Output: the force on body 2 (body 1 gets its negative) and the energy dissipated in this step.
@@ -81,7 +77,6 @@ struct LinearOutput {
     double normal_force;      ///< spring part k_n delta_n [N] (for strain energy and friction)
     double slip_energy;       ///< friction dissipation of the step [J], >= 0
     double dashpot_energy;    ///< dashpot dissipation of the step [J]
-    double dashpot_x, dashpot_y, dashpot_z;  ///< dashpot force on body 2 (normal + shear) [N]
 };
 
 /// One step of the linear law. (sx, sy, sz) is the shear force history on body 2 [N], updated in
@@ -134,13 +129,7 @@ struct LinearOutput {
     out.fy = fn * in.ny + ty + dy;
     out.fz = fn * in.nz + tz + dz;
     out.normal_force = fn_spring;
-    out.dashpot_x = fn_dashpot * in.nx + dx;
-    out.dashpot_y = fn_dashpot * in.ny + dy;
-    out.dashpot_z = fn_dashpot * in.nz + dz;
-    out.dashpot_energy = -0.5 *
-                         ((in.dashpot_prev_x + out.dashpot_x) * in.vx + (in.dashpot_prev_y + out.dashpot_y) * in.vy +
-                          (in.dashpot_prev_z + out.dashpot_z) * in.vz) *
-                         in.dt;
+    out.dashpot_energy = -(fn_dashpot * vn + dx * vtx + dy * vty + dz * vtz) * in.dt;
     return out;
 }
 
