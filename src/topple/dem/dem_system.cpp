@@ -196,23 +196,22 @@ namespace {
 // the arithmetic then reads contiguous staging arrays that stay in the L1/L2 cache, and vectorizes
 // without gather instructions. Each lane does the scalar IEEE operations, so the bits do not depend on
 // the vector width, and the chunks are fixed, so they do not depend on the thread count either.
+// (Measured: 64 and 128 were slower, 512 and 1024 much slower; one-line padding of the arrays: no change.)
 constexpr std::size_t kChunk = 256;
-constexpr std::size_t kBallChunk = 64;
-// Staging arrays are padded by one cache line: 2 KiB apart, all of them would fall in the same L1 sets.
-constexpr std::size_t kStaged = kChunk;  // balls per unit of parallel work (their rows as i: ~kChunk)
+constexpr std::size_t kBallChunk = 64;  // balls per unit of parallel work (their rows as i: ~kChunk)
 
 /// The touching rows of one chunk, in structure-of-arrays.
 struct ContactStaging {
     std::size_t count = 0;
-    uint32_t row[kStaged];
-    double ex[kStaged], ey[kStaged], ez[kStaged];        // x_B - x_A
-    double ra[kStaged], rb[kStaged], ma[kStaged], mb[kStaged];
-    double dvx[kStaged], dvy[kStaged], dvz[kStaged];     // v_B - v_A
-    double wax[kStaged], way[kStaged], waz[kStaged], wbx[kStaged], wby[kStaged], wbz[kStaged];
-    double sx[kStaged], sy[kStaged], sz[kStaged];        // shear force history in, then out
-    double fx[kStaged], fy[kStaged], fz[kStaged], cx[kStaged], cy[kStaged], cz[kStaged], la[kStaged], lb[kStaged];
-    double fn[kStaged], slip[kStaged], dashpot[kStaged];
-    int overlap_fault[kStaged];
+    uint32_t row[kChunk];
+    double ex[kChunk], ey[kChunk], ez[kChunk];        // x_B - x_A
+    double ra[kChunk], rb[kChunk], ma[kChunk], mb[kChunk];
+    double dvx[kChunk], dvy[kChunk], dvz[kChunk];     // v_B - v_A
+    double wax[kChunk], way[kChunk], waz[kChunk], wbx[kChunk], wby[kChunk], wbz[kChunk];
+    double sx[kChunk], sy[kChunk], sz[kChunk];        // shear force history in, then out
+    double fx[kChunk], fy[kChunk], fz[kChunk], cx[kChunk], cy[kChunk], cz[kChunk], la[kChunk], lb[kChunk];
+    double fn[kChunk], slip[kChunk], dashpot[kChunk];
+    int overlap_fault[kChunk];
 };
 
 /// The linear law on the staged rows of a chunk. The model's choices are template parameters, resolved
