@@ -205,13 +205,13 @@ struct ContactStaging {
     std::size_t count = 0;
     uint32_t row[kChunk];
     double ex[kChunk], ey[kChunk], ez[kChunk];        // x_B - x_A
-    double ra[kChunk], rb[kChunk], ma[kChunk], mb[kChunk];
+    double ra[kChunk], rb[kChunk], mc[kChunk];      // radii, effective mass m_A m_B/(m_A + m_B)
     double dvx[kChunk], dvy[kChunk], dvz[kChunk];     // v_B - v_A
     double wax[kChunk], way[kChunk], waz[kChunk], wbx[kChunk], wby[kChunk], wbz[kChunk];
     double sx[kChunk], sy[kChunk], sz[kChunk];        // shear force history in, then out
     double fx[kChunk], fy[kChunk], fz[kChunk], cx[kChunk], cy[kChunk], cz[kChunk], la[kChunk], lb[kChunk];
     double fn[kChunk], slip[kChunk], dashpot[kChunk];
-    int overlap_fault[kChunk];
+    bool overlap_fault = false;                      // an overlap beyond the limit in this piece
 };
 
 /// The linear law on the staged rows of a chunk. The model's choices are template parameters, resolved
@@ -227,8 +227,7 @@ void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double s
     const double* __restrict ez = st.ez;
     const double* __restrict ra_ = st.ra;
     const double* __restrict rb_ = st.rb;
-    const double* __restrict ma = st.ma;
-    const double* __restrict mb = st.mb;
+    const double* __restrict mc_ = st.mc;
     const double* __restrict dvx = st.dvx;
     const double* __restrict dvy = st.dvy;
     const double* __restrict dvz = st.dvz;
@@ -252,15 +251,15 @@ void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double s
     double* __restrict fn = st.fn;
     double* __restrict slip = st.slip;
     double* __restrict dashpot = st.dashpot;
-    int* __restrict overlap_fault = st.overlap_fault;
-#pragma omp simd
+    int overlap_fault = 0;
+#pragma omp simd reduction(| : overlap_fault)
     for (std::size_t q = 0; q < count; ++q) {
         const double d = std::sqrt(ex[q] * ex[q] + ey[q] * ey[q] + ez[q] * ez[q]);
         const double inv = 1.0 / d;
         const double nx = ex[q] * inv, ny = ey[q] * inv, nz = ez[q] * inv;
         const double ra = ra_[q], rb = rb_[q];
         const double overlap = ra + rb - d;
-        overlap_fault[q] = overlap > overlap_limit * (ra < rb ? ra : rb) ? 1 : 0;
+        overlap_fault |= overlap > overlap_limit * (ra < rb ? ra : rb) ? 1 : 0;
         // The contact point is in the middle of the overlap: R - delta/2 from each centre (PFC; LIGGGHTS).
         const double la = ra - 0.5 * overlap, lb = rb - 0.5 * overlap;
         // Velocity of B relative to A at the contact point: (v_B - v_A) - (l_A w_A + l_B w_B) x n.
@@ -272,7 +271,7 @@ void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double s
         in.vy = dvy[q] - (qz * nx - qx * nz);
         in.vz = dvz[q] - (qx * ny - qy * nx);
         const Stiffness s = Deform ? deformability_stiffness(emod, kratio, ra, rb) : Stiffness{kn_direct, ks_direct};
-        const double mc = ma[q] * mb[q] / (ma[q] + mb[q]);
+        const double mc = mc_[q];
         in.kn = s.kn, in.ks = s.ks;
         in.cn = dashpot_coefficient<Mode>(beta_n, mc, s.kn);
         in.cs = dashpot_coefficient<Mode>(beta_s, mc, s.ks);
@@ -290,6 +289,7 @@ void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double s
         slip[q] = out.slip_energy;
         dashpot[q] = out.dashpot_energy;
     }
+    st.overlap_fault = overlap_fault != 0;
 }
 
 template <bool Deform, Dashpot Mode>
@@ -355,7 +355,7 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
                     const bool touching = ex * ex + ey * ey + ez * ez < rsum * rsum;
                     st.row[m] = static_cast<uint32_t>(k);
                     st.ex[m] = ex, st.ey[m] = ey, st.ez[m] = ez;
-                    st.ra[m] = A.r, st.rb[m] = B.r, st.ma[m] = A.m, st.mb[m] = B.m;
+                    st.ra[m] = A.r, st.rb[m] = B.r, st.mc[m] = A.m * B.m / (A.m + B.m);
                     st.dvx[m] = B.vx - A.vx, st.dvy[m] = B.vy - A.vy, st.dvz[m] = B.vz - A.vz;
                     st.wax[m] = A.wx, st.way[m] = A.wy, st.waz[m] = A.wz;
                     st.wbx[m] = B.wx, st.wby[m] = B.wy, st.wbz[m] = B.wz;
@@ -370,6 +370,7 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
                 st.count = m;
                 // 2. The contact law on contiguous data.
                 evaluate_staged(st, model, step_dt, overlap_limit);
+                sum.overlap_fault = sum.overlap_fault || st.overlap_fault;
                 // 3. Scatter: history back to the row, the j side to its slot, the i side summed per ball
                 //    in row order; energies in row order.
                 for (std::size_t q = 0; q < m; ++q) {
@@ -385,7 +386,6 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
                     a.mx += la * cx, a.my += la * cy, a.mz += la * cz;
                     sum.slip += st.slip[q];
                     sum.dashpot += st.dashpot[q];
-                    sum.overlap_fault = sum.overlap_fault || st.overlap_fault[q] != 0;
                 }
             }
             partial[chunk] = sum;
