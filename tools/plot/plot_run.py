@@ -126,25 +126,31 @@ def plot_energies(series, out):
     return True
 
 
-def plot_unbalanced(series, out):
+def plot_curve(series, out, column, ylabel, title, filename, log=False):
+    """One series column against time (log scale: only its positive values)."""
     import matplotlib.pyplot as plt
     import numpy as np
     t, xlabel = time_axis(series)
-    if t is None or "unbalanced_ratio" not in series:
+    if t is None or column not in series:
         return False
-    u = series["unbalanced_ratio"]
-    keep = np.isfinite(u) & (u > 0)
+    y = series[column]
+    keep = np.isfinite(y) & (y > 0) if log else np.isfinite(y)
     if not keep.any():
         return False
     fig, ax = plt.subplots(figsize=(9, 4))
-    ax.semilogy(t[keep], u[keep])
+    (ax.semilogy if log else ax.plot)(t[keep], y[keep])
     ax.set_xlabel(xlabel)
-    ax.set_ylabel("mean unbalanced force / mean contact force")
-    ax.set_title("Unbalanced force ratio")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
-    save(fig, os.path.join(out, "unbalanced.png"))
+    save(fig, os.path.join(out, filename))
     return True
+
+
+def plot_unbalanced(series, out):
+    return plot_curve(series, out, "unbalanced_ratio", "mean unbalanced force / mean contact force",
+                      "Unbalanced force ratio", "unbalanced.png", log=True)
 
 
 def plot_walls(series, out):
@@ -183,19 +189,8 @@ def plot_walls(series, out):
 
 
 def plot_contacts(series, out):
-    import matplotlib.pyplot as plt
-    t, xlabel = time_axis(series)
-    if t is None or "contacts_per_particle" not in series:
-        return False
-    fig, ax = plt.subplots(figsize=(9, 4))
-    ax.plot(t, series["contacts_per_particle"])
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel("contacts per particle")
-    ax.set_title("Coordination number")
-    ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    save(fig, os.path.join(out, "contacts.png"))
-    return True
+    return plot_curve(series, out, "contacts_per_particle", "contacts per particle", "Coordination number",
+                      "contacts.png")
 
 
 def plot_particles(path, out, color):

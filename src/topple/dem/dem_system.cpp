@@ -23,6 +23,8 @@ public:
         into += std::chrono::duration<double>(now - last_).count();
         last_ = now;
     }
+    /// Starts the next lap now, without booking the time since the last one (already booked elsewhere).
+    void restart() { last_ = std::chrono::steady_clock::now(); }
 
 private:
     std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
@@ -156,8 +158,7 @@ void DemSystem::step() {
     compute_forces(true);  // times its own phases
     ++step_index;
     time += dt;
-    double untimed = 0;
-    clock.lap(untimed);
+    clock.restart();
     check_faults();
     clock.lap(t.checks);
     if (rebuilt && settings.timestep_auto) dt = estimate_timestep();
