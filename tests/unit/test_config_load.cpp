@@ -92,7 +92,8 @@ void expect_vec3(const topple::Vec3& a, const topple::Vec3& b, const std::string
 }
 
 /// Field by field, bitwise: the round trip must give exactly the same case. Case::file and stem name the
-/// file read, and particles.file is written as its resolved path: those are compared by file_resolved.
+/// file read, and particles.file is written as its resolved path: those are compared by file_resolved (the
+/// calibration's case paths likewise). Case::includes is not compared: the resolved text stands alone.
 void expect_same_case(const Case& a, const Case& b) {
     EXPECT_EQ(a.run.name, b.run.name);
     EXPECT_EQ(a.run.steps, b.run.steps);
@@ -161,6 +162,53 @@ void expect_same_case(const Case& a, const Case& b) {
     EXPECT_EQ(a.output.checkpoint_every, b.output.checkpoint_every);
     EXPECT_EQ(a.output.progress_seconds, b.output.progress_seconds);
     EXPECT_EQ(a.output.plots, b.output.plots);
+    const auto &e = a.bonds, &f = b.bonds;
+    EXPECT_EQ(e.enabled, f.enabled);
+    EXPECT_EQ(e.gap_ratio, f.gap_ratio);
+    EXPECT_EQ(e.radius_multiplier, f.radius_multiplier);
+    EXPECT_EQ(e.emod, f.emod);
+    EXPECT_EQ(e.kratio, f.kratio);
+    EXPECT_EQ(e.tensile_strength, f.tensile_strength);
+    EXPECT_EQ(e.tensile_strength_sd, f.tensile_strength_sd);
+    EXPECT_EQ(e.cohesion, f.cohesion);
+    EXPECT_EQ(e.cohesion_sd, f.cohesion_sd);
+    EXPECT_EQ(e.friction_angle, f.friction_angle);
+    EXPECT_EQ(e.moment_contribution, f.moment_contribution);
+    ASSERT_EQ(a.joints.size(), b.joints.size());
+    for (std::size_t i = 0; i < a.joints.size(); ++i) {
+        const auto &j = a.joints[i], &k = b.joints[i];
+        EXPECT_EQ(j.name, k.name);
+        EXPECT_EQ(j.dip, k.dip) << j.name;
+        EXPECT_EQ(j.dip_direction, k.dip_direction) << j.name;
+        EXPECT_EQ(j.spacing, k.spacing);
+        EXPECT_EQ(j.offset, k.offset);
+        EXPECT_EQ(j.kn, k.kn);
+        EXPECT_EQ(j.ks, k.ks);
+        EXPECT_EQ(j.friction_angle, k.friction_angle) << j.name;
+        EXPECT_EQ(j.dilation_angle, k.dilation_angle) << j.name;
+        EXPECT_EQ(j.radius_multiplier, k.radius_multiplier);
+        EXPECT_EQ(j.bonded, k.bonded);
+        EXPECT_EQ(j.tensile_strength, k.tensile_strength);
+        EXPECT_EQ(j.cohesion, k.cohesion);
+        EXPECT_EQ(j.bonded_friction_angle, k.bonded_friction_angle) << j.name;
+    }
+    EXPECT_EQ(a.lab.test, b.lab.test);
+    EXPECT_EQ(a.lab.shape, b.lab.shape);
+    EXPECT_EQ(a.lab.width, b.lab.width);
+    EXPECT_EQ(a.lab.height, b.lab.height);
+    EXPECT_EQ(a.lab.platen_velocity, b.lab.platen_velocity);
+    EXPECT_EQ(a.lab.stop_fraction, b.lab.stop_fraction);
+    EXPECT_EQ(a.lab.max_strain, b.lab.max_strain);
+    const auto &g = a.calibration, &h = b.calibration;
+    EXPECT_EQ(g.enabled, h.enabled);
+    EXPECT_EQ(g.ucs_case_resolved, h.ucs_case_resolved);
+    EXPECT_EQ(g.brazilian_case_resolved, h.brazilian_case_resolved);
+    EXPECT_EQ(g.young_modulus, h.young_modulus);
+    EXPECT_EQ(g.poisson_ratio, h.poisson_ratio);
+    EXPECT_EQ(g.ucs, h.ucs);
+    EXPECT_EQ(g.tensile_strength, h.tensile_strength);
+    EXPECT_EQ(g.tolerance, h.tolerance);
+    EXPECT_EQ(g.max_iterations, h.max_iterations);
 }
 
 /// A case with generated particles, deformability stiffness and every optional key left out.
@@ -654,6 +702,587 @@ TEST(ConfigLoad, CsvErrors) {
         EXPECT_TRUE(std::regex_search(e.what(), std::regex(b.message))) << "expected /" << b.message << "/ in:\n"
                                                                         << e.what();
     }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Bonds, joints, lab tests, calibration and include
+
+namespace {
+
+constexpr double deg = std::numbers::pi / 180.0;
+
+/// [bonds] with only its required keys.
+const char* bonds_required = R"(
+[bonds]
+emod = 2e8
+tensile_strength = 1e6
+cohesion = 3e6
+)";
+
+/// A UCS lab case with every optional key left out.
+const char* minimal_lab_case = R"([run]
+seed = 9
+
+[lab]
+test = "ucs"
+width = 0.02
+height = 0.04
+platen_velocity = 0.05
+
+[materials.rock]
+density = 2650
+
+[particles]
+source = "generate"
+material = "rock"
+radius_min = 0.0008
+radius_max = 0.0012
+
+[contact]
+emod = 1e8
+kratio = 2.5
+
+[bonds]
+emod = 1e8
+tensile_strength = 1e6
+cohesion = 2e6
+)";
+
+/// A calibration case naming the two lab cases written beside it by write_lab_pair.
+const char* minimal_calibration_case = R"([run]
+seed = 4
+
+[calibration]
+ucs_case = "labs/ucs.toml"
+brazilian_case = "labs/brazilian.toml"
+young_modulus = 2.4e9
+poisson_ratio = 0.16
+ucs = 5.6e6
+tensile_strength = 1.4e6
+)";
+
+void write_lab_pair(const fs::path& dir) {
+    fs::create_directories(dir / "labs");
+    write_text(dir / "labs/ucs.toml", minimal_lab_case);
+    write_text(dir / "labs/brazilian.toml", replaced(minimal_lab_case, "test = \"ucs\"", "test = \"brazilian\""));
+}
+
+}  // namespace
+
+TEST(ConfigLoad, BondsAndJointsDefaultsAndRadians) {
+    const fs::path dir = fresh_dir("bonds_joints");
+    const std::string text = std::string(minimal_generate_case) + bonds_required + R"(
+[[joints]]
+name = "bedding"
+dip = 60
+kn = 1e10
+ks = 5e9
+friction_angle = 30
+
+[[joints]]
+name = "cross"
+dip = 90.0
+dip_direction = 270
+spacing = 0.05
+offset = -0.01
+kn = 2e10
+ks = 1e10
+friction_angle = 35
+dilation_angle = 5
+radius_multiplier = 0.5
+bonded = true
+tensile_strength = 1e5
+)";
+    write_text(dir / "bj.toml", text);
+    const Case c = load_case((dir / "bj.toml").string());
+    const auto& b = c.bonds;
+    EXPECT_TRUE(b.enabled);
+    EXPECT_EQ(b.gap_ratio, 0.1);
+    EXPECT_EQ(b.radius_multiplier, 1.0);
+    EXPECT_EQ(b.emod, 2e8);
+    EXPECT_EQ(b.kratio, 1.0);
+    EXPECT_EQ(b.tensile_strength, 1e6);
+    EXPECT_EQ(b.tensile_strength_sd, 0.0);
+    EXPECT_EQ(b.cohesion, 3e6);
+    EXPECT_EQ(b.cohesion_sd, 0.0);
+    EXPECT_EQ(b.friction_angle, 0.0);
+    EXPECT_EQ(b.moment_contribution, 1.0);
+
+    ASSERT_EQ(c.joints.size(), 2u);
+    const auto& j = c.joints[0];
+    EXPECT_EQ(j.name, "bedding");
+    EXPECT_EQ(j.dip, 60 * deg);
+    EXPECT_EQ(j.dip_direction, 0.0);
+    EXPECT_EQ(j.spacing, 0.0);
+    EXPECT_EQ(j.offset, 0.0);
+    EXPECT_EQ(j.kn, 1e10);
+    EXPECT_EQ(j.ks, 5e9);
+    EXPECT_EQ(j.friction_angle, 30 * deg);
+    EXPECT_EQ(j.dilation_angle, 0.0);
+    EXPECT_EQ(j.radius_multiplier, 1.0);
+    EXPECT_FALSE(j.bonded);
+    EXPECT_EQ(j.tensile_strength, 0.0);
+    EXPECT_EQ(j.cohesion, 0.0);
+    EXPECT_EQ(j.bonded_friction_angle, j.friction_angle);
+    const auto& k = c.joints[1];
+    EXPECT_EQ(k.dip, 90 * deg);
+    EXPECT_NEAR(k.dip, std::numbers::pi / 2, 1e-15);
+    EXPECT_EQ(k.dip_direction, 270 * deg);
+    EXPECT_EQ(k.spacing, 0.05);
+    EXPECT_EQ(k.offset, -0.01);
+    EXPECT_EQ(k.dilation_angle, 5 * deg);
+    EXPECT_EQ(k.radius_multiplier, 0.5);
+    EXPECT_TRUE(k.bonded);
+    EXPECT_EQ(k.tensile_strength, 1e5);
+    EXPECT_EQ(k.cohesion, 0.0);
+    EXPECT_EQ(k.bonded_friction_angle, 35 * deg);  // as friction_angle
+    EXPECT_FALSE(c.calibration.enabled);
+    EXPECT_EQ(c.lab.test, topple::LabTest::none);
+
+    write_text(dir / "more.toml", text);
+    const Case d =
+        load_case((dir / "more.toml").string(), {"bonds.friction_angle=45", "joints[1].bonded_friction_angle=12.5",
+                                                 "bonds.gap_ratio=0", "bonds.moment_contribution=0"});
+    EXPECT_EQ(d.bonds.friction_angle, 45 * deg);
+    EXPECT_NEAR(std::tan(d.bonds.friction_angle), 1.0, 1e-15);
+    EXPECT_EQ(d.joints[1].bonded_friction_angle, 12.5 * deg);
+    EXPECT_EQ(d.bonds.gap_ratio, 0.0);
+    EXPECT_EQ(d.bonds.moment_contribution, 0.0);
+}
+
+TEST(ConfigLoad, BondsTightenTheFixedTimestepLimit) {
+    const fs::path dir = fresh_dir("bond_limit");
+    // Ball r = 0.01, rho = 2650; contact kn = pi r E / 2 with E = 1e8, ks = kn / 2; the bond adds
+    // pi r^2 (E_b / (2 r)) (1 + 1/kratio_b) = pi r E_b / 2 * 2 with E_b = 2e8, kratio_b = 1.
+    const double pi = std::numbers::pi;
+    const double r = 0.01, m = 4.0 / 3.0 * pi * r * r * r * 2650, kn = pi * r * 1e8 / 2;
+    const double kb = pi * r * r * (2e8 / (2 * r)) * 2;
+    const double without = std::sqrt(m / (kn + kn / 2)), with = std::sqrt(m / (kn + kn / 2 + kb));
+    const double dt = 0.5 * (without + with);
+    char line[64];
+    std::snprintf(line, sizeof line, "[dem]\ntimestep = %.17g\n", dt);
+    write_text(dir / "plain.toml", std::string(minimal_generate_case) + line);
+    EXPECT_NO_THROW(load_case((dir / "plain.toml").string()));
+    const InputError e = load_error(dir, "bonded.toml", std::string(minimal_generate_case) + line + bonds_required);
+    EXPECT_EQ(e.key(), "dem.timestep");
+    EXPECT_NE(std::string(e.what()).find("bonds add"), std::string::npos) << e.what();
+}
+
+TEST(ConfigLoad, LabCaseFillsRegionAndDomain) {
+    const fs::path dir = fresh_dir("lab");
+    write_text(dir / "ucs.toml", minimal_lab_case);
+    const Case c = load_case((dir / "ucs.toml").string());
+    EXPECT_EQ(c.lab.test, topple::LabTest::ucs);
+    EXPECT_EQ(c.lab.shape, topple::SpecimenShape::prism);
+    EXPECT_EQ(c.lab.width, 0.02);
+    EXPECT_EQ(c.lab.height, 0.04);
+    EXPECT_EQ(c.lab.platen_velocity, 0.05);
+    EXPECT_EQ(c.lab.stop_fraction, 0.7);
+    EXPECT_EQ(c.lab.max_strain, 0.05);
+    EXPECT_EQ(c.run.steps, 0);  // until the stop criterion
+    EXPECT_EQ(c.particles.source, topple::ParticleSource::generate);
+    EXPECT_EQ(c.particles.method, topple::PackingMethod::radius_expansion);  // the lab default
+    EXPECT_EQ(c.particles.porosity, 0.4);
+    expect_vec3(c.particles.region_min, {0, 0, 0}, "ucs region_min");
+    expect_vec3(c.particles.region_max, {0.02, 0.02, 0.04}, "ucs region_max");
+    expect_vec3(c.domain.min, {-0.04, -0.04, -0.04}, "ucs domain.min");
+    expect_vec3(c.domain.max, {0.02 + 0.04, 0.02 + 0.04, 0.04 + 0.04}, "ucs domain.max");
+    EXPECT_TRUE(c.walls.empty());
+    EXPECT_TRUE(c.bonds.enabled);
+
+    const std::string brazilian = replaced(minimal_lab_case, "test = \"ucs\"", "test = \"brazilian\"");
+    write_text(dir / "br.toml", replaced(brazilian, "height = 0.04", "height = 0.01"));
+    const Case b = load_case((dir / "br.toml").string(), {"run.steps=5000"});
+    EXPECT_EQ(b.lab.test, topple::LabTest::brazilian);
+    EXPECT_EQ(b.run.steps, 5000);  // a cap
+    expect_vec3(b.particles.region_max, {0.02, 0.01, 0.02}, "disc: diameter in x-z, thickness in y");
+    expect_vec3(b.domain.min, {-0.02, -0.02, -0.02}, "brazilian domain.min");
+    expect_vec3(b.domain.max, {0.04, 0.03, 0.04}, "brazilian domain.max");
+
+    write_text(dir / "cyl.toml", replaced(minimal_lab_case, "test = \"ucs\"", "test = \"ucs\"\nshape = \"cylinder\""));
+    EXPECT_EQ(load_case((dir / "cyl.toml").string()).lab.shape, topple::SpecimenShape::cylinder);
+}
+
+TEST(ConfigLoad, ResolvedTomlRoundTripWithBondsJointsAndLab) {
+    const fs::path dir = fresh_dir("roundtrip_lab");
+    // Awkward angles too: the degrees written must map back to the very same radians.
+    const std::string text = std::string(minimal_lab_case) + R"(gap_ratio = 0.05
+radius_multiplier = 1.3
+kratio = 2.5
+tensile_strength_sd = 1e5
+cohesion_sd = 2e5
+friction_angle = 33.333333333333336
+moment_contribution = 0.7
+
+[[joints]]
+name = "bedding"
+dip = 80.1
+dip_direction = 359.99
+spacing = 0.0071
+offset = 0.001
+kn = 1e10
+ks = 5e9
+friction_angle = 0.30000000000000004
+dilation_angle = 2.7
+bonded = true
+tensile_strength = 1e5
+cohesion = 2e5
+bonded_friction_angle = 41.123456789
+
+[[joints]]
+name = "cross"
+dip = 7
+kn = 1e10
+ks = 5e9
+friction_angle = 25
+)";
+    const std::vector<std::vector<std::string>> variants = {
+        {},
+        {"lab.shape=\"cylinder\"", "run.steps=100", "lab.stop_fraction=0.5", "lab.max_strain=0.5"},
+        {"lab.test=\"brazilian\"", "lab.height=0.01", "particles.porosity=0.37", "dem.timestep=1e-7"},
+    };
+    for (const auto& sets : variants) {
+        write_text(dir / "lab.toml", text);
+        const Case a = load_case((dir / "lab.toml").string(), sets);
+        const std::string resolved = resolved_toml(a);
+        for (const char* absent : {"[domain]", "[[walls]]", "region_min", "region_max", "include"}) {
+            EXPECT_EQ(resolved.find(std::string("\n") + absent), std::string::npos) << absent << " in:\n" << resolved;
+        }
+        write_text(dir / "lab.resolved.toml", resolved);
+        const Case b = load_case((dir / "lab.resolved.toml").string());
+        expect_same_case(a, b);
+        expect_vec3(a.domain.min, b.domain.min, "filled domain");
+        // And the text is stable from there on.
+        EXPECT_EQ(resolved_toml(b).substr(resolved_toml(b).find('\n')), resolved.substr(resolved.find('\n')));
+    }
+    write_text(dir / "lab.toml", text);
+    EXPECT_NE(resolved_toml(load_case((dir / "lab.toml").string())).find("dip = 80.1\n"), std::string::npos)
+        << "angles written in short degrees";
+}
+
+TEST(ConfigLoad, CalibrationCase) {
+    const fs::path dir = fresh_dir("calibration");
+    write_lab_pair(dir);
+    write_text(dir / "cal.toml", minimal_calibration_case);
+    const Case c = load_case((dir / "cal.toml").string());
+    EXPECT_TRUE(c.calibration.enabled);
+    EXPECT_EQ(c.run.name, "cal");
+    EXPECT_EQ(c.run.seed, 4u);
+    EXPECT_EQ(c.calibration.ucs_case, "labs/ucs.toml");
+    EXPECT_EQ(c.calibration.ucs_case_resolved, fs::absolute(dir / "labs/ucs.toml").lexically_normal().string());
+    EXPECT_EQ(c.calibration.brazilian_case_resolved,
+              fs::absolute(dir / "labs/brazilian.toml").lexically_normal().string());
+    EXPECT_EQ(c.calibration.young_modulus, 2.4e9);
+    EXPECT_EQ(c.calibration.poisson_ratio, 0.16);
+    EXPECT_EQ(c.calibration.ucs, 5.6e6);
+    EXPECT_EQ(c.calibration.tensile_strength, 1.4e6);
+    EXPECT_EQ(c.calibration.tolerance, 0.03);
+    EXPECT_EQ(c.calibration.max_iterations, 12);
+    EXPECT_EQ(c.lab.test, topple::LabTest::none);
+    EXPECT_FALSE(c.bonds.enabled);
+
+    // Round trip from another folder: the lab cases are referred to by their absolute paths.
+    const Case a =
+        load_case((dir / "cal.toml").string(), {"calibration.tolerance=0.5", "calibration.max_iterations=100"});
+    fs::create_directories(dir / "runs/cal");
+    write_text(dir / "runs/cal/case.resolved.toml", resolved_toml(a));
+    const Case b = load_case((dir / "runs/cal/case.resolved.toml").string());
+    expect_same_case(a, b);
+    EXPECT_EQ(b.calibration.max_iterations, 100);
+
+    struct Bad {
+        std::vector<std::string> sets;
+        std::string key, message;
+    };
+    const std::vector<Bad> bad = {
+        {{"run.steps=10"}, "run.steps", "not applicable in a calibration case"},
+        {{"contact.kn=1"},
+         "contact",
+         "not applicable in a calibration case: it holds only \\[run\\] and \\[calibration\\]"},
+        {{"calibration.poisson_ratio=0"}, "calibration.poisson_ratio", "allowed \\(0, 0.5\\)"},
+        {{"calibration.tolerance=0.6"}, "calibration.tolerance", "allowed \\(0, 0.5\\]"},
+        {{"calibration.max_iterations=0"}, "calibration.max_iterations", "allowed \\[1, 100\\]"},
+        {{"calibration.ucs=-1"}, "calibration.ucs", "allowed > 0 Pa"},
+        {{"calibration.brazilian_case=\"labs\""}, "calibration.brazilian_case", "labs: not a file"},
+        {{"calibration.ucs_cas=\"x\""}, "calibration.ucs_cas", "unknown key \\(did you mean 'ucs_case'\\?\\)"},
+    };
+    for (const Bad& x : bad) {
+        const InputError e = load_error(dir, "cal.toml", minimal_calibration_case, x.sets);
+        EXPECT_EQ(e.key(), x.key) << e.what();
+        EXPECT_TRUE(std::regex_search(e.what(), std::regex(x.message))) << "expected /" << x.message << "/ in:\n"
+                                                                        << e.what();
+    }
+    const std::string missing = replaced(minimal_calibration_case, "young_modulus = 2.4e9\n", "");
+    const InputError e = load_error(dir, "cal.toml", missing);
+    EXPECT_EQ(e.key(), "calibration.young_modulus");
+    EXPECT_EQ(e.line(), line_of(missing, "[calibration]"));
+}
+
+TEST(ConfigLoad, NewSectionErrorsNameFileLineAndKey) {
+    const fs::path dir = fresh_dir("new_errors");
+    const std::string joint = R"(
+[[joints]]
+name = "j"
+dip = 60
+kn = 1e10
+ks = 5e9
+friction_angle = 30
+)";
+    const std::string plain = std::string(minimal_generate_case) + bonds_required + joint;
+    struct Bad {
+        std::string base, from, to, line_of, key, message;
+    };
+    const std::string lab = minimal_lab_case;
+    const std::vector<Bad> bad = {
+        {plain, "emod = 2e8", "emod = 0", "emod = 0", "bonds.emod", "allowed > 0 Pa"},
+        {plain, "cohesion = 3e6\n", "", "[bonds]", "bonds.cohesion", "required key is missing"},
+        {plain, "emod = 2e8", "emod = 2e8\ngap_ratio = 1.5", "gap_ratio", "bonds.gap_ratio", "allowed \\[0, 1\\]"},
+        {plain, "emod = 2e8", "emod = 2e8\nradius_multiplier = 0", "radius_multiplier", "bonds.radius_multiplier",
+         "allowed \\(0, 2\\]"},
+        {plain, "emod = 2e8", "emod = 2e8\ncohesion_sd = -1", "cohesion_sd", "bonds.cohesion_sd", "allowed >= 0 Pa"},
+        {plain, "emod = 2e8", "emod = 2e8\nfriction_angle = 90", "friction_angle = 90", "bonds.friction_angle",
+         "value 90 is out of range: allowed \\[0, 90\\) degrees"},
+        {plain, "emod = 2e8", "emod = 2e8\nfriction_angel = 9", "friction_angel", "bonds.friction_angel",
+         "unknown key \\(did you mean 'friction_angle'\\?\\)"},
+        {plain, "dip = 60", "dip = -1", "dip = -1", "joints[0].dip", "allowed \\[0, 180\\] degrees"},
+        {plain, "dip = 60", "dip = 60\ndip_direction = 360", "dip_direction", "joints[0].dip_direction",
+         "allowed \\[0, 360\\) degrees"},
+        {plain, "dip = 60", "dip = 60\nspacing = -0.1", "spacing", "joints[0].spacing", "allowed >= 0 m"},
+        {plain, "ks = 5e9", "ks = 0", "ks = 0", "joints[0].ks", "allowed > 0 Pa/m"},
+        {plain, "friction_angle = 30\n", "", "[[joints]]", "joints[0].friction_angle", "required key is missing"},
+        {plain, "dip = 60", "dip = 60\ndilation_angle = 95", "dilation_angle", "joints[0].dilation_angle",
+         "allowed \\[0, 90\\) degrees"},
+        {plain, "dip = 60", "dip = 60\nbonded = 1", "bonded = 1", "joints[0].bonded", "expected a boolean"},
+        {plain, "dip = 60", "dip = 60\ntensile_strength = 1e5", "tensile_strength = 1e5", "joints[0].tensile_strength",
+         "applies only when bonded = true"},
+        {plain, "dip = 60", "dip = 60\nbonded_friction_angle = 20", "bonded_friction_angle",
+         "joints[0].bonded_friction_angle", "applies only when bonded = true"},
+        {plain, "dip = 60", "dip = 60\nbonded = true\ncohesion = -5", "cohesion = -5", "joints[0].cohesion",
+         "allowed >= 0 Pa"},
+        {plain, "name = \"j\"", "name = \"\"", "name = \"\"", "joints[0].name", "the name is empty"},
+        {plain, "[[joints]]", "[joints]", "[joints]", "joints", "expected an array of tables \\[\\[joints\\]\\]"},
+        {lab, "test = \"ucs\"", "test = \"ucs\"\nshape = \"disc\"", "shape", "lab.shape",
+         "allowed \"prism\", \"cylinder\""},
+        {lab, "width = 0.02", "width = 0", "width = 0", "lab.width", "allowed > 0 m"},
+        {lab, "width = 0.02", "width = 0.002", "width = 0.002", "lab.width",
+         "allowed > 0.0024 m \\(the specimen must be wider than 2 \\* particles.radius_max\\)"},
+        {lab, "platen_velocity = 0.05", "platen_velocity = 11", "platen_velocity", "lab.platen_velocity",
+         "allowed \\(0, 10\\] m/s"},
+        {lab, "platen_velocity = 0.05\n", "", "[lab]", "lab.platen_velocity", "required key is missing"},
+        {lab, "width = 0.02", "width = 0.02\nstop_fraction = 1", "stop_fraction", "lab.stop_fraction",
+         "allowed \\(0, 1\\)"},
+        {lab, "width = 0.02", "width = 0.02\nmax_strain = 0.6", "max_strain", "lab.max_strain", "allowed \\(0, 0.5\\]"},
+        {lab, "[lab]", "[domain]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n\n[lab]", "[domain]", "domain",
+         "set by the lab test: the specimen box is made from \\[lab\\] width/height"},
+        {lab, "radius_min", "region_max = [1, 1, 1]\nradius_min", "region_max", "particles.region_max",
+         "set by the lab test"},
+        {lab, "source = \"generate\"", "source = \"csv\"", "source = \"csv\"", "particles.source",
+         "not allowed in a lab case"},
+        {lab, "radius_min", "count = 10\nradius_min", "count = 10", "particles.count",
+         "not used with source = \"generate\" and method = \"radius_expansion\""},
+        {lab, "seed = 9", "seed = 9\nsteps = -1", "steps = -1", "run.steps", "allowed >= 0"},
+    };
+    for (const Bad& b : bad) {
+        const std::string text = replaced(b.base, b.from, b.to);
+        const InputError e = load_error(dir, "case.toml", text);
+        const std::string what = e.what();
+        EXPECT_EQ(e.file(), (dir / "case.toml").string()) << what;
+        EXPECT_EQ(e.line(), line_of(text, b.line_of)) << what;
+        EXPECT_EQ(e.key(), b.key) << what;
+        EXPECT_TRUE(std::regex_search(what, std::regex(b.message))) << "expected /" << b.message << "/ in:\n" << what;
+    }
+    // A lab case without [bonds]: the file, no line (the key is missing from the whole file).
+    const std::string unbonded = replaced(lab, "[bonds]\nemod = 1e8\ntensile_strength = 1e6\ncohesion = 2e6\n", "");
+    const InputError e = load_error(dir, "case.toml", unbonded);
+    EXPECT_EQ(e.key(), "bonds");
+    EXPECT_EQ(e.line(), 0);
+    EXPECT_NE(std::string(e.what()).find("a lab test bonds its specimen"), std::string::npos) << e.what();
+}
+
+TEST(ConfigLoad, IncludeMergesFragmentsInOrder) {
+    const fs::path dir = fresh_dir("include");
+    fs::create_directories(dir / "frag/deeper");
+    // base: the lowest priority, included by a.toml (relative to a.toml's folder).
+    write_text(dir / "frag/deeper/base.toml", R"([run]
+steps = 1
+seed = 11
+threads = 1
+
+[materials.sand]
+density = 1000
+
+[dem]
+local_damping = 0.1
+)");
+    write_text(dir / "frag/a.toml", R"(include = ["deeper/base.toml"]
+[run]
+steps = 2
+seed = 22
+
+[materials.clay]
+density = 1800
+
+[contact]
+emod = 1e8
+kratio = 2
+
+[[walls]]
+name = "w1"
+type = "plane"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+
+[[walls]]
+name = "w2"
+type = "plane"
+point = [0, 0, 3]
+normal = [0, 0, -1]
+)");
+    write_text(dir / "frag/b.toml", R"([run]
+steps = 3
+
+[materials.sand]
+density = 2650
+
+[contact]
+friction = 0.4
+)");
+    const std::string text = R"(include = ["frag/a.toml", "frag/b.toml"]
+
+[run]
+name = "merged"
+steps = 4
+
+[domain]
+min = [-1, -1, 0]
+max = [1, 1, 3]
+
+[particles]
+source = "generate"
+material = "sand"
+radius_min = 0.01
+radius_max = 0.02
+region_min = [-0.5, -0.5, 0]
+region_max = [0.5, 0.5, 1]
+count = 500
+
+[[walls]]
+name = "only"
+type = "plane"
+point = [0, 0, 0]
+normal = [0, 0, 1]
+)";
+    write_text(dir / "case.toml", text);
+    const Case c = load_case((dir / "case.toml").string());
+    EXPECT_EQ(c.run.name, "merged");
+    EXPECT_EQ(c.run.steps, 4);    // the case overrides every fragment
+    EXPECT_EQ(c.run.seed, 22u);   // a.toml overrides base.toml
+    EXPECT_EQ(c.run.threads, 1);  // from base.toml, given nowhere else
+    ASSERT_EQ(c.materials.size(), 2u);
+    EXPECT_EQ(c.materials[0].name, "clay");
+    EXPECT_EQ(c.materials[1].name, "sand");
+    EXPECT_EQ(c.materials[1].density, 2650.0);  // b.toml (later) overrides base.toml (through a.toml)
+    EXPECT_EQ(c.contact.emod, 1e8);             // tables deep-merged: emod from a, friction from b
+    EXPECT_EQ(c.contact.friction, 0.4);
+    EXPECT_EQ(c.dem.local_damping, 0.1);
+    ASSERT_EQ(c.walls.size(), 1u);  // an array of tables is replaced whole
+    EXPECT_EQ(c.walls[0].name, "only");
+    const std::vector<std::string> expected = {fs::absolute(dir / "frag/deeper/base.toml").lexically_normal().string(),
+                                               fs::absolute(dir / "frag/a.toml").lexically_normal().string(),
+                                               fs::absolute(dir / "frag/b.toml").lexically_normal().string()};
+    EXPECT_EQ(c.includes, expected);
+
+    // Without its own walls the case takes a.toml's two; --set applies after the merge.
+    const std::string no_walls = text.substr(0, text.find("[[walls]]"));
+    write_text(dir / "case2.toml", no_walls);
+    const Case d = load_case((dir / "case2.toml").string(), {"walls[1].friction=0.2", "run.seed=5"});
+    ASSERT_EQ(d.walls.size(), 2u);
+    EXPECT_EQ(d.walls[1].friction, 0.2);
+    EXPECT_EQ(d.run.seed, 5u);
+
+    // The resolved text stands alone: no include key, and it loads to the same case without the fragments.
+    const std::string resolved = resolved_toml(c);
+    EXPECT_EQ(resolved.find("\ninclude"), std::string::npos) << resolved;
+    write_text(dir / "alone.toml", resolved);
+    fs::remove_all(dir / "frag");
+    const Case e = load_case((dir / "alone.toml").string());
+    expect_same_case(c, e);
+    EXPECT_TRUE(e.includes.empty());
+}
+
+TEST(ConfigLoad, IncludeErrorsNameTheRightFile) {
+    const fs::path dir = fresh_dir("include_errors");
+    fs::create_directories(dir / "f");
+    const std::string head = "# a case\ninclude = [\"f/frag.toml\"]\n";
+    const std::string text = head + minimal_generate_case;
+    const std::string frag_file = fs::absolute(dir / "f/frag.toml").lexically_normal().string();
+
+    // A bad value and an unknown key in the fragment: the fragment's file and line.
+    const std::string bad_value = "# fragment\n[dem]\nsafety_factor = 2\n";
+    write_text(dir / "f/frag.toml", bad_value);
+    InputError e = load_error(dir, "case.toml", text);
+    EXPECT_EQ(e.file(), frag_file) << e.what();
+    EXPECT_EQ(e.line(), 3) << e.what();
+    EXPECT_EQ(e.key(), "dem.safety_factor") << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind(frag_file + ":3: ", 0), 0u) << e.what();
+
+    write_text(dir / "f/frag.toml", "[dem]\n\nskn = 0\n");
+    e = load_error(dir, "case.toml", text);
+    EXPECT_EQ(e.file(), frag_file) << e.what();
+    EXPECT_EQ(e.line(), 3) << e.what();
+    EXPECT_EQ(e.key(), "dem.skn");
+
+    // A value of the case that the fragment does not touch is still reported in the case.
+    write_text(dir / "f/frag.toml", "[dem]\nskin = 0\n");
+    const std::string bad_case = replaced(text, "count = 500", "count = 0");
+    e = load_error(dir, "case.toml", bad_case);
+    EXPECT_EQ(e.file(), (dir / "case.toml").string()) << e.what();
+    EXPECT_EQ(e.line(), line_of(bad_case, "count = 0"));
+
+    // Malformed TOML in the fragment.
+    write_text(dir / "f/frag.toml", "[dem]\nskin = = 0\n");
+    e = load_error(dir, "case.toml", text);
+    EXPECT_EQ(e.file(), frag_file) << e.what();
+    EXPECT_EQ(e.line(), 2) << e.what();
+
+    // A missing fragment: the including file, the line of its include key, the fragment's path.
+    fs::remove(dir / "f/frag.toml");
+    e = load_error(dir, "case.toml", text);
+    EXPECT_EQ(e.file(), (dir / "case.toml").string()) << e.what();
+    EXPECT_EQ(e.line(), 2);
+    EXPECT_EQ(e.key(), "include");
+    EXPECT_NE(std::string(e.what()).find("\"f/frag.toml\" (" + frag_file + "): no such file"), std::string::npos)
+        << e.what();
+
+    // A cycle: frag includes other, which includes frag. Reported where the cycle closes (in other.toml).
+    write_text(dir / "f/frag.toml", "include = [\"other.toml\"]\n");
+    write_text(dir / "f/other.toml", "# other\n\ninclude = [\"frag.toml\"]\n");
+    e = load_error(dir, "case.toml", text);
+    EXPECT_EQ(e.file(), fs::absolute(dir / "f/other.toml").lexically_normal().string()) << e.what();
+    EXPECT_EQ(e.line(), 3);
+    EXPECT_EQ(e.key(), "include");
+    EXPECT_TRUE(std::regex_search(e.what(), std::regex("include cycle .*frag.toml -> .*other.toml -> .*frag.toml")))
+        << e.what();
+    // Including the case itself is a cycle too.
+    write_text(dir / "f/frag.toml", "include = [\"../case.toml\"]\n");
+    e = load_error(dir, "case.toml", text);
+    EXPECT_EQ(e.key(), "include");
+    EXPECT_NE(std::string(e.what()).find("include cycle"), std::string::npos) << e.what();
+    // The same fragment twice, not nested, is no cycle.
+    write_text(dir / "f/frag.toml", "[dem]\nskin = 0\n");
+    write_text(dir / "twice.toml",
+               "include = [\"f/frag.toml\", \"f/frag.toml\"]\n" + std::string(minimal_generate_case));
+    EXPECT_EQ(load_case((dir / "twice.toml").string()).includes.size(), 2u);
+
+    // Not an array of strings; --set cannot include.
+    for (const char* wrong : {"include = \"f/frag.toml\"\n", "include = [1]\n", "include = [\"\"]\n"}) {
+        e = load_error(dir, "case.toml", std::string(wrong) + minimal_generate_case);
+        EXPECT_EQ(e.key(), "include") << e.what();
+        EXPECT_EQ(e.line(), 1) << e.what();
+    }
+    e = load_error(dir, "case.toml", minimal_generate_case, {"include=[\"f/frag.toml\"]"});
+    EXPECT_EQ(e.file(), "--set");
+    EXPECT_EQ(e.key(), "include");
 }
 
 // ---------------------------------------------------------------------------------------------------------------

@@ -93,6 +93,68 @@ struct OutputSection {
     bool plots = true;                ///< write plots/ at the end
 };
 
+/// Linear parallel bonds (PHYSICS.md 3; PFC linearpbond), installed once before step 0 between every
+/// pair of balls whose gap is below gap_ratio * min(R1, R2) and that no joint plane separates.
+struct BondsSection {
+    bool enabled = false;             ///< true when the case has a [bonds] table
+    double gap_ratio = 0.1;           ///< install when gap < gap_ratio * min(R1, R2) [-], >= 0
+    double radius_multiplier = 1.0;   ///< lambda-bar (pb_rmul) [-], > 0
+    double emod = 0;                  ///< bond modulus E-bar* (pb_emod) [Pa], > 0
+    double kratio = 1.0;              ///< kn-bar/ks-bar (pb_kratio) [-], > 0
+    double tensile_strength = 0;      ///< mean sigma-bar_c (pb_ten) [Pa], > 0
+    double tensile_strength_sd = 0;   ///< standard deviation of sigma-bar_c over the bonds [Pa], >= 0
+    double cohesion = 0;              ///< mean c-bar (pb_coh) [Pa], > 0
+    double cohesion_sd = 0;           ///< standard deviation of c-bar [Pa], >= 0
+    double friction_angle = 0;        ///< phi-bar (pb_fa) [rad]; the case gives degrees, [0, 90)
+    double moment_contribution = 1.0; ///< beta-bar (pb_mcf) [-], [0, 1]
+};
+
+/// One set of parallel smooth-joint planes (PHYSICS.md 4; Mas Ivars et al. 2011). Every contact whose
+/// balls lie on opposite sides of a plane of the set uses the smooth-joint law with the set's normal.
+struct JointSetSpec {
+    std::string name;
+    double dip = 0;                   ///< [rad]; the case gives degrees, [0, 180]
+    double dip_direction = 0;         ///< [rad]; the case gives degrees, [0, 360)
+    double spacing = 0;               ///< normal distance between planes [m]; 0 = a single plane
+    double offset = 0;                ///< the plane k = 0 is n_j . x = offset [m]
+    double kn = 0, ks = 0;            ///< joint normal and shear stiffness [Pa/m], > 0
+    double friction_angle = 0;        ///< phi_j of the unbonded joint [rad] (degrees in the case)
+    double dilation_angle = 0;        ///< psi [rad] (degrees in the case), [0, 90)
+    double radius_multiplier = 1.0;   ///< A = pi (lambda min(R1, R2))^2 [-], > 0
+    bool bonded = false;              ///< joints start bonded (cohesion / tensile strength apply)
+    double tensile_strength = 0;      ///< sigma_c of the bonded joint [Pa], >= 0
+    double cohesion = 0;              ///< c of the bonded joint [Pa], >= 0
+    double bonded_friction_angle = 0; ///< phi_b of the bonded joint [rad] (degrees in the case)
+};
+
+enum class LabTest { none, ucs, brazilian };
+enum class SpecimenShape { prism, cylinder };
+
+/// A laboratory test as the scenario (PHYSICS.md 10e): the specimen is packed in its own box, bonded,
+/// cut to shape, and loaded between two frictionless platens driven at a constant velocity.
+struct LabSection {
+    LabTest test = LabTest::none;     ///< none when the case has no [lab] table
+    SpecimenShape shape = SpecimenShape::prism;  ///< UCS only; the Brazilian specimen is a disc
+    double width = 0;                 ///< UCS: prism side or cylinder diameter; Brazilian: disc diameter D [m]
+    double height = 0;                ///< UCS: specimen height H; Brazilian: disc thickness t [m]
+    double platen_velocity = 0;       ///< speed of each platen toward the specimen [m/s], > 0
+    double stop_fraction = 0.7;       ///< stop after the peak once the stress is below this fraction of it
+    double max_strain = 0.05;         ///< stop at this axial (platen) strain at the latest [-]
+};
+
+/// `topple calibrate`: macro targets, the lab cases that measure them, and the search settings.
+struct CalibrationSection {
+    bool enabled = false;
+    std::string ucs_case, brazilian_case;            ///< as written (relative to this case file)
+    std::string ucs_case_resolved, brazilian_case_resolved;
+    double young_modulus = 0;         ///< target E [Pa]
+    double poisson_ratio = 0;         ///< target nu [-]
+    double ucs = 0;                   ///< target UCS [Pa]
+    double tensile_strength = 0;      ///< target Brazilian tensile strength [Pa]
+    double tolerance = 0.03;          ///< relative, every target
+    int max_iterations = 12;          ///< rounds of lab tests
+};
+
 /// A case after parsing, defaults and validation: everything a run needs, nothing of TOML.
 struct Case {
     std::string file;                 ///< the case file as given
@@ -103,8 +165,13 @@ struct Case {
     ParticlesSection particles;
     ContactSection contact;
     std::vector<WallSpec> walls;
+    BondsSection bonds;
+    std::vector<JointSetSpec> joints;
     DemSection dem;
     OutputSection output;
+    LabSection lab;
+    CalibrationSection calibration;
+    std::vector<std::string> includes;  ///< fragments merged in, resolved paths, in order
 };
 
 }  // namespace topple

@@ -242,7 +242,11 @@ void require_inside(const TableReader& t, const std::string& key, const Vec3& p,
     }
 }
 
-RunSection read_run(const TableReader& t, const std::string& stem) {
+/// What a case file describes: a run of its own, a lab test (the specimen box comes from [lab]), or a
+/// calibration (only [run] and [calibration]).
+enum class CaseKind { plain, lab, calibration };
+
+RunSection read_run(const TableReader& t, const std::string& stem, CaseKind kind) {
     t.refuse_unknown({"name", "steps", "seed", "threads"});
     RunSection run;
     const bool named = t.has("name");
@@ -254,7 +258,16 @@ RunSection read_run(const TableReader& t, const std::string& stem) {
                              : "the default run name, the case file's stem " + toml_string(run.name) +
                                    ", has characters other than A-Z a-z 0-9 _ . -: set run.name");
     }
-    run.steps = t.integer("steps", IntRange{0});
+    if (kind == CaseKind::calibration) {
+        if (t.has("steps")) {
+            t.fail("steps", "not applicable in a calibration case: each lab test runs until its own stop criterion");
+        }
+    } else if (kind == CaseKind::lab) {
+        // 0: until the lab test's stop criterion; > 0: at most that many steps.
+        run.steps = t.integer("steps", IntRange{0}, 0);
+    } else {
+        run.steps = t.integer("steps", IntRange{0});
+    }
     run.seed = static_cast<uint64_t>(t.integer("seed", IntRange{0}, 1));
     run.threads = static_cast<int>(t.integer("threads", IntRange{0, INT_MAX}, 0));
     return run;
@@ -295,8 +308,17 @@ const Material& find_material(const std::vector<Material>& materials, const std:
     throw std::logic_error("material checked on load");
 }
 
+/// In a lab case the loader makes the specimen box from [lab]: the particles' region and the domain.
+struct LabBox {
+    const TableReader& table;  ///< [lab], where errors about the box are reported
+    const LabSection& lab;
+    Vec3 region_min, region_max;
+};
+
+const char* const set_by_lab = "set by the lab test: the specimen box is made from [lab] width/height";
+
 ParticlesSection read_particles(const TableReader& t, const std::vector<Material>& materials,
-                                const DomainSection& domain, const fs::path& case_dir) {
+                                const DomainSection& domain, const fs::path& case_dir, const LabBox* lab) {
     t.refuse_unknown({"source", "material", "file", "method", "count", "porosity", "radius_min", "radius_max",
                       "region_min", "region_max"});
     ParticlesSection p;
@@ -307,6 +329,16 @@ ParticlesSection read_particles(const TableReader& t, const std::vector<Material
     if (std::find(names.begin(), names.end(), p.material) == names.end()) {
         t.fail("material", "value " + toml_string(p.material) + " names no material" + did_you_mean(p.material, names) +
                                "; materials defined: " + join(names));
+    }
+    if (lab != nullptr) {
+        if (source != "generate") {
+            t.fail("source", "value " + toml_string(source) +
+                                 " is not allowed in a lab case: the specimen is generated (source = \"generate\", "
+                                 "method = \"radius_expansion\")");
+        }
+        for (const char* k : {"region_min", "region_max"}) {
+            if (t.has(k)) t.fail(k, set_by_lab);
+        }
     }
 
     if (source == "csv") {
@@ -319,17 +351,41 @@ ParticlesSection read_particles(const TableReader& t, const std::vector<Material
     }
 
     p.source = ParticleSource::generate;
-    const std::string method = t.choice("method", {"deposition", "radius_expansion"}, "deposition");
+    // A lab specimen is packed by radius expansion to a porosity: the only method there, and its default.
+    const std::string method =
+        t.choice("method", {"deposition", "radius_expansion"}, lab != nullptr ? "radius_expansion" : "deposition");
     p.method = method == "deposition" ? PackingMethod::deposition : PackingMethod::radius_expansion;
-    std::vector<std::string> used = {"source",     "material",   "method",    "radius_min",
-                                     "radius_max", "region_min", "region_max"};
+    if (lab != nullptr && p.method != PackingMethod::radius_expansion) {
+        t.fail("method",
+               "value " + toml_string(method) +
+                   " is not allowed in a lab case: the specimen is packed with method = \"radius_expansion\"");
+    }
+    std::vector<std::string> used = {"source", "material", "method", "radius_min", "radius_max"};
+    if (lab == nullptr) {
+        used.push_back("region_min");
+        used.push_back("region_max");
+    }
     used.push_back(p.method == PackingMethod::deposition ? "count" : "porosity");
     t.refuse_unused(used, "with source = \"generate\" and method = " + toml_string(method));
 
     p.radius_min = t.real("radius_min", positive("m"));
     p.radius_max = t.real("radius_max", at_least(p.radius_min, "m", "must be >= radius_min"));
-    p.region_min = t.vec3("region_min");
-    p.region_max = t.vec3("region_max");
+    if (lab != nullptr) {
+        p.region_min = lab->region_min;
+        p.region_max = lab->region_max;
+        // The specimen must hold more than one ball across: report it at the [lab] key that sets the size.
+        for (const char* k : {"width", "height"}) {
+            const double size = std::string(k) == "width" ? lab->lab.width : lab->lab.height;
+            if (!(size > 2 * p.radius_max)) {
+                lab->table.fail(k, fmt::format("value {} is out of range: allowed > {} m (the specimen must be wider "
+                                               "than 2 * particles.radius_max)",
+                                               format_number(size), format_number(2 * p.radius_max)));
+            }
+        }
+    } else {
+        p.region_min = t.vec3("region_min");
+        p.region_max = t.vec3("region_max");
+    }
     require_inside(t, "region_min", p.region_min, domain);
     require_inside(t, "region_max", p.region_max, domain);
     for (int k = 0; k < 3; ++k) {
@@ -489,26 +545,179 @@ OutputSection read_output(const TableReader& t) {
     return o;
 }
 
+/// An angle: degrees in the case file, radians in the structs. The range is given in degrees and checked on
+/// the radians, so that every degree value that maps to the same radians is judged alike (the resolved case
+/// may write another such value).
+double angle(const TableReader& t, const std::string& key, const Range& degrees,
+             std::optional<double> fallback_radians = std::nullopt) {
+    if (!t.has(key) && fallback_radians) return *fallback_radians;
+    const double d = t.real(key, Range{});
+    const double r = radians_from_degrees(d);
+    const Range in_radians{
+        radians_from_degrees(degrees.lo), radians_from_degrees(degrees.hi), degrees.lo_open, degrees.hi_open, "", ""};
+    if (!in_radians.contains(r)) {
+        t.fail(key, "value " + format_number(d) + " is out of range: allowed " + degrees.describe());
+    }
+    return r;
+}
+
+Range degrees_range(double lo, double hi, bool hi_open) { return Range{lo, hi, false, hi_open, "degrees", ""}; }
+
+BondsSection read_bonds(const TableReader& t) {
+    t.refuse_unknown({"gap_ratio", "radius_multiplier", "emod", "kratio", "tensile_strength", "tensile_strength_sd",
+                      "cohesion", "cohesion_sd", "friction_angle", "moment_contribution"});
+    BondsSection b;
+    b.enabled = true;
+    b.gap_ratio = t.real("gap_ratio", Range{0.0, 1.0, false, false, "", "of min(R1, R2)"}, 0.1);
+    b.radius_multiplier = t.real("radius_multiplier", Range{0.0, 2.0, true, false, "", ""}, 1.0);
+    b.emod = t.real("emod", positive("Pa"));
+    b.kratio = t.real("kratio", positive("", "kn/ks of the bond"), 1.0);
+    b.tensile_strength = t.real("tensile_strength", positive("Pa"));
+    b.tensile_strength_sd = t.real("tensile_strength_sd", non_negative("Pa"), 0.0);
+    b.cohesion = t.real("cohesion", positive("Pa"));
+    b.cohesion_sd = t.real("cohesion_sd", non_negative("Pa"), 0.0);
+    b.friction_angle = angle(t, "friction_angle", degrees_range(0, 90, true), 0.0);
+    b.moment_contribution = t.real("moment_contribution", Range{0.0, 1.0, false, false, "", ""}, 1.0);
+    return b;
+}
+
+std::vector<JointSetSpec> read_joints(const Source& source, const TableReader& root) {
+    const TomlValue* list = root.find("joints");
+    if (list == nullptr) return {};
+    if (!list->is_array()) {
+        root.fail("joints", "expected an array of tables [[joints]], found " + describe_value(*list));
+    }
+    std::vector<JointSetSpec> joints;
+    std::map<std::string, std::size_t> index_of_name;
+    for (std::size_t i = 0; i < list->as_array().size(); ++i) {
+        const TableReader t = as_table(source, list->as_array()[i], fmt::format("joints[{}]", i));
+        t.refuse_unknown({"name", "dip", "dip_direction", "spacing", "offset", "kn", "ks", "friction_angle",
+                          "dilation_angle", "radius_multiplier", "bonded", "tensile_strength", "cohesion",
+                          "bonded_friction_angle"});
+        JointSetSpec j;
+        j.name = t.string("name");
+        if (j.name.empty()) t.fail("name", "the name is empty");
+        const auto [it, fresh] = index_of_name.emplace(j.name, i);
+        if (!fresh) {
+            t.fail("name", fmt::format("value {} is used by joints[{}] too: joint set names must be unique",
+                                       toml_string(j.name), it->second));
+        }
+        j.dip = angle(t, "dip", degrees_range(0, 180, false));
+        j.dip_direction = angle(t, "dip_direction", degrees_range(0, 360, true), 0.0);
+        j.spacing = t.real("spacing", non_negative("m", "0 = a single plane"), 0.0);
+        j.offset = t.real("offset", Range{.unit = "m", .note = ""}, 0.0);
+        j.kn = t.real("kn", positive("Pa/m"));
+        j.ks = t.real("ks", positive("Pa/m"));
+        j.friction_angle = angle(t, "friction_angle", degrees_range(0, 90, true));
+        j.dilation_angle = angle(t, "dilation_angle", degrees_range(0, 90, true), 0.0);
+        j.radius_multiplier = t.real("radius_multiplier", Range{0.0, 2.0, true, false, "", ""}, 1.0);
+        j.bonded = t.boolean("bonded", false);
+        if (j.bonded) {
+            j.tensile_strength = t.real("tensile_strength", non_negative("Pa"), 0.0);
+            j.cohesion = t.real("cohesion", non_negative("Pa"), 0.0);
+            j.bonded_friction_angle = angle(t, "bonded_friction_angle", degrees_range(0, 90, true), j.friction_angle);
+        } else {
+            for (const char* k : {"tensile_strength", "cohesion", "bonded_friction_angle"}) {
+                if (t.has(k)) t.fail(k, "applies only when bonded = true (this joint set is unbonded)");
+            }
+            j.bonded_friction_angle = j.friction_angle;
+        }
+        joints.push_back(j);
+    }
+    return joints;
+}
+
+LabSection read_lab(const TableReader& t) {
+    t.refuse_unknown({"test", "shape", "width", "height", "platen_velocity", "stop_fraction", "max_strain"});
+    LabSection l;
+    const std::string test = t.choice("test", {"ucs", "brazilian"});
+    l.test = test == "ucs" ? LabTest::ucs : LabTest::brazilian;
+    if (l.test == LabTest::ucs) {
+        l.shape = t.choice("shape", {"prism", "cylinder"}, "prism") == "prism" ? SpecimenShape::prism
+                                                                               : SpecimenShape::cylinder;
+    } else if (t.has("shape")) {
+        t.fail("shape",
+               "applies only to test = \"ucs\": the Brazilian specimen is a disc (diameter width, "
+               "thickness height)");
+    }
+    l.width =
+        t.real("width", positive("m", l.test == LabTest::ucs ? "prism side or cylinder diameter" : "disc diameter"));
+    l.height = t.real("height", positive("m", l.test == LabTest::ucs ? "specimen height" : "disc thickness"));
+    l.platen_velocity = t.real("platen_velocity", Range{0.0, 10.0, true, false, "m/s", ""});
+    l.stop_fraction = t.real("stop_fraction", Range{0.0, 1.0, true, true, "", "fraction of the peak stress"}, 0.7);
+    l.max_strain = t.real("max_strain", Range{0.0, 0.5, true, false, "", ""}, 0.05);
+    return l;
+}
+
+/// A case file that the calibration refers to: the path resolved against the case file's folder, and there.
+std::string resolve_case_path(const TableReader& t, const std::string& key, const std::string& written,
+                              const fs::path& case_dir) {
+    if (written.empty()) t.fail(key, "the path is empty");
+    const std::string resolved = fs::absolute(case_dir / written).lexically_normal().string();
+    std::error_code ec;
+    if (!fs::is_regular_file(resolved, ec)) {
+        t.fail(key, "cannot open the case file " + resolved +
+                        (fs::exists(resolved, ec) ? ": not a file" : ": no such file"));
+    }
+    return resolved;
+}
+
+CalibrationSection read_calibration(const TableReader& t, const fs::path& case_dir) {
+    t.refuse_unknown({"ucs_case", "brazilian_case", "young_modulus", "poisson_ratio", "ucs", "tensile_strength",
+                      "tolerance", "max_iterations"});
+    CalibrationSection c;
+    c.enabled = true;
+    c.ucs_case = t.string("ucs_case");
+    c.ucs_case_resolved = resolve_case_path(t, "ucs_case", c.ucs_case, case_dir);
+    c.brazilian_case = t.string("brazilian_case");
+    c.brazilian_case_resolved = resolve_case_path(t, "brazilian_case", c.brazilian_case, case_dir);
+    c.young_modulus = t.real("young_modulus", positive("Pa"));
+    c.poisson_ratio = t.real("poisson_ratio", Range{0.0, 0.5, true, true, "", ""});
+    c.ucs = t.real("ucs", positive("Pa"));
+    c.tensile_strength = t.real("tensile_strength", positive("Pa"));
+    c.tolerance = t.real("tolerance", Range{0.0, 0.5, true, false, "", "relative"}, 0.03);
+    c.max_iterations = static_cast<int>(t.integer("max_iterations", IntRange{1, 100}, 12));
+    return c;
+}
+
 // ---------------------------------------------------------------------------------------------------------------
 // Checks across sections
 
 /// The balls the timestep limit and the skin are judged on: the CSV rows, or the generator's smallest ball.
 struct BallSizes {
-    double min_mass_over_k = 0;  ///< min over balls of m / (kn + ks)
+    double min_mass_over_k = 0;  ///< min over balls of m / k (k: one contact with an equal ball)
     double mass_at_min = 0;      ///< m of that ball
     double radius_at_min = 0;    ///< r of that ball
     double mean_radius = 0;
 };
 
-/// kn + ks of one ball: constant for direct stiffness; for deformability kn = A E / L with A = pi r^2 and
-/// L = 2 r, so kn = pi r E / 2, and ks = kn / kratio.
-double ball_stiffness(const ContactSection& c, double r) {
-    if (c.stiffness == StiffnessMode::direct) return c.kn + c.ks;
-    const double kn = std::numbers::pi * r * c.emod / 2;
-    return kn + kn / c.kratio;
+/// kn + ks of one contact of a ball of radius r with an equal ball. The linear part is constant for direct
+/// stiffness; for deformability kn = A E / L with A = pi r^2 and L = 2 r, so kn = pi r E / 2, and
+/// ks = kn / kratio. A parallel bond acts in parallel with it: A-bar (kn-bar + ks-bar) with
+/// A-bar = pi (lambda-bar r)^2 and kn-bar = E-bar / (2 r), ks-bar = kn-bar / kratio-bar (PHYSICS.md 1.4, 3.2).
+/// A smooth joint replaces both (no bond is installed across a joint): A_j (kn_j + ks_j), A_j = pi (lambda_j r)^2.
+double ball_stiffness(const Case& c, double r) {
+    double k = 0;
+    if (c.contact.stiffness == StiffnessMode::direct) {
+        k = c.contact.kn + c.contact.ks;
+    } else {
+        const double kn = std::numbers::pi * r * c.contact.emod / 2;
+        k = kn + kn / c.contact.kratio;
+    }
+    if (c.bonds.enabled) {
+        const double rb = c.bonds.radius_multiplier * r;
+        const double kn_bar = c.bonds.emod / (2 * r);
+        k += std::numbers::pi * rb * rb * (kn_bar + kn_bar / c.bonds.kratio);
+    }
+    for (const JointSetSpec& j : c.joints) {
+        const double rj = j.radius_multiplier * r;
+        k = std::max(k, std::numbers::pi * rj * rj * (j.kn + j.ks));
+    }
+    return k;
 }
 
-BallSizes ball_sizes(const ParticlesSection& p, double material_density, const ContactSection& c) {
+BallSizes ball_sizes(const Case& c, double material_density) {
+    const ParticlesSection& p = c.particles;
     BallSizes s;
     auto consider = [&](double r, double density) {
         const double m = 4.0 / 3.0 * std::numbers::pi * r * r * r * density;
@@ -527,6 +736,7 @@ BallSizes ball_sizes(const ParticlesSection& p, double material_density, const C
         }
         s.mean_radius = sum / static_cast<double>(p.initial.size());
     } else {
+        // Every term of ball_stiffness grows at most linearly with r, and m as r^3: the smallest ball decides.
         consider(p.radius_min, material_density);
         s.mean_radius = 0.5 * (p.radius_min + p.radius_max);
     }
@@ -534,7 +744,7 @@ BallSizes ball_sizes(const ParticlesSection& p, double material_density, const C
 }
 
 void check_dem_limits(const TableReader& t, const Case& c, double material_density) {
-    const BallSizes s = ball_sizes(c.particles, material_density, c.contact);
+    const BallSizes s = ball_sizes(c, material_density);
     if (!c.dem.timestep_auto) {
         const double limit = std::sqrt(s.min_mass_over_k);
         std::string note;
@@ -546,6 +756,8 @@ void check_dem_limits(const TableReader& t, const Case& c, double material_densi
                 "kn = pi*r*emod/2, ks = kn/kratio",
                 s.radius_at_min, s.mass_at_min);
         }
+        if (c.bonds.enabled) note += "; bonds add pi*(radius_multiplier*r)^2*(emod/(2r))*(1 + 1/kratio)";
+        if (!c.joints.empty()) note += "; or a joint's pi*(radius_multiplier*r)^2*(kn+ks) if larger";
         t.check_range("timestep", c.dem.timestep, Range{0.0, limit, true, false, "s", note});
     }
     if (c.dem.skin > 0) {
@@ -555,24 +767,161 @@ void check_dem_limits(const TableReader& t, const Case& c, double material_densi
     }
 }
 
+// ---------------------------------------------------------------------------------------------------------------
+// include: case fragments merged into the case before anything is read
+
+constexpr std::size_t max_include_depth = 16;
+constexpr std::size_t max_fragments = 256;
+
+/// Merges low into high: a key only low has is copied (with its source location); a table both have is
+/// merged recursively; any other key high has keeps high's value. Arrays (of tables too) are never
+/// concatenated: the higher one replaces the lower whole.
+void merge_into(TomlValue& high, const TomlValue& low) {
+    auto& table = high.as_table();
+    for (const auto& [key, value] : low.as_table()) {
+        const auto it = table.find(key);
+        if (it == table.end()) {
+            table.emplace(key, value);
+        } else if (it->second.is_table() && value.is_table()) {
+            merge_into(it->second, value);
+        }
+    }
+}
+
+struct IncludeState {
+    std::vector<std::string> chain;        ///< identities (canonical paths) of the files being read, outermost first
+    std::vector<std::string> chain_names;  ///< the same, as shown in messages
+    std::vector<std::string> fragments;    ///< names of the fragments merged, in merge order
+};
+
+std::string file_identity(const fs::path& p) {
+    std::error_code ec;
+    const fs::path canonical = fs::weakly_canonical(p, ec);
+    return ec ? fs::absolute(p).lexically_normal().string() : canonical.string();
+}
+
+/// Removes the include key of tree (read from the file name), reads its fragments (each with its own
+/// fragments first), and merges them under tree: tree overrides its fragments, a later fragment an earlier one.
+void resolve_includes(TomlValue& tree, const std::string& name, IncludeState& st) {
+    if (!tree.is_table()) return;
+    const auto at = tree.as_table().find("include");
+    if (at == tree.as_table().end()) return;
+    const TomlValue include = at->second;
+    tree.as_table().erase(at);
+    const int line = static_cast<int>(include.location().line());
+    auto fail = [&](const std::string& message) { throw InputError(name, line, "include", message); };
+    if (!include.is_array()) {
+        fail("expected an array of strings (paths of case fragments), found " + describe_value(include));
+    }
+    TomlValue merged(TomlValue::table_type{});
+    for (const TomlValue& entry : include.as_array()) {
+        if (!entry.is_string()) {
+            fail("expected an array of strings (paths of case fragments), found " + describe_value(entry));
+        }
+        const std::string written = entry.as_string().str;
+        if (written.empty()) fail("a fragment path is empty");
+        const fs::path file = fs::absolute(fs::path(name).parent_path() / written).lexically_normal();
+        const std::string shown = toml_string(written) + (written == file.string() ? "" : " (" + file.string() + ")");
+        std::error_code ec;
+        if (!fs::is_regular_file(file, ec)) {
+            fail("cannot open the fragment " + shown + (fs::exists(file, ec) ? ": not a file" : ": no such file"));
+        }
+        const std::string identity = file_identity(file);
+        const auto loop = std::find(st.chain.begin(), st.chain.end(), identity);
+        if (loop != st.chain.end()) {
+            std::vector<std::string> cycle(st.chain_names.begin() + (loop - st.chain.begin()), st.chain_names.end());
+            cycle.push_back(file.string());
+            fail("the fragment " + shown + " is already being read: include cycle " + join(cycle, " -> "));
+        }
+        if (st.chain.size() > max_include_depth) {
+            fail(fmt::format("the fragment {} is nested deeper than {} includes", shown, max_include_depth));
+        }
+        if (st.fragments.size() >= max_fragments) {
+            fail(fmt::format("the fragment {} would be more than {} fragments in one case", shown, max_fragments));
+        }
+        TomlValue fragment = parse_toml(read_case_text(file.string()), file.string());
+        st.chain.push_back(identity);
+        st.chain_names.push_back(file.string());
+        resolve_includes(fragment, file.string(), st);
+        st.chain.pop_back();
+        st.chain_names.pop_back();
+        st.fragments.push_back(file.string());
+        merge_into(fragment, merged);  // this fragment overrides the ones before it
+        merged = std::move(fragment);
+    }
+    merge_into(tree, merged);  // the including file overrides its fragments
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// The case
+
+/// The sections a case file may have; which of them apply depends on the kind of case.
+const std::vector<std::string> root_keys = {"run",   "domain", "materials", "particles", "contact", "walls",
+                                            "bonds", "joints", "dem",       "output",    "lab",     "calibration"};
+
+Case load_calibration_case(Case c, const TableReader& root, const fs::path& case_dir) {
+    root.refuse_other_keys({"run", "calibration"},
+                           "not applicable in a calibration case: it holds only [run] and [calibration] (the lab "
+                           "cases it names hold the rest)");
+    c.run = read_run(root.table("run"), c.stem, CaseKind::calibration);
+    c.calibration = read_calibration(root.table("calibration"), case_dir);
+    return c;
+}
+
 Case load_case_unguarded(const std::string& path, const std::vector<std::string>& overrides, CaseUse use) {
     TomlValue tree = parse_toml(read_case_text(path), path);
+    IncludeState includes;
+    includes.chain.push_back(file_identity(path));
+    includes.chain_names.push_back(path);
+    resolve_includes(tree, path, includes);
     for (const std::string& o : overrides) apply_override(tree, o);
 
-    const Source source(path);
+    const Source source(path, includes.fragments);
     const TableReader root(source, tree, "", true);
-    root.refuse_unknown({"run", "domain", "materials", "particles", "contact", "walls", "dem", "output"});
+    if (root.has("include")) {
+        root.fail("include", "fragments cannot be included with --set: overrides apply after the fragments are merged");
+    }
+    root.refuse_unknown(root_keys);
 
     Case c;
     c.file = path;
     c.stem = fs::path(path).stem().string();
-    c.run = read_run(root.table("run"), c.stem);
-    c.domain = read_domain(root.table("domain"));
+    c.includes = includes.fragments;
+    const fs::path case_dir = fs::path(path).parent_path();
+    if (root.has("calibration")) return load_calibration_case(std::move(c), root, case_dir);
+
+    const bool lab = root.has("lab");
+    c.run = read_run(root.table("run"), c.stem, lab ? CaseKind::lab : CaseKind::plain);
+    std::optional<TableReader> lab_table;
+    std::optional<LabBox> lab_box;
+    if (lab) {
+        for (const char* k : {"domain", "walls"}) {
+            if (root.has(k)) root.fail(k, set_by_lab);
+        }
+        lab_table.emplace(root.table("lab"));
+        c.lab = read_lab(*lab_table);
+        // The specimen box: UCS axis along z; the Brazilian disc's axis along y (diameter width in x-z,
+        // thickness height in y). The domain leaves L = max(width, height) of room on every side.
+        const double w = c.lab.width, h = c.lab.height, room = std::max(w, h);
+        const Vec3 region_min{0, 0, 0};
+        const Vec3 region_max = c.lab.test == LabTest::ucs ? Vec3{w, w, h} : Vec3{w, h, w};
+        c.domain.min = region_min - Vec3{room, room, room};
+        c.domain.max = region_max + Vec3{room, room, room};
+        lab_box.emplace(LabBox{*lab_table, c.lab, region_min, region_max});
+    } else {
+        c.domain = read_domain(root.table("domain"));
+    }
     c.materials = read_materials(source, root);
     const TableReader particles = root.table("particles");
-    c.particles = read_particles(particles, c.materials, c.domain, fs::path(path).parent_path());
+    c.particles = read_particles(particles, c.materials, c.domain, case_dir, lab_box ? &*lab_box : nullptr);
     c.contact = read_contact(root.table("contact"));
-    c.walls = read_walls(source, root);
+    if (!lab) c.walls = read_walls(source, root);
+    if (const auto bonds = root.optional_table("bonds")) {
+        c.bonds = read_bonds(*bonds);
+    } else if (lab) {
+        root.fail("bonds", "required key is missing: a lab test bonds its specimen: add a [bonds] table");
+    }
+    c.joints = read_joints(source, root);
     // [dem] and [output] may be left out: read an empty table (no source, so no line), which gives every default.
     const TomlValue empty(TomlValue::table_type{});
     const TableReader dem = root.optional_table("dem").value_or(TableReader(source, empty, "dem"));

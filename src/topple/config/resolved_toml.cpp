@@ -8,6 +8,7 @@ namespace topple {
 
 namespace {
 
+using config_detail::degrees_for_radians;
 using config_detail::toml_float;
 using config_detail::toml_string;
 
@@ -20,6 +21,8 @@ class TomlWriter {
     void integer(const std::string& key, long long n) { line(key, fmt::format("{}", n)); }
     void boolean(const std::string& key, bool b) { line(key, b ? "true" : "false"); }
     void string(const std::string& key, const std::string& s) { line(key, toml_string(s)); }
+    /// An angle of the structs (radians) as the degrees the case file gives.
+    void degrees(const std::string& key, double radians) { real(key, degrees_for_radians(radians)); }
     void vec3(const std::string& key, const Vec3& v) {
         line(key, fmt::format("[{}, {}, {}]", toml_float(v.x), toml_float(v.y), toml_float(v.z)));
     }
@@ -41,12 +44,43 @@ const char* damping_name(DampingMode m) {
     }
 }
 
+void write_fragments(TomlWriter& w, const Case& c) {
+    if (c.includes.empty()) return;
+    w.comment("merged from its fragments (the case overrides them; this text needs none of them):");
+    for (const std::string& f : c.includes) w.comment("  " + toml_string(f));
+}
+
+std::string resolved_calibration(const Case& c, TomlWriter& w) {
+    w.section("[run]");
+    w.string("name", c.run.name);
+    w.integer("seed", static_cast<long long>(c.run.seed));
+    w.integer("threads", c.run.threads);
+
+    const CalibrationSection& k = c.calibration;
+    w.section("[calibration]");
+    // Absolute paths, so that the text loads from wherever it is saved.
+    w.comment("written as " + toml_string(k.ucs_case) + " in the case file");
+    w.string("ucs_case", k.ucs_case_resolved);
+    w.comment("written as " + toml_string(k.brazilian_case) + " in the case file");
+    w.string("brazilian_case", k.brazilian_case_resolved);
+    w.real("young_modulus", k.young_modulus);
+    w.real("poisson_ratio", k.poisson_ratio);
+    w.real("ucs", k.ucs);
+    w.real("tensile_strength", k.tensile_strength);
+    w.real("tolerance", k.tolerance);
+    w.integer("max_iterations", k.max_iterations);
+    return w.text();
+}
+
 }  // namespace
 
 std::string resolved_toml(const Case& c) {
     TomlWriter w;
     w.comment("Topple case " + toml_string(c.file) +
               ", resolved: every key with its value, defaults included (docs/CASES.md).");
+    write_fragments(w, c);
+    if (c.calibration.enabled) return resolved_calibration(c, w);
+    const bool lab = c.lab.test != LabTest::none;
 
     w.section("[run]");
     w.string("name", c.run.name);
@@ -54,9 +88,25 @@ std::string resolved_toml(const Case& c) {
     w.integer("seed", static_cast<long long>(c.run.seed));
     w.integer("threads", c.run.threads);
 
-    w.section("[domain]");
-    w.vec3("min", c.domain.min);
-    w.vec3("max", c.domain.max);
+    if (lab) {
+        const LabSection& l = c.lab;
+        w.section("[lab]");
+        w.string("test", l.test == LabTest::ucs ? "ucs" : "brazilian");
+        if (l.test == LabTest::ucs) w.string("shape", l.shape == SpecimenShape::prism ? "prism" : "cylinder");
+        w.real("width", l.width);
+        w.real("height", l.height);
+        w.real("platen_velocity", l.platen_velocity);
+        w.real("stop_fraction", l.stop_fraction);
+        w.real("max_strain", l.max_strain);
+        // The domain, the particles' region and the walls follow from [lab]: writing them would be refused.
+        w.comment(fmt::format("specimen box [0, 0, 0] to {}, domain {} to {}: made from width/height",
+                              config_detail::format_vec3(c.particles.region_max),
+                              config_detail::format_vec3(c.domain.min), config_detail::format_vec3(c.domain.max)));
+    } else {
+        w.section("[domain]");
+        w.vec3("min", c.domain.min);
+        w.vec3("max", c.domain.max);
+    }
 
     for (const Material& m : c.materials) {
         w.section("[materials." + m.name + "]");
@@ -78,8 +128,10 @@ std::string resolved_toml(const Case& c) {
         w.string("method", deposition ? "deposition" : "radius_expansion");
         w.real("radius_min", p.radius_min);
         w.real("radius_max", p.radius_max);
-        w.vec3("region_min", p.region_min);
-        w.vec3("region_max", p.region_max);
+        if (!lab) {
+            w.vec3("region_min", p.region_min);
+            w.vec3("region_max", p.region_max);
+        }
         if (deposition) {
             w.integer("count", p.count);
         } else {
@@ -122,6 +174,41 @@ std::string resolved_toml(const Case& c) {
             w.real("friction", wall.friction);
         } else {
             w.comment("friction: as [contact] friction (" + toml_float(k.friction) + ")");
+        }
+    }
+
+    if (c.bonds.enabled) {
+        const BondsSection& b = c.bonds;
+        w.section("[bonds]");
+        w.real("gap_ratio", b.gap_ratio);
+        w.real("radius_multiplier", b.radius_multiplier);
+        w.real("emod", b.emod);
+        w.real("kratio", b.kratio);
+        w.real("tensile_strength", b.tensile_strength);
+        w.real("tensile_strength_sd", b.tensile_strength_sd);
+        w.real("cohesion", b.cohesion);
+        w.real("cohesion_sd", b.cohesion_sd);
+        w.degrees("friction_angle", b.friction_angle);
+        w.real("moment_contribution", b.moment_contribution);
+    }
+
+    for (const JointSetSpec& j : c.joints) {
+        w.section("[[joints]]");
+        w.string("name", j.name);
+        w.degrees("dip", j.dip);
+        w.degrees("dip_direction", j.dip_direction);
+        w.real("spacing", j.spacing);
+        w.real("offset", j.offset);
+        w.real("kn", j.kn);
+        w.real("ks", j.ks);
+        w.degrees("friction_angle", j.friction_angle);
+        w.degrees("dilation_angle", j.dilation_angle);
+        w.real("radius_multiplier", j.radius_multiplier);
+        w.boolean("bonded", j.bonded);
+        if (j.bonded) {
+            w.real("tensile_strength", j.tensile_strength);
+            w.real("cohesion", j.cohesion);
+            w.degrees("bonded_friction_angle", j.bonded_friction_angle);
         }
     }
 

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <numbers>
 
 #include "topple/core/error.h"
 
@@ -15,6 +17,10 @@ void Source::fail(const TomlValue* where, const std::string& key, const std::str
         const toml::source_location loc = where->location();
         // Values given with --set were parsed under that name: they have no line in the case file.
         if (loc.file_name() == override_source) throw InputError(override_source, 0, key, message);
+        // A value merged in from a fragment is reported where it was written.
+        if (std::find(fragments_.begin(), fragments_.end(), loc.file_name()) != fragments_.end()) {
+            throw InputError(loc.file_name(), static_cast<int>(loc.line()), key, message);
+        }
         // Tables made up on the way to a --set key have no source at all: no line to show.
         if (loc.file_name() == case_file_) line = static_cast<int>(loc.line());
     }
@@ -153,6 +159,28 @@ std::string describe_value(const TomlValue& v) {
     }
 }
 
+namespace {
+constexpr double degree = std::numbers::pi / 180.0;
+}  // namespace
+
+double radians_from_degrees(double degrees) { return degrees * degree; }
+
+double degrees_for_radians(double radians) {
+    if (!std::isfinite(radians)) return radians / degree;
+    // The map d -> d * degree is monotonic: step from the nearest quotient toward the one that maps back.
+    double d = radians / degree;
+    for (int i = 0; i < 64 && radians_from_degrees(d) != radians; ++i) {
+        d = std::nextafter(d, radians_from_degrees(d) < radians ? HUGE_VAL : -HUGE_VAL);
+    }
+    if (radians_from_degrees(d) != radians) return radians / degree;  // no exact preimage: the nearest
+    // Prefer a short decimal ("30" rather than "29.999999999999996") when it maps to the same bits.
+    for (int digits = 1; digits <= 16; ++digits) {
+        const double shorter = std::strtod(fmt::format("{:.{}g}", d, digits).c_str(), nullptr);
+        if (radians_from_degrees(shorter) == radians) return shorter;
+    }
+    return d;
+}
+
 std::size_t edit_distance(const std::string& a, const std::string& b) {
     std::vector<std::size_t> row(b.size() + 1);
     for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
@@ -231,13 +259,17 @@ void TableReader::refuse_unknown(const std::vector<std::string>& known) const {
 }
 
 void TableReader::refuse_unused(const std::vector<std::string>& used, const std::string& why) const {
+    refuse_other_keys(used, "key is not used " + why + "; keys used then: " + join(used));
+}
+
+void TableReader::refuse_other_keys(const std::vector<std::string>& used, const std::string& message) const {
     const std::pair<const std::string, TomlValue>* first = nullptr;
     for (const auto& entry : table_.as_table()) {
         if (std::find(used.begin(), used.end(), entry.first) != used.end()) continue;
         if (first == nullptr || line_of(entry.second) < line_of(first->second)) first = &entry;
     }
     if (first == nullptr) return;
-    fail(first->first, "key is not used " + why + "; keys used then: " + join(used));
+    fail(first->first, message);
 }
 
 const TomlValue* TableReader::required(const std::string& key, bool has_fallback) const {

@@ -19,17 +19,21 @@ using TomlValue = toml::basic_value<toml::discard_comments, std::map, std::vecto
 /// The name toml11 records as the source of values that came from a --set override.
 inline constexpr const char* override_source = "--set";
 
-/// Where a value came from: the case file (with its line) or a --set override (no line).
+/// Where a value came from: the case file or one of the fragments it includes (with its line), or a
+/// --set override (no line). toml11 keeps each value's source through the merge of the fragments, so a
+/// value read from a fragment is reported at the fragment's file and line.
 class Source {
   public:
-    explicit Source(std::string case_file) : case_file_(std::move(case_file)) {}
+    explicit Source(std::string case_file, std::vector<std::string> fragments = {})
+        : case_file_(std::move(case_file)), fragments_(std::move(fragments)) {}
     const std::string& case_file() const { return case_file_; }
 
-    /// Throws InputError for key, located at where (nullptr or root: the file without a line).
+    /// Throws InputError for key, located at where (nullptr or root: the case file without a line).
     [[noreturn]] void fail(const TomlValue* where, const std::string& key, const std::string& message) const;
 
   private:
     std::string case_file_;
+    std::vector<std::string> fragments_;  ///< the names the fragments were parsed under
 };
 
 /// An allowed interval of a float: lo and hi may be infinite; each end open or closed.
@@ -71,6 +75,12 @@ bool is_bare_name(const std::string& s, bool dots = false);
 /// A 3-vector as "[x, y, z]".
 std::string format_vec3(const Vec3& v);
 
+/// Degrees (as a case file gives angles) to radians (as the structs hold them): x * (pi / 180).
+double radians_from_degrees(double degrees);
+/// The degrees to write for an angle of the structs: a value that radians_from_degrees maps back to exactly
+/// the same bits (the shortest such, when there is one), so that a resolved case loads to the same case.
+double degrees_for_radians(double radians);
+
 /// Levenshtein edit distance.
 std::size_t edit_distance(const std::string& a, const std::string& b);
 /// " (did you mean 'x'?)" for the closest candidate within distance 3, or "".
@@ -98,6 +108,8 @@ class TableReader {
     /// Refuses keys that are known but not used in this configuration (e.g. count with source = "csv");
     /// why says which configuration ("with source = \"csv\"").
     void refuse_unused(const std::vector<std::string>& used, const std::string& why) const;
+    /// Refuses every key not in used (the first in the file) with the given message.
+    void refuse_other_keys(const std::vector<std::string>& used, const std::string& message) const;
 
     /// Throws InputError for key (relative to this table; "" = the table itself), located at the key's
     /// value if present, else at this table.

@@ -33,8 +33,10 @@ void ContactTable::resize(std::size_t n) {
     second_force.assign(n, SideForce{});
 }
 
-void ContactTable::build_gather_index(std::size_t balls) {
-    const std::size_t rows = size();
+void build_pair_gather_index(const std::vector<uint32_t>& i, const std::vector<uint32_t>& j, std::size_t balls,
+                             std::vector<uint32_t>& first, std::vector<uint32_t>& second_offset,
+                             std::vector<uint32_t>& second_row, std::vector<uint32_t>& second_slot) {
+    const std::size_t rows = i.size();
     first.assign(balls + 1, 0);
     second_offset.assign(balls + 1, 0);
     for (std::size_t k = 0; k < rows; ++k) {
@@ -52,9 +54,13 @@ void ContactTable::build_gather_index(std::size_t balls) {
         second_slot[k] = fill[j[k]]++;
         second_row[second_slot[k]] = static_cast<uint32_t>(k);
     }
+}
+
+void ContactTable::build_gather_index(std::size_t balls) {
+    build_pair_gather_index(i, j, balls, first, second_offset, second_row, second_slot);
     // A new table's slots are zero (resize); the next force evaluation writes the slot of every touching
     // row. A table restored from a checkpoint keeps the forces it was saved with.
-    if (second_force.size() != rows) second_force.assign(rows, SideForce{});
+    if (second_force.size() != size()) second_force.assign(size(), SideForce{});
 }
 
 namespace {
@@ -97,6 +103,84 @@ void WallContactTable::build_gather_index(std::size_t balls) {
     first.assign(balls + 1, 0);
     for (uint32_t b : ball) ++first[b + 1];
     for (std::size_t b = 0; b < balls; ++b) first[b + 1] += first[b];
+}
+
+void BondTable::resize(std::size_t n) {
+    resize_all(n, i, j, state, tensile_strength, cohesion);
+    second_force.assign(n, SideForce{});
+}
+
+void BondTable::build_gather_index(std::size_t balls) {
+    build_pair_gather_index(i, j, balls, first, second_offset, second_row, second_slot);
+    if (second_force.size() != size()) second_force.assign(size(), SideForce{});
+}
+
+void BondTable::remove_rows(const std::vector<uint8_t>& keep, std::size_t balls) {
+    // The j-side forces move with their rows to the new slots, so that the table still holds the last
+    // evaluation of the bonds that remain (the gather of this step reads them).
+    std::vector<SideForce> kept_force;
+    std::size_t m = 0;
+    for (std::size_t k = 0; k < size(); ++k) {
+        if (!keep[k]) continue;
+        i[m] = i[k], j[m] = j[k], state[m] = state[k];
+        tensile_strength[m] = tensile_strength[k], cohesion[m] = cohesion[k];
+        kept_force.push_back(second_force[second_slot[k]]);
+        ++m;
+    }
+    resize_all(m, i, j, state, tensile_strength, cohesion);
+    build_pair_gather_index(i, j, balls, first, second_offset, second_row, second_slot);
+    second_force.assign(m, SideForce{});
+    for (std::size_t k = 0; k < m; ++k) second_force[second_slot[k]] = kept_force[k];
+}
+
+void JointTable::resize(std::size_t n) {
+    resize_all(n, i, j, set, active, state, njx, njy, njz, area);
+    second_force.assign(n, SideForce{});
+}
+
+void JointTable::build_gather_index(std::size_t balls) {
+    build_pair_gather_index(i, j, balls, first, second_offset, second_row, second_slot);
+    if (second_force.size() != size()) second_force.assign(size(), SideForce{});
+}
+
+void merge_joint_pairs(JointTable& table, const std::vector<uint32_t>& new_i, const std::vector<uint32_t>& new_j,
+                       const std::vector<uint16_t>& new_set, std::size_t balls) {
+    // The new rows: every new pair, plus the bonded rows of the old table that the new list lacks (a
+    // bonded joint lives until it breaks), in (i, j) order.
+    std::vector<uint32_t> ai, aj;
+    std::vector<uint16_t> aset;
+    std::vector<long> from;  // old row carried into each new row, -1 if none
+    std::size_t o = 0;
+    auto take_old = [&](std::size_t k) {
+        ai.push_back(table.i[k]), aj.push_back(table.j[k]), aset.push_back(table.set[k]);
+        from.push_back(static_cast<long>(k));
+    };
+    for (std::size_t k = 0; k < new_i.size(); ++k) {
+        while (o < table.size() && pair_less(table.i[o], table.j[o], new_i[k], new_j[k])) {
+            if (table.active[o] && table.state[o].bonded) take_old(o);
+            ++o;
+        }
+        if (o < table.size() && table.i[o] == new_i[k] && table.j[o] == new_j[k]) {
+            take_old(o++);
+        } else {
+            ai.push_back(new_i[k]), aj.push_back(new_j[k]), aset.push_back(new_set[k]);
+            from.push_back(-1);
+        }
+    }
+    for (; o < table.size(); ++o)
+        if (table.active[o] && table.state[o].bonded) take_old(o);
+    JointTable next;
+    next.resize(ai.size());
+    next.i = std::move(ai), next.j = std::move(aj), next.set = std::move(aset);
+    for (std::size_t k = 0; k < from.size(); ++k) {
+        if (from[k] < 0) continue;
+        const std::size_t q = static_cast<std::size_t>(from[k]);
+        next.active[k] = table.active[q], next.state[k] = table.state[q];
+        next.njx[k] = table.njx[q], next.njy[k] = table.njy[q], next.njz[k] = table.njz[q];
+        next.area[k] = table.area[q];
+    }
+    table = std::move(next);
+    table.build_gather_index(balls);
 }
 
 }  // namespace topple::dem

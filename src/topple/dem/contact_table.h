@@ -9,10 +9,13 @@
 // index (second_offset, second_row), and each row writes its j-side force into its slot there. Every
 // sum visits rows in a fixed order, so it does not depend on the thread count, and no atomics are needed.
 //
-// Later models (parallel bond, smooth joint) add columns here (a model kind per row, bond state);
-// a bonded row is kept by the merge even when its pair leaves the Verlet list.
+// Parallel bonds and smooth joints have tables of their own (BondTable, JointTable below), with the
+// same gather design: the linear table, which every granular run uses, carries no columns for them.
 #include <cstdint>
 #include <vector>
+
+#include "topple/dem/models/parallel_bond.h"
+#include "topple/dem/models/smooth_joint.h"
 
 namespace topple::dem {
 
@@ -46,6 +49,12 @@ struct ContactTable {
     void build_gather_index(std::size_t balls);
 };
 
+/// The CSR gather index of a pair table sorted by (i, j): rows as i are [first[b], first[b+1]); rows as j
+/// are second_row[second_offset[b] .. second_offset[b+1]); second_slot is the inverse of second_row.
+void build_pair_gather_index(const std::vector<uint32_t>& i, const std::vector<uint32_t>& j, std::size_t balls,
+                             std::vector<uint32_t>& first, std::vector<uint32_t>& second_offset,
+                             std::vector<uint32_t>& second_row, std::vector<uint32_t>& second_slot);
+
 /// Replaces `table`'s pairs by `new_i`, `new_j` (sorted by (i, j)), keeping the history of the pairs
 /// present in both. Rebuilds the gather index.
 void merge_pairs(ContactTable& table, const std::vector<uint32_t>& new_i, const std::vector<uint32_t>& new_j,
@@ -69,5 +78,48 @@ struct WallContactTable {
 /// Same as merge_pairs, for ball-wall rows.
 void merge_wall_pairs(WallContactTable& table, const std::vector<uint32_t>& new_ball,
                       const std::vector<uint32_t>& new_wall, std::size_t balls);
+
+/// Parallel bonds (PHYSICS.md 3), installed once and never re-formed. One row per bond, sorted by (i, j)
+/// (array indices); a bond lives until it breaks, whether or not its balls touch or are in the Verlet
+/// list. The linear part of a bonded contact is the pair's row in ContactTable, as for any pair.
+struct BondTable {
+    std::vector<uint32_t> i, j;
+    std::vector<BondState> state;           ///< loads carried, zero at installation
+    std::vector<double> tensile_strength;   ///< sigma-bar_c of each bond [Pa] (scatter drawn at installation)
+    std::vector<double> cohesion;           ///< c-bar of each bond [Pa]
+    std::vector<SideForce> second_force;    ///< j side, in slot order (as ContactTable)
+    std::vector<uint32_t> first, second_offset, second_row, second_slot;
+
+    std::size_t size() const { return i.size(); }
+    void resize(std::size_t n);
+    void build_gather_index(std::size_t balls);
+    /// Removes the rows with keep[k] == 0 (broken bonds) and rebuilds the gather index.
+    void remove_rows(const std::vector<uint8_t>& keep, std::size_t balls);
+};
+
+/// Smooth-joint contacts (PHYSICS.md 4): pairs whose balls lie on opposite sides of a joint plane. A row
+/// is created when such a pair enters the Verlet list and becomes active when the balls first touch (or
+/// at bond installation, when their gap is within the tolerance); from then on it follows the joint law
+/// with the set's normal, oriented from i's side to j's side at activation. Rows are merged like
+/// ContactTable's; a bonded joint row is kept even when the pair leaves the Verlet list.
+struct JointTable {
+    std::vector<uint32_t> i, j;
+    std::vector<uint16_t> set;              ///< index of the joint set (DemSettings::joints)
+    std::vector<uint8_t> active;            ///< 0 until activation
+    std::vector<SmoothJointState> state;
+    std::vector<double> njx, njy, njz;      ///< oriented joint normal, fixed at activation
+    std::vector<double> area;               ///< A = pi (lambda min(R1, R2))^2 [m^2]
+    std::vector<SideForce> second_force;
+    std::vector<uint32_t> first, second_offset, second_row, second_slot;
+
+    std::size_t size() const { return i.size(); }
+    void resize(std::size_t n);
+    void build_gather_index(std::size_t balls);
+};
+
+/// Replaces the joint table's pairs by new_i, new_j, new_set (sorted by (i, j)), keeping the state of the
+/// pairs present in both, and the bonded rows that are not in the new list.
+void merge_joint_pairs(JointTable& table, const std::vector<uint32_t>& new_i, const std::vector<uint32_t>& new_j,
+                       const std::vector<uint16_t>& new_set, std::size_t balls);
 
 }  // namespace topple::dem

@@ -49,6 +49,8 @@ void DemSystem::initialize(bool restored) {
         // rebuilt, so the next step is bitwise the one the uninterrupted run would take.
         contacts.build_gather_index(balls.size());
         wall_contacts.build_gather_index(balls.size());
+        bonds.build_gather_index(balls.size());
+        joints.build_gather_index(balls.size());
     }
 }
 
@@ -84,7 +86,10 @@ void DemSystem::sort_spatially() {
 void DemSystem::rebuild_neighbors() {
     std::vector<uint32_t> pi, pj;
     grid_.find_pairs(balls, settings.skin, pi, pj);
-    merge_pairs(contacts, pi, pj, balls.size());
+    if (settings.joints.empty() && joints.size() == 0)
+        merge_pairs(contacts, pi, pj, balls.size());
+    else
+        merge_with_joints(pi, pj);
     std::vector<uint32_t> wb, ww;
     for (std::size_t b = 0; b < balls.size(); ++b) {
         for (std::size_t w = 0; w < walls.size(); ++w) {
@@ -176,6 +181,9 @@ void DemSystem::pack_kinematics() {
 
 void DemSystem::compute_forces(bool kick) {
     PhaseClock clock;
+    // Without a kick this evaluates the forces of the present state: the incremental laws (shear springs,
+    // bonds, joints) then add no increment.
+    evaluating_kick_ = kick;
     pack_kinematics();
     clock.lap(phase_times.pack);
     const Dissipation ball = ball_contact_forces();
@@ -186,7 +194,10 @@ void DemSystem::compute_forces(bool kick) {
     if (kick) {
         energy_ledger.slip += ball.slip + wall.slip;
         energy_ledger.dashpot += ball.dashpot + wall.dashpot;
+        energy_ledger.breakage += ball.breakage;
+        energy_ledger.dilation += ball.dilation;
     }
+    if (ball.bond_broke) bonds.remove_rows(bond_keep_, balls.size());
     gather_and_kick(kick);
     clock.lap(phase_times.gather_kick);
 }
@@ -322,18 +333,22 @@ void evaluate_staged(ContactStaging& st, const LinearModel& m, double dt, double
 DemSystem::Dissipation DemSystem::ball_contact_forces() {
     const BallKinematics* kin = kinematics_.data();
     const LinearModel model = settings.contact;
-    const double step_dt = dt;
+    const double step_dt = evaluating_kick_ ? dt : 0.0;
     const double overlap_limit = settings.max_overlap;
     ContactTable& c = contacts;
     const std::size_t n = balls.size();
     first_side.resize(n);
     SideForce* first = first_side.data();
+    const bool bonded = bonds.size() > 0, jointed = joints.size() > 0;
+    bond_keep_.assign(bonds.size(), 1);
     // Work is split by balls: a chunk owns kBallChunk balls and all their rows as i (contiguous, the
     // rows are sorted by i), so it alone sums their i sides. Fixed chunks: the same sums for any
     // thread count.
     const std::size_t nchunks = (n + kBallChunk - 1) / kBallChunk;
     std::vector<Dissipation> partial(nchunks);
-#pragma omp parallel if (c.size() > kParallelMin)
+    // Breakages of each chunk, appended to `cracks` in chunk order after the loop.
+    std::vector<std::vector<Crack>> chunk_cracks(bonded || jointed ? nchunks : 0);
+#pragma omp parallel if (c.size() + bonds.size() + joints.size() > kParallelMin)
     {
         ContactStaging st;  // per thread
 #pragma omp for schedule(static)
@@ -389,11 +404,15 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
                     sum.dashpot += st.dashpot[q];
                 }
             }
+            // 4. The chunk's bonds and joint rows (dem_bonds.cpp), after its linear rows.
+            if (bonded) bond_forces(b0, b1, sum, chunk_cracks[chunk]);
+            if (jointed) joint_forces(b0, b1, sum, chunk_cracks[chunk]);
             partial[chunk] = sum;
         }
     }
     Dissipation total;
     for (const Dissipation& d : partial) total += d;
+    for (const std::vector<Crack>& list : chunk_cracks) cracks.insert(cracks.end(), list.begin(), list.end());
     return total;
 }
 
@@ -465,8 +484,11 @@ void DemSystem::gather_and_kick(bool kick) {
     const SideForce* second = c.second_force.data();
     const WallContactTable& wc = wall_contacts;
     const std::size_t wrows = wc.size();
-    // Gather per ball in a fixed order (rows as i, rows as j, wall rows), add gravity and local
-    // damping, then the second half kick. Energy sums go per fixed block of balls.
+    const BondTable& bt = bonds;
+    const JointTable& jt = joints;
+    // Gather per ball in a fixed order (rows as i, rows as j of the linear, bond and joint tables, wall
+    // rows), add gravity and local damping, then the second half kick. Energy sums go per fixed block of
+    // balls.
     const Vec3 g = settings.gravity;
     const double alpha = settings.local_damping;
     const double h = 0.5 * step_dt;
@@ -487,6 +509,18 @@ void DemSystem::gather_and_kick(bool kick) {
                 fx += f.fx, fy += f.fy, fz += f.fz;
                 tx += f.mx, ty += f.my, tz += f.mz;
             }
+            if (!bt.second_offset.empty())
+                for (uint32_t q = bt.second_offset[b]; q < bt.second_offset[b + 1]; ++q) {
+                    const SideForce& f = bt.second_force[q];
+                    fx += f.fx, fy += f.fy, fz += f.fz;
+                    tx += f.mx, ty += f.my, tz += f.mz;
+                }
+            if (!jt.second_offset.empty())
+                for (uint32_t q = jt.second_offset[b]; q < jt.second_offset[b + 1]; ++q) {
+                    const SideForce& f = jt.second_force[q];
+                    fx += f.fx, fy += f.fy, fz += f.fz;
+                    tx += f.mx, ty += f.my, tz += f.mz;
+                }
             for (uint32_t k = wc.first[b]; k < wc.first[b + 1]; ++k) {
                 fx += wc.fx[k], fy += wc.fy[k], fz += wc.fz[k];
                 tx += wc.mx[k], ty += wc.my[k], tz += wc.mz[k];
@@ -610,6 +644,33 @@ double DemSystem::estimate_timestep() const {
             add_pair(model, p.radius[c.i[c.second_row[q]]]);
         for (uint32_t k = wall_contacts.first[b]; k < wall_contacts.first[b + 1]; ++k)
             add_pair(walls[wall_contacts.wall[k]].contact, 0.0);
+        // Parallel bonds, in parallel with the linear spring (PHYSICS.md 1.4, 3.2): translation kn-bar A +
+        // ks-bar A; rotation the shear spring's lever arm, bending kn-bar I and twist ks-bar J.
+        auto add_bond = [&](double r_other) {
+            const BondGeometry bg = bond_geometry(settings.bond, rb, r_other);
+            const BondStiffness bs = parallel_bond_stiffness(settings.bond, rb, r_other);
+            k_tran += (bs.kn + bs.ks) * bg.area;
+            k_rot += bs.ks * bg.area * rb * rb + bs.kn * bg.inertia + bs.ks * bg.polar;
+        };
+        if (!bonds.first.empty()) {
+            for (uint32_t k = bonds.first[b]; k < bonds.first[b + 1]; ++k) add_bond(p.radius[bonds.j[k]]);
+            for (uint32_t q = bonds.second_offset[b]; q < bonds.second_offset[b + 1]; ++q)
+                add_bond(p.radius[bonds.i[bonds.second_row[q]]]);
+        }
+        // Joint rows replace the linear spring: (kn + ks) A, and the shear spring's lever arm.
+        auto add_joint = [&](uint32_t row, double r_other) {
+            const SmoothJointModel& law = settings.joints[joints.set[row]].law;
+            const double area = smooth_joint_area(law, rb, r_other);
+            k_tran += (law.kn + law.ks) * area;
+            k_rot += law.ks * area * rb * rb;
+        };
+        if (!joints.first.empty()) {
+            for (uint32_t k = joints.first[b]; k < joints.first[b + 1]; ++k) add_joint(k, p.radius[joints.j[k]]);
+            for (uint32_t q = joints.second_offset[b]; q < joints.second_offset[b + 1]; ++q) {
+                const uint32_t row = joints.second_row[q];
+                add_joint(row, p.radius[joints.i[row]]);
+            }
+        }
         if (k_tran == 0) add_pair(model, rb);  // a free ball: as if it touched one equal ball
         const double inertia = 1.0 / p.inv_inertia[b];
         const Stiffness s1 = linear_stiffness(model, rb, rb);
@@ -646,15 +707,31 @@ EnergyReport DemSystem::energy() const {
         return linear_strain_energy(wc.normal_force[k],
                                     wc.sx[k] * wc.sx[k] + wc.sy[k] * wc.sy[k] + wc.sz[k] * wc.sz[k], s.kn, s.ks);
     });
+    const BondTable& bt = bonds;
+    const double bond_strain = deterministic_sum<double>(bt.size(), [&](std::size_t k) {
+        const double ra = p.radius[bt.i[k]], rb = p.radius[bt.j[k]];
+        const BondStiffness bs = parallel_bond_stiffness(settings.bond, ra, rb);
+        return parallel_bond_strain_energy(bt.state[k], bond_geometry(settings.bond, ra, rb), bs.kn, bs.ks);
+    });
+    const JointTable& jt = joints;
+    const double joint_strain = deterministic_sum<double>(jt.size(), [&](std::size_t k) {
+        if (!jt.active[k]) return 0.0;
+        return joint_strain_energy(jt.state[k], jt.area[k], settings.joints[jt.set[k]].law);
+    });
     EnergyReport e;
     e.kinetic_translation = kin.kt;
     e.kinetic_rotation = kin.kr;
     e.strain = strain;
+    e.bond_strain = bond_strain;
+    e.joint_strain = joint_strain;
     const EnergyLedger& l = energy_ledger;
     e.body_work = l.body_work, e.wall_work = l.wall_work;
     e.local_damping = l.local_damping, e.slip = l.slip, e.dashpot = l.dashpot;
-    e.residual = (e.kinetic_translation + e.kinetic_rotation + e.strain + l.local_damping + l.slip + l.dashpot) -
-                 (l.initial + l.body_work + l.wall_work);
+    e.breakage = l.breakage, e.dilation = l.dilation;
+    // PHYSICS.md 5: stored + dissipated = initial + work in (body, boundary, dilation).
+    e.residual = (e.kinetic_translation + e.kinetic_rotation + e.strain + e.bond_strain + e.joint_strain +
+                  l.local_damping + l.slip + l.dashpot + l.breakage) -
+                 (l.initial + l.body_work + l.wall_work + l.dilation);
     return e;
 }
 
@@ -669,10 +746,13 @@ double DemSystem::unbalanced_force_ratio() const {
         const double m = p.mass[b];
         const SideForce& a = first_side[b];
         double fx = m * g.x + a.fx, fy = m * g.y + a.fy, fz = m * g.z + a.fz;
-        for (uint32_t q = c.second_offset[b]; q < c.second_offset[b + 1]; ++q) {
-            const SideForce& f = c.second_force[q];
-            fx += f.fx, fy += f.fy, fz += f.fz;
-        }
+        auto add_j_sides = [&](const std::vector<uint32_t>& offset, const std::vector<SideForce>& side) {
+            if (offset.empty()) return;
+            for (uint32_t q = offset[b]; q < offset[b + 1]; ++q) fx += side[q].fx, fy += side[q].fy, fz += side[q].fz;
+        };
+        add_j_sides(c.second_offset, c.second_force);
+        add_j_sides(bonds.second_offset, bonds.second_force);
+        add_j_sides(joints.second_offset, joints.second_force);
         for (uint32_t k = wc.first[b]; k < wc.first[b + 1]; ++k) fx += wc.fx[k], fy += wc.fy[k], fz += wc.fz[k];
         return std::sqrt(fx * fx + fy * fy + fz * fz);
     });
@@ -710,6 +790,12 @@ std::size_t DemSystem::memory_bytes() const {
            bytes_of(c.i, c.j, c.sx, c.sy, c.sz, c.normal_force, c.second_force, c.first, c.second_offset,
                     c.second_row, c.second_slot) +
            bytes_of(w.ball, w.wall, w.sx, w.sy, w.sz, w.fx, w.fy, w.fz, w.mx, w.my, w.mz, w.normal_force, w.first) +
+           bytes_of(bonds.i, bonds.j, bonds.state, bonds.tensile_strength, bonds.cohesion, bonds.second_force,
+                    bonds.first, bonds.second_offset, bonds.second_row, bonds.second_slot) +
+           bytes_of(joints.i, joints.j, joints.set, joints.active, joints.state, joints.njx, joints.njy, joints.njz,
+                    joints.area, joints.second_force, joints.first, joints.second_offset, joints.second_row,
+                    joints.second_slot) +
+           bytes_of(cracks) +
            bytes_of(ref_x, ref_y, ref_z, wall_travel, first_side, kinematics_) + grid_.memory_bytes();
 }
 

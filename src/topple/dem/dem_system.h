@@ -7,6 +7,7 @@
 
 #include "topple/core/vec3.h"
 #include "topple/dem/contact_table.h"
+#include "topple/dem/crack.h"
 #include "topple/dem/models/linear.h"
 #include "topple/dem/neighbor_grid.h"
 #include "topple/dem/particles.h"
@@ -14,8 +15,16 @@
 
 namespace topple::dem {
 
+/// One set of smooth-joint planes and the law of its contacts (PHYSICS.md 4).
+struct JointSetModel {
+    JointSet planes;
+    SmoothJointModel law;
+};
+
 struct DemSettings {
     LinearModel contact;                ///< model of every ball-ball contact
+    ParallelBondModel bond;             ///< model of the parallel bonds (strengths per bond: BondTable)
+    std::vector<JointSetModel> joints;  ///< a contact across a plane of set s uses joints[s].law
     bool timestep_auto = true;
     double timestep = 0;                ///< fixed timestep [s] (when not auto)
     double safety_factor = 0.8;         ///< auto: dt = f_s min_b sqrt(m_b / k_b) (PHYSICS.md 1.4)
@@ -33,12 +42,16 @@ struct EnergyLedger {
     double local_damping = 0;           ///< dissipated by local damping (>= 0)
     double slip = 0;                    ///< dissipated by friction (>= 0)
     double dashpot = 0;                 ///< dissipated by dashpots
+    double breakage = 0;                ///< strain energy released by bond and joint breakages (>= 0)
+    double dilation = 0;                ///< work of joint normal forces over dilation openings (a source)
     double initial = 0;                 ///< kinetic + strain energy at step 0
 };
 
 struct EnergyReport {
-    double kinetic_translation = 0, kinetic_rotation = 0, strain = 0;
-    double body_work = 0, wall_work = 0, local_damping = 0, slip = 0, dashpot = 0;
+    double kinetic_translation = 0, kinetic_rotation = 0;
+    double strain = 0;                  ///< linear springs (ball-ball and ball-wall)
+    double bond_strain = 0, joint_strain = 0;
+    double body_work = 0, wall_work = 0, local_damping = 0, slip = 0, dashpot = 0, breakage = 0, dilation = 0;
     /// stored + dissipated - (initial + work in): 0 for an exact balance [J]
     double residual = 0;
 };
@@ -56,6 +69,17 @@ struct PhaseTimes {
     double kick_drift = 0, rebuild = 0, pack = 0, ball_contacts = 0, wall_contacts = 0, gather_kick = 0, checks = 0;
 };
 
+/// How bonds are installed (PHYSICS.md 3.5): between every pair with gap < gap_ratio min(R1, R2) that no
+/// joint plane separates, each with strengths drawn from normal distributions (truncated at zero), seeded
+/// by (seed, the two ball ids): the draw does not depend on the order of the balls.
+struct BondInstallation {
+    bool parallel_bonds = true;         ///< false: only the joint contacts (a jointed granular assembly)
+    double gap_ratio = 0.1;
+    double tensile_strength = 0, tensile_strength_sd = 0;  ///< [Pa]
+    double cohesion = 0, cohesion_sd = 0;                  ///< [Pa]
+    uint64_t seed = 1;
+};
+
 /// What went wrong in the last step, if anything; the index of the first offending ball.
 enum class StepFault { none, not_finite, left_domain, overlap };
 
@@ -65,6 +89,10 @@ struct DemSystem {
     std::vector<Wall> walls;
     ContactTable contacts;
     WallContactTable wall_contacts;
+    BondTable bonds;
+    JointTable joints;
+    /// Every crack since step 0, in order (part of the state: a checkpoint keeps it).
+    std::vector<Crack> cracks;
     EnergyLedger energy_ledger;
     long long step_index = 0;
     double time = 0;
@@ -99,8 +127,14 @@ struct DemSystem {
     /// Bytes held by the state's arrays (capacity, not size): balls, contact tables, gather indices,
     /// neighbour-list state and the derived per-step buffers.
     std::size_t memory_bytes() const;
-    /// Rebuilds the Verlet lists now (also used by packing when radii change).
+    /// Rebuilds the Verlet lists now (also used by packing when radii change). With joint sets, a pair
+    /// that is new to both tables goes to the joint table when a plane separates the balls.
     void rebuild_neighbors();
+    /// Installs parallel bonds and activates the joint contacts within the gap (PHYSICS.md 3.5, 4.4),
+    /// then re-evaluates the forces at the current state (no motion). Returns the number of bonds.
+    std::size_t install_bonds(const BondInstallation& spec);
+    /// Touching joint rows.
+    std::size_t active_joints() const;
     /// Reorders the balls along a space-filling curve (only while there is no contact table).
     void sort_spatially();
 
@@ -108,21 +142,32 @@ private:
     // The phases of a force evaluation, in this order (each a plain loop over rows or balls).
     void compute_forces(bool kick);
     struct Dissipation {
-        double slip = 0, dashpot = 0;  ///< [J]
+        double slip = 0, dashpot = 0, breakage = 0, dilation = 0;  ///< [J]
         bool overlap_fault = false;
+        bool bond_broke = false;
         Dissipation& operator+=(const Dissipation& o) {
-            slip += o.slip, dashpot += o.dashpot, overlap_fault = overlap_fault || o.overlap_fault;
+            slip += o.slip, dashpot += o.dashpot, breakage += o.breakage, dilation += o.dilation;
+            overlap_fault = overlap_fault || o.overlap_fault;
+            bond_broke = bond_broke || o.bond_broke;
             return *this;
         }
     };
     void pack_kinematics();
     Dissipation ball_contact_forces();  ///< per ball-ball row; energies of the step, overlap fault
     Dissipation wall_contact_forces();  ///< per ball-wall row; same
+    /// The bonds and joint rows whose ball i is in [b0, b1): adds their i sides to first_side, writes their
+    /// j sides, records breakages in `out` (dem_bonds.cpp).
+    void bond_forces(std::size_t b0, std::size_t b1, Dissipation& sum, std::vector<Crack>& out);
+    void joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, std::vector<Crack>& out);
+    /// Classifies the Verlet pairs into linear and joint rows and merges both tables.
+    void merge_with_joints(const std::vector<uint32_t>& pi, const std::vector<uint32_t>& pj);
     void gather_and_kick(bool kick);  ///< per ball: sum rows, gravity, local damping, second half kick
     bool needs_rebuild() const;
     void check_faults();
     NeighborGrid grid_;
     std::vector<BallKinematics> kinematics_;
+    std::vector<uint8_t> bond_keep_;  ///< per bond: 0 when it broke in this evaluation
+    bool evaluating_kick_ = false;    ///< compute_forces of a step (cracks and energies count) or a re-evaluation
 
     double max_radius_ = 0;
     StepFault fault_ = StepFault::none;

@@ -91,6 +91,12 @@ void particle_columns(Io&& io, Sys& s) {
     io(s.contacts.normal_force), io(s.contacts.second_force), io(s.first_side);
     io(s.wall_contacts.fx), io(s.wall_contacts.fy), io(s.wall_contacts.fz), io(s.wall_contacts.mx);
     io(s.wall_contacts.my), io(s.wall_contacts.mz), io(s.wall_contacts.normal_force);
+    // Bonds, joint rows (state and the last evaluation's j sides) and the cracks so far.
+    io(s.bonds.i), io(s.bonds.j), io(s.bonds.state), io(s.bonds.tensile_strength), io(s.bonds.cohesion);
+    io(s.bonds.second_force);
+    io(s.joints.i), io(s.joints.j), io(s.joints.set), io(s.joints.active), io(s.joints.state);
+    io(s.joints.njx), io(s.joints.njy), io(s.joints.njz), io(s.joints.area), io(s.joints.second_force);
+    io(s.cracks);
 }
 
 }  // namespace
@@ -177,6 +183,22 @@ Checkpoint read_checkpoint(const std::string& path) {
     for (const auto* v : {&s.wall_contacts.sx, &s.wall_contacts.fx, &s.wall_contacts.mz, &s.wall_contacts.normal_force})
         if (v->size() != wrows) r.fail("wall contact arrays of different lengths");
     if (s.wall_contacts.wall.size() != wrows) r.fail("wall contact arrays of different lengths");
+    const std::size_t bonds = s.bonds.i.size();
+    for (const std::vector<uint32_t>* v : {&s.bonds.i, &s.bonds.j})
+        for (uint32_t k : *v)
+            if (k >= n) r.fail("bond index out of range");
+    if (s.bonds.j.size() != bonds || s.bonds.state.size() != bonds || s.bonds.tensile_strength.size() != bonds ||
+        s.bonds.cohesion.size() != bonds || s.bonds.second_force.size() != bonds)
+        r.fail("bond arrays of different lengths");
+    const std::size_t jrows = s.joints.i.size();
+    for (const std::vector<uint32_t>* v : {&s.joints.i, &s.joints.j})
+        for (uint32_t k : *v)
+            if (k >= n) r.fail("joint contact index out of range");
+    for (const auto* v : {&s.joints.njx, &s.joints.njy, &s.joints.njz, &s.joints.area})
+        if (v->size() != jrows) r.fail("joint contact arrays of different lengths");
+    if (s.joints.j.size() != jrows || s.joints.set.size() != jrows || s.joints.active.size() != jrows ||
+        s.joints.state.size() != jrows || s.joints.second_force.size() != jrows)
+        r.fail("joint contact arrays of different lengths");
     return c;
 }
 

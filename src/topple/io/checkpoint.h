@@ -11,7 +11,7 @@
 
 namespace topple::io {
 
-inline constexpr uint32_t kCheckpointVersion = 1;
+inline constexpr uint32_t kCheckpointVersion = 2;  // 2: bonds, joint rows, cracks, ledger terms
 
 /// What a scenario keeps besides the DEM state.
 struct RunCounters {
@@ -19,6 +19,9 @@ struct RunCounters {
     long long checkpoint_every = 0;
     double packing_porosity = -1;     ///< reported by the packing stage, -1 if none
     double packing_coordination = -1;
+    long long bonds_installed = 0;    ///< bonds at the bonding stage
+    // A lab test's fixed geometry (scenario/lab_test.h LabGeometry), 0 when the run is not one
+    double lab_platen_gap = 0, lab_area = 0, lab_diameter = 0, lab_thickness = 0, lab_axis_x = 0, lab_axis_y = 0;
 };
 
 struct Checkpoint {

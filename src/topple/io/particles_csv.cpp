@@ -35,4 +35,21 @@ void write_particles_csv(const std::string& path, const dem::Particles& balls) {
     write_file_atomic(path, particles_csv(balls));
 }
 
+std::string cracks_csv(const std::vector<dem::Crack>& cracks) {
+    fmt::memory_buffer out;
+    auto it = std::back_inserter(out);
+    fmt::format_to(it, "{}\n", cracks_csv_header);
+    for (const dem::Crack& c : cracks) {
+        fmt::format_to(it, "{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{},{},{},{},{:.17g}\n",
+                       c.step, c.time, c.gravity / 9.81, c.x, c.y, c.z, c.nx, c.ny, c.nz, c.radius,
+                       c.mode == dem::CrackMode::tension ? "tension" : "shear",
+                       c.site == dem::CrackSite::matrix ? "matrix" : "joint", c.id1, c.id2, c.energy);
+    }
+    return fmt::to_string(out);
+}
+
+void write_cracks_csv(const std::string& path, const std::vector<dem::Crack>& cracks) {
+    write_file_atomic(path, cracks_csv(cracks));
+}
+
 }  // namespace topple::io

@@ -18,3 +18,20 @@ std::string particles_csv(const dem::Particles& balls);
 void write_particles_csv(const std::string& path, const dem::Particles& balls);
 
 }  // namespace topple::io
+
+#include <vector>
+
+#include "topple/dem/crack.h"
+
+namespace topple::io {
+
+/// The header of cracks.csv (PHYSICS.md 3.6): one row per crack, in the order they happened.
+inline constexpr const char* cracks_csv_header =
+    "step,time,gravity_level,x,y,z,nx,ny,nz,radius,mode,site,id1,id2,energy";
+
+/// cracks.csv: mode is "tension" or "shear", site "matrix" (a parallel bond of the rock) or "joint"
+/// (a bonded smooth joint); gravity_level is |g| / 9.81; doubles with %.17g.
+std::string cracks_csv(const std::vector<dem::Crack>& cracks);
+void write_cracks_csv(const std::string& path, const std::vector<dem::Crack>& cracks);
+
+}  // namespace topple::io

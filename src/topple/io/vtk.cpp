@@ -217,6 +217,47 @@ void write_contacts_vtp(const std::string& path, const dem::DemSystem& sys) {
     write_file_atomic(path, contacts_vtp(sys));
 }
 
+std::string cracks_vtp(const dem::DemSystem& sys) {
+    const std::vector<dem::Crack>& cracks = sys.cracks;
+    const std::size_t m = cracks.size();
+    std::vector<double> points(3 * m), normal(3 * m), radius(m), energy(m);
+    std::vector<int32_t> mode(m), site(m);
+    std::vector<int64_t> step(m), conn(m), offsets(m);
+    for (std::size_t k = 0; k < m; ++k) {
+        const dem::Crack& c = cracks[k];
+        points[3 * k] = c.x, points[3 * k + 1] = c.y, points[3 * k + 2] = c.z;
+        normal[3 * k] = c.nx, normal[3 * k + 1] = c.ny, normal[3 * k + 2] = c.nz;
+        radius[k] = c.radius, energy[k] = c.energy;
+        mode[k] = c.mode == dem::CrackMode::tension ? 0 : 1;
+        site[k] = c.site == dem::CrackSite::matrix ? 0 : 1;
+        step[k] = c.step;
+        conn[k] = static_cast<int64_t>(k), offsets[k] = static_cast<int64_t>(k + 1);
+    }
+    AppendedXml f;
+    open_polydata(f, sys);
+    fmt::format_to(std::back_inserter(f.xml),
+                   "    <Piece NumberOfPoints=\"{0}\" NumberOfVerts=\"{0}\" NumberOfLines=\"0\" "
+                   "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n",
+                   m);
+    f.xml += "      <PointData Scalars=\"mode\" Normals=\"normal\">\n";
+    const std::string_view in = "        ";
+    f.data_array(in, "Float64", "normal", 3, normal);
+    f.data_array(in, "Float64", "radius", 1, radius);
+    f.data_array(in, "Int32", "mode", 1, mode);
+    f.data_array(in, "Int32", "site", 1, site);
+    f.data_array(in, "Int64", "step", 1, step);
+    f.data_array(in, "Float64", "energy", 1, energy);
+    f.xml += "      </PointData>\n      <CellData>\n      </CellData>\n      <Points>\n";
+    f.data_array(in, "Float64", "Points", 3, points);
+    f.xml += "      </Points>\n      <Verts>\n";
+    f.data_array(in, "Int64", "connectivity", 1, conn);
+    f.data_array(in, "Int64", "offsets", 1, offsets);
+    f.xml += "      </Verts>\n    </Piece>\n  </PolyData>\n";
+    return f.finish();
+}
+
+void write_cracks_vtp(const std::string& path, const dem::DemSystem& sys) { write_file_atomic(path, cracks_vtp(sys)); }
+
 // ---------------------------------------------------------------------------------------------
 // PvdIndex
 

@@ -26,6 +26,13 @@ std::string particles_vtp(const dem::DemSystem& sys);
 void write_contacts_vtp(const std::string& path, const dem::DemSystem& sys);
 std::string contacts_vtp(const dem::DemSystem& sys);
 
+/// The cracks so far (PHYSICS.md 3.6): one vertex per crack at its contact point; PointData normal (3),
+/// radius (the bond radius, the crack's size), mode (Int32: 0 tension, 1 shear), site (Int32: 0 rock
+/// matrix, 1 joint), step (Int64), energy. In ParaView, a Glyph filter with a disc oriented by `normal`
+/// and scaled by `radius` draws them as PC2004 does. Written atomically.
+void write_cracks_vtp(const std::string& path, const dem::DemSystem& sys);
+std::string cracks_vtp(const dem::DemSystem& sys);
+
 /// The .pvd collection file: one DataSet per snapshot, with its time and its path relative to the
 /// .pvd file. A resumed run rebuilds it with read(), drops the entries after the checkpoint time
 /// with truncate_after(), then goes on adding.

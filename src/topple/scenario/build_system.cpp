@@ -34,11 +34,59 @@ double material_density(const Case& c) {
     return c.materials.empty() ? 0.0 : c.materials.front().density;
 }
 
+dem::ParallelBondModel make_bond_model(const BondsSection& b) {
+    dem::ParallelBondModel m;
+    m.radius_multiplier = b.radius_multiplier;
+    m.emod = b.emod;
+    m.kratio = b.kratio;
+    m.tensile_strength = b.tensile_strength;
+    m.cohesion = b.cohesion;
+    m.friction_angle = b.friction_angle;
+    m.moment_contribution = b.moment_contribution;
+    return m;
+}
+
+dem::JointSetModel make_joint_set(const JointSetSpec& j) {
+    dem::JointSetModel m;
+    m.planes = {j.dip, j.dip_direction, j.spacing, j.offset};
+    m.law.kn = j.kn, m.law.ks = j.ks;
+    m.law.friction = std::tan(j.friction_angle);
+    m.law.dilation_angle = j.dilation_angle;
+    m.law.radius_multiplier = j.radius_multiplier;
+    m.law.bonded = j.bonded;
+    m.law.tensile_strength = j.tensile_strength;
+    m.law.cohesion = j.cohesion;
+    m.law.friction_angle_bonded = j.bonded_friction_angle;
+    return m;
+}
+
 }  // namespace
+
+std::vector<dem::JointSetModel> make_joint_sets(const Case& c) {
+    std::vector<dem::JointSetModel> sets;
+    for (const JointSetSpec& j : c.joints) sets.push_back(make_joint_set(j));
+    return sets;
+}
+
+std::size_t install_bonds(const Case& c, dem::DemSystem& sys) {
+    sys.settings.joints = make_joint_sets(c);
+    if (!c.bonds.enabled && sys.settings.joints.empty()) return 0;
+    dem::BondInstallation spec;
+    spec.parallel_bonds = c.bonds.enabled;
+    spec.gap_ratio = c.bonds.gap_ratio;
+    spec.tensile_strength = c.bonds.tensile_strength;
+    spec.tensile_strength_sd = c.bonds.tensile_strength_sd;
+    spec.cohesion = c.bonds.cohesion;
+    spec.cohesion_sd = c.bonds.cohesion_sd;
+    spec.seed = c.run.seed;
+    return sys.install_bonds(spec);
+}
 
 dem::DemSettings make_settings(const Case& c) {
     dem::DemSettings s;
     s.contact = make_contact_model(c.contact);
+    s.bond = make_bond_model(c.bonds);
+    s.joints = make_joint_sets(c);
     s.timestep_auto = c.dem.timestep_auto;
     s.timestep = c.dem.timestep;
     s.safety_factor = c.dem.safety_factor;
@@ -69,6 +117,7 @@ std::vector<dem::Wall> make_walls(const Case& c) {
 dem::DemSystem build_system(const Case& c, PackingReport& packing) {
     dem::DemSystem sys;
     sys.settings = make_settings(c);
+    sys.settings.joints.clear();  // the joints start at the bonding stage (install_bonds), after packing
     sys.walls = make_walls(c);
     const ParticlesSection& ps = c.particles;
     const double density = material_density(c);

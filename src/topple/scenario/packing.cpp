@@ -145,4 +145,61 @@ ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start
     return {target, coordination, steps};
 }
 
+double mean_contact_stress(const dem::DemSystem& sys, Vec3 lo, Vec3 hi) {
+    const dem::Particles& p = sys.balls;
+    const dem::ContactTable& c = sys.contacts;
+    double sum = 0;
+    for (std::size_t k = 0; k < c.size(); ++k) {
+        if (c.normal_force[k] <= 0) continue;
+        sum += c.normal_force[k] * norm(p.position(c.j[k]) - p.position(c.i[k]));
+    }
+    const Vec3 size = hi - lo;
+    return sum / (3.0 * size.x * size.y * size.z);
+}
+
+StressReduction reduce_locked_in_stress(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double target) {
+    dem::Particles& p = sys.balls;
+    const std::size_t n = p.size();
+    const dem::DemSettings saved = sys.settings;
+    std::vector<dem::LinearModel> saved_walls;
+    for (auto& w : sys.walls) saved_walls.push_back(w.contact), w.contact.friction = 0;
+    sys.settings.contact.friction = 0;
+    sys.settings.local_damping = 0.7;
+    sys.settings.gravity = {};
+    StressReduction r{mean_contact_stress(sys, lo, hi), 0, 0, 0};
+    double stress = r.stress_before;
+    for (; r.rounds < 30 && stress > target; ++r.rounds) {
+        const dem::ContactTable& c = sys.contacts;
+        double rel = 0;
+        long long touching = 0;
+        for (std::size_t k = 0; k < c.size(); ++k) {
+            const uint32_t a = c.i[k], b = c.j[k];
+            const double rsum = p.radius[a] + p.radius[b];
+            const double overlap = rsum - norm(p.position(b) - p.position(a));
+            if (overlap > 0) rel += overlap / rsum, ++touching;
+        }
+        if (touching == 0) break;
+        const double scale = 1.0 - rel / static_cast<double>(touching) * (1.0 - target / stress);
+        for (std::size_t b = 0; b < n; ++b) {
+            p.radius[b] *= scale;
+            const double r3 = p.radius[b] * p.radius[b] * p.radius[b];
+            p.mass[b] = p.density[b] * 4.0 / 3.0 * std::numbers::pi * r3;
+            p.inv_mass[b] = 1.0 / p.mass[b];
+            p.inv_inertia[b] = 1.0 / (0.4 * p.mass[b] * p.radius[b] * p.radius[b]);
+        }
+        sys.rebuild_neighbors();
+        for (int s = 0; s < 500; ++s) sys.step();
+        stress = mean_contact_stress(sys, lo, hi);
+    }
+    r.stress_after = stress;
+    double solid = 0;
+    for (double radius : p.radius) solid += 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
+    const Vec3 size = hi - lo;
+    r.porosity = 1.0 - solid / (size.x * size.y * size.z);
+    sys.settings = saved;
+    for (std::size_t w = 0; w < sys.walls.size(); ++w) sys.walls[w].contact = saved_walls[w];
+    for (std::size_t b = 0; b < n; ++b) p.vx[b] = p.vy[b] = p.vz[b] = p.wx[b] = p.wy[b] = p.wz[b] = 0;
+    return r;
+}
+
 }  // namespace topple::scenario

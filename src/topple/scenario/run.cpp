@@ -21,6 +21,7 @@
 #include "topple/io/particles_csv.h"
 #include "topple/io/vtk.h"
 #include "topple/scenario/build_system.h"
+#include "topple/scenario/lab_test.h"
 
 #ifndef TOPPLE_SOURCE_DIR
 #define TOPPLE_SOURCE_DIR "."
@@ -39,8 +40,29 @@ struct RunContext {
     Log log;
     int threads = 1;
     bool quiet = false;
-    io::PvdIndex pvd;
+    io::PvdIndex pvd, crack_pvd;
+    std::optional<LabMonitor> lab;  ///< a lab test's stress-strain monitor
 };
+
+LabGeometry lab_geometry(const io::RunCounters& k) {
+    LabGeometry g;
+    g.platen_gap = k.lab_platen_gap, g.area = k.lab_area, g.diameter = k.lab_diameter;
+    g.thickness = k.lab_thickness, g.axis_x = k.lab_axis_x, g.axis_y = k.lab_axis_y;
+    return g;
+}
+
+struct CrackCounts {
+    long long tension = 0, shear = 0, matrix = 0, joint = 0;
+};
+
+CrackCounts count_cracks(const std::vector<dem::Crack>& cracks) {
+    CrackCounts n;
+    for (const dem::Crack& c : cracks) {
+        (c.mode == dem::CrackMode::tension ? n.tension : n.shear)++;
+        (c.site == dem::CrackSite::matrix ? n.matrix : n.joint)++;
+    }
+    return n;
+}
 
 std::string checkpoint_path(const std::string& dir) { return dir + "/checkpoint/checkpoint.bin"; }
 
@@ -50,7 +72,8 @@ std::string series_header(const dem::DemSystem& s) {
     std::string h =
         "step,time,dt,gravity_x,gravity_y,gravity_z,e_kinetic,e_kinetic_rotation,e_strain,e_body_work,e_wall_work,"
         "e_local_damping,e_slip,e_dashpot,e_residual,unbalanced_ratio,contacts,contacts_per_particle,wall_contacts,"
-        "rebuilds";
+        "rebuilds,e_bond_strain,e_joint_strain,e_breakage,e_dilation,bonds,joint_contacts,cracks_tension,cracks_shear,"
+        "cracks_matrix,cracks_joint";
     for (const dem::Wall& w : s.walls) h += fmt::format(",wall.{0}.fx,wall.{0}.fy,wall.{0}.fz", w.name);
     return h + "\n";
 }
@@ -66,6 +89,9 @@ std::string series_row(const dem::DemSystem& s) {
                      e.residual);
     r += fmt::format(",{:.12g},{},{:.12g},{},{}", s.unbalanced_force_ratio(), contacts, 2.0 * contacts / n,
                      s.active_wall_contacts(), s.rebuilds);
+    const CrackCounts k = count_cracks(s.cracks);
+    r += fmt::format(",{:.12g},{:.12g},{:.12g},{:.12g},{},{},{},{},{},{}", e.bond_strain, e.joint_strain, e.breakage,
+                     e.dilation, s.bonds.size(), s.active_joints(), k.tension, k.shear, k.matrix, k.joint);
     for (const dem::Wall& w : s.walls) r += fmt::format(",{:.12g},{:.12g},{:.12g}", w.force.x, w.force.y, w.force.z);
     return r + "\n";
 }
@@ -77,17 +103,28 @@ void append(const std::string& path, const std::string& text) {
     std::fclose(f);
 }
 
+bool has_bonds_or_joints(const RunContext& r) { return r.c.bonds.enabled || !r.c.joints.empty(); }
+
 void write_snapshot(RunContext& r) {
     fs::create_directories(r.dir + "/snapshots");
     const std::string name = fmt::format("snapshots/particles_{:09}.vtp", r.sys.step_index);
     io::write_particles_vtp(r.dir + "/" + name, r.sys);
     r.pvd.add(r.sys.time, name);
     r.pvd.write(r.dir + "/particles.pvd");
+    if (has_bonds_or_joints(r)) {
+        // The cracks so far, beside each particle snapshot (cracks.pvd opens them as a time series).
+        const std::string cracks = fmt::format("snapshots/cracks_{:09}.vtp", r.sys.step_index);
+        io::write_cracks_vtp(r.dir + "/" + cracks, r.sys);
+        r.crack_pvd.add(r.sys.time, cracks);
+        r.crack_pvd.write(r.dir + "/cracks.pvd");
+    }
 }
 
 void write_checkpoint(RunContext& r, const dem::DemSystem& state) {
     fs::create_directories(r.dir + "/checkpoint");
     io::write_checkpoint(checkpoint_path(r.dir), r.case_toml, r.counters, state);
+    // cracks.csv follows the checkpoint: a resumed run rewrites it from the state, identically.
+    if (has_bonds_or_joints(r)) io::write_cracks_csv(r.dir + "/cracks.csv", state.cracks);
 }
 
 void write_plots(RunContext& r) {
@@ -116,7 +153,7 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
     const dem::DemSystem& s = r.sys;
     const dem::EnergyReport e = s.energy();
     const double n = static_cast<double>(s.balls.size());
-    const double stored_in = e.body_work + e.wall_work + s.energy_ledger.initial;
+    const double stored_in = e.body_work + e.wall_work + e.dilation + s.energy_ledger.initial;
     nlohmann::ordered_json j;
     j["case"] = r.c.stem;
     j["particles"] = s.balls.size();
@@ -138,10 +175,40 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
     j["verlet_pairs"] = s.contacts.size();
     j["neighbor_rebuilds"] = s.rebuilds;
     j["unbalanced_ratio"] = s.unbalanced_force_ratio();
+    const CrackCounts k = count_cracks(s.cracks);
+    j["bonds_installed"] = r.counters.bonds_installed;
+    j["bonds"] = s.bonds.size();
+    j["cracks_tension"] = k.tension;
+    j["cracks_shear"] = k.shear;
+    j["cracks_matrix"] = k.matrix;
+    j["cracks_joint"] = k.joint;
+    if (r.lab) {
+        const LabResult lr = r.lab->result();
+        const LabSection& lab = r.c.lab;
+        if (lab.test == LabTest::ucs) {
+            j["young_modulus"] = lr.young_modulus;
+            j["poisson_ratio"] = lr.poisson_ratio;
+            j["ucs"] = lr.peak_stress;
+        } else {
+            j["tensile_strength"] = lr.peak_stress;
+        }
+        j["peak_axial_strain"] = lr.peak_strain;
+        j["peak_passed"] = lr.peak_passed;
+        j["specimen"] = {{"test", lab.test == LabTest::ucs ? "ucs" : "brazilian"},
+                         {"shape", lab.test == LabTest::brazilian              ? "disc"
+                                   : lab.shape == SpecimenShape::cylinder ? "cylinder"
+                                                                          : "prism"},
+                         {"width", lab.width},
+                         {"height", lab.height},
+                         {"platen_gap", r.counters.lab_platen_gap},
+                         {"platen_velocity", lab.platen_velocity}};
+    }
     j["energy"] = {{"kinetic", e.kinetic_translation}, {"kinetic_rotation", e.kinetic_rotation},
-                   {"strain", e.strain},     {"body_work", e.body_work},
+                   {"strain", e.strain},     {"bond_strain", e.bond_strain},
+                   {"joint_strain", e.joint_strain}, {"body_work", e.body_work},
                    {"wall_work", e.wall_work}, {"local_damping", e.local_damping},
                    {"slip", e.slip},         {"dashpot", e.dashpot},
+                   {"breakage", e.breakage}, {"dilation", e.dilation},
                    {"residual", e.residual},
                    {"residual_relative", std::fabs(stored_in) > 0 ? e.residual / std::fabs(stored_in) : 0.0}};
     if (r.counters.packing_porosity >= 0) {
@@ -196,7 +263,19 @@ int step_loop(RunContext& r) {
             return kExitDiverged;
         }
         const long long k = s.step_index;
-        if (k % out.series_every == 0 || k == last) append(series, series_row(s));
+        if (k % out.series_every == 0 || k == last) {
+            append(series, series_row(s));
+            if (r.lab) {
+                append(r.dir + "/stress_strain.csv", LabMonitor::csv_row(r.lab->sample(s)));
+                if (r.lab->finished()) {
+                    r.log.info("lab test finished at step {}: {}", k,
+                               r.lab->samples().back().axial_strain >= r.c.lab.max_strain
+                                   ? "the axial strain reached lab.max_strain"
+                                   : "the stress fell below lab.stop_fraction of its peak");
+                    break;
+                }
+            }
+        }
         if (k % good_every == 0) last_good = s;
         if (out.snapshot_every > 0 && k % out.snapshot_every == 0 && k != last) write_snapshot(r);
         if (ckpt_every > 0 && k % ckpt_every == 0 && k != last) write_checkpoint(r, s);
@@ -251,15 +330,47 @@ int run_case(Case c, const RunOptions& options) {
     r.log.info("topple run {} -> {} ({} threads)", r.c.file, r.dir, r.threads);
 
     PackingReport packing;
+    LabGeometry geometry;
+    std::size_t bonds = 0;
     try {
-        r.sys = build_system(r.c, packing);
+        if (r.c.lab.test != LabTest::none) {
+            r.sys = build_lab_specimen(r.c, packing, geometry, bonds);
+        } else {
+            r.sys = build_system(r.c, packing);
+            bonds = install_bonds(r.c, r.sys);
+        }
     } catch (const InputError& e) {
         r.log.info("error: {}", e.what());
         return kExitInputError;
+    } catch (const RunError& e) {
+        // Packing, bonding and specimen preparation come before step 0: nothing to checkpoint yet.
+        r.log.info("error: the preparation stage (packing, bonding, specimen) diverged at its step {} (ball id {}): {}",
+                   e.step(), e.particle_id(), e.what());
+        return kExitDiverged;
     }
     // The balls live in the system now; the case keeps only its settings.
     std::vector<ParticleInit>().swap(r.c.particles.initial);
     r.counters.steps_total = r.c.run.steps;
+    r.counters.bonds_installed = static_cast<long long>(bonds);
+    if (has_bonds_or_joints(r))
+        r.log.info("bonding: {} parallel bonds, {} joint rows ({} active)", bonds, r.sys.joints.size(),
+                   std::count(r.sys.joints.active.begin(), r.sys.joints.active.end(), uint8_t{1}));
+    if (r.c.lab.test != LabTest::none) {
+        r.counters.lab_platen_gap = geometry.platen_gap, r.counters.lab_area = geometry.area;
+        r.counters.lab_diameter = geometry.diameter, r.counters.lab_thickness = geometry.thickness;
+        r.counters.lab_axis_x = geometry.axis_x, r.counters.lab_axis_y = geometry.axis_y;
+        const long long limit = lab_step_limit(r.c.lab, geometry, r.sys.dt);
+        r.counters.steps_total = r.c.run.steps > 0 ? std::min(r.c.run.steps, limit) : limit;
+        r.lab.emplace(r.c.lab, geometry);
+        r.log.info("lab specimen: {} balls, locked-in stress {:.4g} Pa lowered to {:.4g} Pa, platen gap {:.5g} m, "
+                   "relaxed {} steps before loading ({} bonds broke then); loading at {:.4g} m/s per platen, at "
+                   "most {} steps",
+                   r.sys.balls.size(), geometry.locked_in_stress_before, geometry.locked_in_stress,
+                   geometry.platen_gap, geometry.relax_steps, geometry.cracks_before_loading,
+                   r.c.lab.platen_velocity, r.counters.steps_total);
+        io::write_file_atomic(r.dir + "/stress_strain.csv", LabMonitor::csv_header() +
+                                                                LabMonitor::csv_row(r.lab->sample(r.sys)));
+    }
     r.counters.checkpoint_every = r.c.output.checkpoint_every;
     r.counters.packing_porosity = packing.porosity;
     r.counters.packing_coordination = packing.coordination;
@@ -304,7 +415,7 @@ int resume_run(const std::string& run_dir, int threads, bool quiet) {
     const Vec3 gravity = s.settings.gravity;
     s.settings = make_settings(r.c);
     s.settings.gravity = gravity;
-    std::vector<dem::Wall> walls = make_walls(r.c);
+    std::vector<dem::Wall> walls = r.c.lab.test != LabTest::none ? lab_platens(r.c, {}, {}) : make_walls(r.c);
     if (walls.size() != s.walls.size()) {
         std::fprintf(stderr, "error: the checkpoint has %zu walls, its case %zu\n", s.walls.size(), walls.size());
         return kExitInputError;
@@ -314,6 +425,12 @@ int resume_run(const std::string& run_dir, int threads, bool quiet) {
         walls[w].force = s.walls[w].force, walls[w].work = s.walls[w].work;
     }
     s.walls = std::move(walls);
+    for (uint16_t set : s.joints.set)
+        if (set >= s.settings.joints.size()) {
+            std::fprintf(stderr, "error: the checkpoint has joint rows of set %u; its case has %zu joint sets\n",
+                         static_cast<unsigned>(set), s.settings.joints.size());
+            return kExitInputError;
+        }
     s.initialize(/*restored=*/true);
     r.log.info("topple resume {} at step {} of {} ({} threads)", run_dir, s.step_index, r.counters.steps_total,
                r.threads);
@@ -338,6 +455,17 @@ int resume_run(const std::string& run_dir, int threads, bool quiet) {
     }
     r.pvd = io::PvdIndex::read(run_dir + "/particles.pvd");
     r.pvd.truncate_after(s.time);
+    r.crack_pvd = io::PvdIndex::read(run_dir + "/cracks.pvd");
+    r.crack_pvd.truncate_after(s.time);
+    if (r.c.lab.test != LabTest::none) {
+        r.lab.emplace(r.c.lab, lab_geometry(r.counters));
+        const std::string curve = run_dir + "/stress_strain.csv";
+        std::vector<LabSample> rows = LabMonitor::read_csv(curve, s.step_index);
+        std::string text = LabMonitor::csv_header();
+        for (const LabSample& x : rows) text += LabMonitor::csv_row(x);
+        io::write_file_atomic(curve, text);
+        r.lab->restore(std::move(rows));
+    }
     return step_loop(r);
 }
 

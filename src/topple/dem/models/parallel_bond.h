@@ -98,11 +98,17 @@ inline BondStress parallel_bond_stress(const BondState& s, const ParallelBondMod
 /// Strength check (PHYSICS.md 3.5; PFC linearpbond): tension if sigma-bar >= sigma-bar_c; else shear
 /// if tau-bar >= c-bar - sigma_n tan(phi-bar), with sigma_n = -fn/A (tension positive, bending not
 /// included) capped at sigma-bar_c; else intact.
-inline BondBreak parallel_bond_check(const BondStress& st, const ParallelBondModel& m) {
-    if (st.sigma >= m.tensile_strength) return BondBreak::tension;
-    const double tau_c = m.cohesion - std::fmin(st.sigma_n, m.tensile_strength) * std::tan(m.friction_angle);
+/// The same with the strengths given one by one and tan(phi-bar) precomputed (the contact loop's form).
+inline BondBreak parallel_bond_check(const BondStress& st, double tensile_strength, double cohesion,
+                                     double tan_friction) {
+    if (st.sigma >= tensile_strength) return BondBreak::tension;
+    const double tau_c = cohesion - std::fmin(st.sigma_n, tensile_strength) * tan_friction;
     if (st.tau >= tau_c) return BondBreak::shear;
     return BondBreak::none;
+}
+
+inline BondBreak parallel_bond_check(const BondStress& st, const ParallelBondModel& m) {
+    return parallel_bond_check(st, m.tensile_strength, m.cohesion, std::tan(m.friction_angle));
 }
 
 /// One step of the parallel bond (PHYSICS.md 3.3; Potyondy & Cundall 2004 Eqs 5-6; PFC linearpbond).
@@ -117,10 +123,10 @@ inline BondBreak parallel_bond_check(const BondStress& st, const ParallelBondMod
 ///  3. Stresses and strength (parallel_bond_stress, parallel_bond_check).
 /// Returns the failure mode. The state is left as it was at breakage (not zeroed), so that the caller
 /// can record the released energy (parallel_bond_strain_energy) before it removes the bond.
-inline BondBreak parallel_bond_update(BondState& s, const ParallelBondModel& m, const BondGeometry& g,
-                                      double kn_bar, double ks_bar, double nx, double ny, double nz,
-                                      double vx, double vy, double vz, double wx, double wy, double wz,
-                                      double dt) {
+/// Steps 1 and 2 of parallel_bond_update: the loads of the bond after this step's rotation and increments.
+inline void parallel_bond_increment(BondState& s, const BondGeometry& g, double kn_bar, double ks_bar, double nx,
+                                    double ny, double nz, double vx, double vy, double vz, double wx, double wy,
+                                    double wz, double dt) {
     // 1. Rotation into the current contact frame.
     detail::rotate_into_plane(s.fsx, s.fsy, s.fsz, nx, ny, nz);
     detail::rotate_into_plane(s.mbx, s.mby, s.mbz, nx, ny, nz);
@@ -144,7 +150,13 @@ inline BondBreak parallel_bond_update(BondState& s, const ParallelBondModel& m, 
     s.mbx -= kni * (wx - wn * nx) * dt;
     s.mby -= kni * (wy - wn * ny) * dt;
     s.mbz -= kni * (wz - wn * nz) * dt;
+}
 
+inline BondBreak parallel_bond_update(BondState& s, const ParallelBondModel& m, const BondGeometry& g,
+                                      double kn_bar, double ks_bar, double nx, double ny, double nz,
+                                      double vx, double vy, double vz, double wx, double wy, double wz,
+                                      double dt) {
+    parallel_bond_increment(s, g, kn_bar, ks_bar, nx, ny, nz, vx, vy, vz, wx, wy, wz, dt);
     // 3. Strength.
     return parallel_bond_check(parallel_bond_stress(s, m, g), m);
 }

@@ -29,7 +29,7 @@ namespace topple::dem {
 struct JointSet {
     double dip = 0;            ///< delta [rad], 0 = horizontal plane
     double dip_direction = 0;  ///< alpha [rad], azimuth of the dip measured clockwise from north (+y)
-    double spacing = 1;        ///< s [m], measured normal to the planes (> 0)
+    double spacing = 1;        ///< s [m], measured normal to the planes; 0 = a single plane
     double offset = 0;         ///< c_0 [m]: the plane k = 0 is n_j . x = c_0
 };
 
@@ -44,9 +44,12 @@ inline Vec3 joint_normal(double dip, double dip_direction) {
 inline Vec3 joint_normal(const JointSet& set) { return joint_normal(set.dip, set.dip_direction); }
 
 /// Index of the slab of the joint set that holds point x: floor((n_j . x - c_0)/s) (PHYSICS.md 4.4).
-/// Slab k lies between planes k and k + 1; a point exactly on plane k belongs to slab k.
+/// Slab k lies between planes k and k + 1; a point exactly on plane k belongs to slab k. A set with
+/// spacing 0 is a single plane: slab 0 on its upper (normal) side, -1 below.
 inline long long joint_plane_index(const JointSet& set, Vec3 x) {
-    return static_cast<long long>(std::floor((dot(joint_normal(set), x) - set.offset) / set.spacing));
+    const double d = dot(joint_normal(set), x) - set.offset;
+    if (set.spacing <= 0) return d >= 0 ? 0 : -1;
+    return static_cast<long long>(std::floor(d / set.spacing));
 }
 
 /// A contact is a joint contact when its two balls lie in different slabs, i.e. at least one plane of

@@ -1,0 +1,274 @@
+// The parallel-bond and smooth-joint rows of a force evaluation, and bond installation (PHYSICS.md 3-4).
+// The rows are evaluated inside the ball chunks of ball_contact_forces (dem_system.cpp), after the
+// chunk's linear rows: the i sides are added to first_side in row order, the j sides go to each table's
+// gather slots, so the sums are the same for any thread count.
+#include <algorithm>
+#include <cmath>
+
+#include "topple/core/rng.h"
+#include "topple/dem/dem_system.h"
+
+namespace topple::dem {
+namespace {
+
+/// The pair geometry every bonded row needs: unit normal from A to B, the lever arms from each centre
+/// to the contact point (the middle of the overlap or gap, as for the linear contact), and the velocity
+/// of B relative to A at the contact point (PHYSICS.md 2.1).
+struct PairKinematics {
+    double nx, ny, nz, la, lb, vx, vy, vz;
+};
+
+inline PairKinematics pair_kinematics(const BallKinematics& A, const BallKinematics& B) {
+    const double ex = B.x - A.x, ey = B.y - A.y, ez = B.z - A.z;
+    const double d = std::sqrt(ex * ex + ey * ey + ez * ez);
+    PairKinematics k;
+    k.nx = ex / d, k.ny = ey / d, k.nz = ez / d;
+    const double overlap = A.r + B.r - d;
+    k.la = A.r - 0.5 * overlap, k.lb = B.r - 0.5 * overlap;
+    const double qx = k.la * A.wx + k.lb * B.wx, qy = k.la * A.wy + k.lb * B.wy, qz = k.la * A.wz + k.lb * B.wz;
+    k.vx = B.vx - A.vx - (qy * k.nz - qz * k.ny);
+    k.vy = B.vy - A.vy - (qz * k.nx - qx * k.nz);
+    k.vz = B.vz - A.vz - (qx * k.ny - qy * k.nx);
+    return k;
+}
+
+/// Applies a force F on B at the contact point (and -F on A), plus a pure moment M on B (-M on A):
+/// the j side into its slot, the i side added to A's sum. Lever-arm moments as in the linear pass:
+/// M_A = l_A c, M_B = l_B c with c = -(n x F).
+inline void apply_pair_load(const PairKinematics& k, double fx, double fy, double fz, double mx, double my,
+                            double mz, SideForce& second, SideForce& first) {
+    const double cx = k.nz * fy - k.ny * fz, cy = k.nx * fz - k.nz * fx, cz = k.ny * fx - k.nx * fy;
+    second = {fx, fy, fz, mx + k.lb * cx, my + k.lb * cy, mz + k.lb * cz};
+    first.fx -= fx, first.fy -= fy, first.fz -= fz;
+    first.mx += k.la * cx - mx, first.my += k.la * cy - my, first.mz += k.la * cz - mz;
+}
+
+inline Crack make_crack(const DemSystem& s, uint32_t a, uint32_t b, const PairKinematics& k, double nx, double ny,
+                        double nz, double radius, double energy, CrackMode mode, CrackSite site) {
+    const Particles& p = s.balls;
+    Crack c;
+    c.step = s.step_index + 1;  // the step being computed
+    c.time = s.time + s.dt;
+    c.gravity = norm(s.settings.gravity);
+    c.x = p.x[a] + k.la * k.nx, c.y = p.y[a] + k.la * k.ny, c.z = p.z[a] + k.la * k.nz;
+    c.nx = nx, c.ny = ny, c.nz = nz;
+    c.radius = radius;
+    c.energy = energy;
+    c.id1 = p.id[a], c.id2 = p.id[b];
+    c.mode = mode;
+    c.site = site;
+    return c;
+}
+
+}  // namespace
+
+void DemSystem::bond_forces(std::size_t b0, std::size_t b1, Dissipation& sum, std::vector<Crack>& out) {
+    BondTable& t = bonds;
+    const BallKinematics* kin = kinematics_.data();
+    SideForce* first = first_side.data();
+    const double step_dt = evaluating_kick_ ? dt : 0.0;
+    const ParallelBondModel& model = settings.bond;
+    const double tan_friction = std::tan(model.friction_angle);
+    for (uint32_t k = t.first[b0]; k < t.first[b1]; ++k) {
+        const uint32_t a = t.i[k], b = t.j[k];
+        const BallKinematics& A = kin[a];
+        const BallKinematics& B = kin[b];
+        const PairKinematics pk = pair_kinematics(A, B);
+        const BondGeometry g = bond_geometry(model, A.r, B.r);
+        const BondStiffness ks = parallel_bond_stiffness(model, A.r, B.r);
+        BondState& st = t.state[k];
+        parallel_bond_increment(st, g, ks.kn, ks.ks, pk.nx, pk.ny, pk.nz, pk.vx, pk.vy, pk.vz, B.wx - A.wx,
+                                B.wy - A.wy, B.wz - A.wz, step_dt);
+        const BondBreak broke = parallel_bond_check(parallel_bond_stress(st, model, g), t.tensile_strength[k],
+                                                    t.cohesion[k], tan_friction);
+        if (broke != BondBreak::none) {
+            // The bond's loads vanish at once (PHYSICS.md 3.5); its strain energy is released.
+            const double released = parallel_bond_strain_energy(st, g, ks.kn, ks.ks);
+            sum.breakage += released;
+            sum.bond_broke = true;
+            out.push_back(make_crack(*this, a, b, pk, pk.nx, pk.ny, pk.nz, g.radius, released,
+                                     broke == BondBreak::tension ? CrackMode::tension : CrackMode::shear,
+                                     CrackSite::matrix));
+            st = {};
+            bond_keep_[k] = 0;
+            t.second_force[t.second_slot[k]] = {};
+            continue;
+        }
+        const BondLoad load = parallel_bond_load(st, pk.nx, pk.ny, pk.nz);
+        apply_pair_load(pk, load.fx, load.fy, load.fz, load.mx, load.my, load.mz, t.second_force[t.second_slot[k]],
+                        first[a]);
+    }
+}
+
+void DemSystem::joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, std::vector<Crack>& out) {
+    JointTable& t = joints;
+    const BallKinematics* kin = kinematics_.data();
+    SideForce* first = first_side.data();
+    const double step_dt = evaluating_kick_ ? dt : 0.0;
+    for (uint32_t k = t.first[b0]; k < t.first[b1]; ++k) {
+        const uint32_t a = t.i[k], b = t.j[k];
+        const BallKinematics& A = kin[a];
+        const BallKinematics& B = kin[b];
+        const SmoothJointModel& law = settings.joints[t.set[k]].law;
+        if (!t.active[k]) {
+            // A joint contact that forms during the run starts unbonded, with no force, when the balls
+            // first touch (PHYSICS.md 4.4): its equilibrium gap is zero.
+            const double ex = B.x - A.x, ey = B.y - A.y, ez = B.z - A.z;
+            const double rsum = A.r + B.r;
+            if (ex * ex + ey * ey + ez * ez >= rsum * rsum) {
+                t.second_force[t.second_slot[k]] = {};
+                continue;
+            }
+            SmoothJointState fresh = smooth_joint_state(law);
+            fresh.bonded = false;
+            t.state[k] = fresh;
+            const Vec3 nj = orient_joint_normal(joint_normal(settings.joints[t.set[k]].planes), {A.x, A.y, A.z},
+                                                {B.x, B.y, B.z});
+            t.njx[k] = nj.x, t.njy[k] = nj.y, t.njz[k] = nj.z;
+            t.area[k] = smooth_joint_area(law, A.r, B.r);
+            t.active[k] = 1;
+        }
+        const PairKinematics pk = pair_kinematics(A, B);
+        SmoothJointState& st = t.state[k];
+        const SmoothJointState before = st;
+        double slip = 0, dilation = 0;
+        const JointBreak broke = smooth_joint_update(st, law, t.area[k], t.njx[k], t.njy[k], t.njz[k], pk.vx, pk.vy,
+                                                     pk.vz, step_dt, &slip, &dilation);
+        sum.slip += slip;
+        sum.dilation += dilation;
+        if (broke != JointBreak::none) {
+            // Released: the strain energy the bonded joint would hold after this step, less what the
+            // unbonded joint keeps and what slipped (PHYSICS.md 5).
+            const Vec3 nj{t.njx[k], t.njy[k], t.njz[k]};
+            const Vec3 du{pk.vx * step_dt, pk.vy * step_dt, pk.vz * step_dt};
+            const double dun = dot(du, nj);
+            const Vec3 dus = du - dun * nj;
+            SmoothJointState trial = before;
+            trial.fn -= law.kn * t.area[k] * dun;
+            trial.fsx -= law.ks * t.area[k] * dus.x, trial.fsy -= law.ks * t.area[k] * dus.y;
+            trial.fsz -= law.ks * t.area[k] * dus.z;
+            const double released = std::fmax(0.0, joint_strain_energy(trial, t.area[k], law) -
+                                                        joint_strain_energy(st, t.area[k], law) - slip);
+            sum.breakage += released;
+            out.push_back(make_crack(*this, a, b, pk, nj.x, nj.y, nj.z, std::sqrt(t.area[k] / std::numbers::pi),
+                                     released, broke == JointBreak::tension ? CrackMode::tension : CrackMode::shear,
+                                     CrackSite::joint));
+        }
+        const Vec3 f = smooth_joint_force(st, {t.njx[k], t.njy[k], t.njz[k]});
+        apply_pair_load(pk, f.x, f.y, f.z, 0.0, 0.0, 0.0, t.second_force[t.second_slot[k]], first[a]);
+    }
+}
+
+void DemSystem::merge_with_joints(const std::vector<uint32_t>& pi, const std::vector<uint32_t>& pj) {
+    // A pair keeps the table it is in; a pair new to both goes to the joint table when a plane of a set
+    // passes between the centres (the first such set, in the case's order), else to the linear table.
+    std::vector<uint32_t> ci, cj, ji, jj;
+    std::vector<uint16_t> jset;
+    ci.reserve(pi.size()), cj.reserve(pi.size());
+    const ContactTable& c = contacts;
+    const JointTable& t = joints;
+    std::size_t oc = 0, oj = 0;
+    auto less = [](uint32_t a1, uint32_t b1, uint32_t a2, uint32_t b2) { return a1 < a2 || (a1 == a2 && b1 < b2); };
+    for (std::size_t k = 0; k < pi.size(); ++k) {
+        const uint32_t a = pi[k], b = pj[k];
+        while (oc < c.size() && less(c.i[oc], c.j[oc], a, b)) ++oc;
+        while (oj < t.size() && less(t.i[oj], t.j[oj], a, b)) ++oj;
+        const bool in_contacts = oc < c.size() && c.i[oc] == a && c.j[oc] == b;
+        const bool in_joints = oj < t.size() && t.i[oj] == a && t.j[oj] == b;
+        int set = -1;
+        if (in_joints) {
+            set = t.set[oj];
+        } else if (!in_contacts) {
+            for (std::size_t s = 0; s < settings.joints.size(); ++s)
+                if (crosses_joint(settings.joints[s].planes, balls.position(a), balls.position(b))) {
+                    set = static_cast<int>(s);
+                    break;
+                }
+        }
+        if (set < 0) {
+            ci.push_back(a), cj.push_back(b);
+        } else {
+            ji.push_back(a), jj.push_back(b), jset.push_back(static_cast<uint16_t>(set));
+        }
+    }
+    merge_pairs(contacts, ci, cj, balls.size());
+    merge_joint_pairs(joints, ji, jj, jset, balls.size());
+}
+
+std::size_t DemSystem::install_bonds(const BondInstallation& spec) {
+    // Search pairs out to the largest installation gap, which may exceed the Verlet skin.
+    const double search_skin = std::max(settings.skin, spec.gap_ratio * max_radius_);
+    NeighborGrid search;
+    search.configure(settings.domain_min, settings.domain_max, max_radius_, search_skin, balls.size());
+    std::vector<uint32_t> pi, pj;
+    search.find_pairs(balls, search_skin, pi, pj);
+    const Particles& p = balls;
+    auto crossing_set = [&](uint32_t a, uint32_t b) {
+        for (std::size_t s = 0; s < settings.joints.size(); ++s)
+            if (crosses_joint(settings.joints[s].planes, p.position(a), p.position(b))) return static_cast<int>(s);
+        return -1;
+    };
+    BondTable next;
+    JointTable joint_rows;
+    for (std::size_t k = 0; k < pi.size(); ++k) {
+        const uint32_t a = pi[k], b = pj[k];
+        const double gap = norm(p.position(b) - p.position(a)) - p.radius[a] - p.radius[b];
+        if (gap >= spec.gap_ratio * std::fmin(p.radius[a], p.radius[b])) continue;
+        const int set = crossing_set(a, b);
+        if (set >= 0) {
+            // A joint contact within the gap starts now, bonded as its set says, with zero force at the
+            // present gap (its equilibrium gap, PHYSICS.md 4.3). No parallel bond crosses a joint.
+            const JointSetModel& js = settings.joints[static_cast<std::size_t>(set)];
+            const Vec3 nj = orient_joint_normal(joint_normal(js.planes), p.position(a), p.position(b));
+            joint_rows.i.push_back(a), joint_rows.j.push_back(b);
+            joint_rows.set.push_back(static_cast<uint16_t>(set));
+            joint_rows.active.push_back(1);
+            joint_rows.state.push_back(smooth_joint_state(js.law));
+            joint_rows.njx.push_back(nj.x), joint_rows.njy.push_back(nj.y), joint_rows.njz.push_back(nj.z);
+            joint_rows.area.push_back(smooth_joint_area(js.law, p.radius[a], p.radius[b]));
+            continue;
+        }
+        if (!spec.parallel_bonds) continue;
+        next.i.push_back(a), next.j.push_back(b);
+        // Strengths: normal draws keyed by the ball ids, truncated at zero by redrawing (at most 64 tries).
+        const uint64_t lo = static_cast<uint64_t>(std::min(p.id[a], p.id[b]));
+        const uint64_t hi = static_cast<uint64_t>(std::max(p.id[a], p.id[b]));
+        const uint64_t stream = mix64(lo) ^ hi;
+        auto draw = [&](double mean, double sd, uint64_t which) {
+            if (sd <= 0) return mean;
+            for (uint64_t attempt = 0; attempt < 64; ++attempt) {
+                const double v = mean + sd * normal01(spec.seed ^ which, stream, attempt);
+                if (v > 0) return v;
+            }
+            return mean;
+        };
+        next.tensile_strength.push_back(draw(spec.tensile_strength, spec.tensile_strength_sd, 0x7465ULL));
+        next.cohesion.push_back(draw(spec.cohesion, spec.cohesion_sd, 0x636fULL));
+    }
+    next.state.assign(next.size(), BondState{});
+    next.build_gather_index(balls.size());
+    bonds = std::move(next);
+    joint_rows.second_force.assign(joint_rows.size(), SideForce{});
+    joint_rows.build_gather_index(balls.size());
+    joints = std::move(joint_rows);
+    // Linear rows across a joint leave the linear table (the others keep their history); the rebuild then
+    // puts every pair across a joint that is not yet a joint row in the joint table, inactive.
+    if (!settings.joints.empty()) {
+        std::vector<uint32_t> ki, kj;
+        for (std::size_t k = 0; k < contacts.size(); ++k)
+            if (crossing_set(contacts.i[k], contacts.j[k]) < 0) ki.push_back(contacts.i[k]), kj.push_back(contacts.j[k]);
+        merge_pairs(contacts, ki, kj, balls.size());
+    }
+    rebuild_neighbors();
+    if (settings.timestep_auto) dt = estimate_timestep();
+    compute_forces(false);
+    return bonds.size();
+}
+
+std::size_t DemSystem::active_joints() const {
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < joints.size(); ++k) n += joints.active[k] && joints.state[k].fn > 0 ? 1 : 0;
+    return n;
+}
+
+}  // namespace topple::dem

@@ -1,0 +1,228 @@
+#include "topple/scenario/lab_test.h"
+
+#include "topple/scenario/packing.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <sstream>
+
+
+namespace topple::scenario {
+namespace {
+
+/// Relaxes the bonded specimen with the platens at rest, under local damping 0.7 (PFC's default for
+/// lab tests), until the unbalanced-force ratio is below 1e-3 (checked every 100 steps, at most 20,000).
+long long relax(dem::DemSystem& s) {
+    const double alpha = s.settings.local_damping;
+    s.settings.local_damping = std::max(alpha, 0.7);
+    long long steps = 0;
+    for (; steps < 20000; steps += 100) {
+        for (int q = 0; q < 100; ++q) s.step();
+        if (s.unbalanced_force_ratio() < 1e-3) break;
+    }
+    s.settings.local_damping = alpha;
+    return steps;
+}
+
+}  // namespace
+
+std::vector<dem::Wall> lab_platens(const Case& c, Vec3 bottom_point, Vec3 top_point) {
+    Case platens = c;
+    WallSpec bottom, top;
+    bottom.name = "platen.bottom", bottom.point = bottom_point, bottom.normal = {0, 0, 1};
+    top.name = "platen.top", top.point = top_point, top.normal = {0, 0, -1};
+    bottom.friction = top.friction = 0;
+    platens.walls = {bottom, top};
+    return make_walls(platens);
+}
+
+dem::DemSystem build_lab_specimen(const Case& c, PackingReport& packing, LabGeometry& g, std::size_t& bonds) {
+    const LabSection& lab = c.lab;
+    // 1. Pack the specimen's box (the region the loader made from width and height) between
+    //    frictionless walls.
+    Case mould = c;
+    WallSpec box;
+    box.name = "mould";
+    box.type = WallType::box;
+    box.min = c.particles.region_min, box.max = c.particles.region_max;
+    box.friction = 0;
+    mould.walls = {box};
+    dem::DemSystem packed = build_system(mould, packing);
+    // The locked-in stress of the packing, lowered before bonding to 1 % of the bond tensile strength
+    // (PC2004 section 3.1 installs a low isotropic stress first; the bonds then hold a nearly stress-free
+    // assembly, and the specimen keeps its shape when the mould is taken away).
+    const StressReduction sr =
+        reduce_locked_in_stress(packed, c.particles.region_min, c.particles.region_max, 0.01 * c.bonds.tensile_strength);
+    packing.porosity = sr.porosity;
+    g.locked_in_stress_before = sr.stress_before, g.locked_in_stress = sr.stress_after;
+
+    // 2. Cut the shape: every ball whose centre is inside it. The cylinder's axis is z; the disc's is y.
+    const Vec3 lo = c.particles.region_min, hi = c.particles.region_max, mid = 0.5 * (lo + hi);
+    const double radius = 0.5 * lab.width;
+    dem::DemSystem s;
+    s.settings = make_settings(c);
+    s.settings.joints.clear();  // put in at the bonding stage
+    const dem::Particles& p = packed.balls;
+    double zmin = std::numeric_limits<double>::max(), zmax = -zmin;
+    for (std::size_t b = 0; b < p.size(); ++b) {
+        const double dx = p.x[b] - mid.x, dy = p.y[b] - mid.y, dz = p.z[b] - mid.z;
+        bool inside = true;
+        if (lab.test == LabTest::brazilian)
+            inside = dx * dx + dz * dz <= radius * radius;
+        else if (lab.shape == SpecimenShape::cylinder)
+            inside = dx * dx + dy * dy <= radius * radius;
+        if (!inside) continue;
+        s.balls.add(p.id[b], p.position(b), {}, {}, p.radius[b], p.density[b]);
+        zmin = std::min(zmin, p.z[b] - p.radius[b]);
+        zmax = std::max(zmax, p.z[b] + p.radius[b]);
+    }
+
+    // 3. The platens: frictionless planes touching the specimen's lowest and highest points.
+    s.walls = lab_platens(c, {mid.x, mid.y, zmin}, {mid.x, mid.y, zmax});
+    s.initialize();
+
+    // 4. Bonds, then relaxation at rest (the packing's locked-in forces find their balance with the bonds).
+    bonds = install_bonds(c, s);
+    g.relax_steps = relax(s);
+    g.cracks_before_loading = static_cast<long long>(s.cracks.size());
+
+    // 5. Step 0 of the test: at rest, the clock and the ledger reset, the platens set moving.
+    dem::Particles& q = s.balls;
+    for (std::size_t b = 0; b < q.size(); ++b) {
+        q.vx[b] = q.vy[b] = q.vz[b] = q.wx[b] = q.wy[b] = q.wz[b] = 0;
+        q.x0[b] = q.x[b], q.y0[b] = q.y[b], q.z0[b] = q.z[b];
+    }
+    s.cracks.clear();
+    s.step_index = 0;
+    s.time = 0;
+    s.phase_times = {};
+    for (dem::Wall& w : s.walls) w.work = 0;
+    s.walls[0].velocity = {0, 0, lab.platen_velocity};
+    s.walls[1].velocity = {0, 0, -lab.platen_velocity};
+    const dem::EnergyReport e = s.energy();
+    s.energy_ledger = {};
+    s.energy_ledger.initial = e.kinetic_translation + e.kinetic_rotation + e.strain + e.bond_strain + e.joint_strain;
+
+    g.platen_gap = s.walls[1].point.z - s.walls[0].point.z;
+    if (lab.test == LabTest::brazilian) {
+        g.diameter = lab.width, g.thickness = lab.height;
+    } else {
+        g.area = lab.shape == SpecimenShape::cylinder ? std::numbers::pi * radius * radius : lab.width * lab.width;
+        g.axis_x = mid.x, g.axis_y = mid.y;
+    }
+    return s;
+}
+
+const LabSample& LabMonitor::sample(const dem::DemSystem& sys) {
+    LabSample x;
+    x.step = sys.step_index;
+    x.time = sys.time;
+    const dem::Wall& bottom = sys.walls[0];
+    const dem::Wall& top = sys.walls[1];
+    const double gap = top.point.z - bottom.point.z;
+    x.axial_strain = (geometry_.platen_gap - gap) / geometry_.platen_gap;
+    // The force of the specimen on each platen, averaged (the two differ by inertia only).
+    const double force = 0.5 * (top.force.z - bottom.force.z);
+    if (lab_.test == LabTest::brazilian) {
+        x.stress = 2.0 * force / (std::numbers::pi * geometry_.diameter * geometry_.thickness);  // ISRM
+    } else {
+        x.stress = force / geometry_.area;
+        // Lateral strain: least-squares radial strain of all balls about the axis,
+        // eps = sum(r0 . u) / sum(|r0|^2) with r0 the initial radial vector and u the displacement.
+        const dem::Particles& p = sys.balls;
+        double num = 0, den = 0;
+        for (std::size_t b = 0; b < p.size(); ++b) {
+            const double rx = p.x0[b] - geometry_.axis_x, ry = p.y0[b] - geometry_.axis_y;
+            num += rx * (p.x[b] - p.x0[b]) + ry * (p.y[b] - p.y0[b]);
+            den += rx * rx + ry * ry;
+        }
+        x.lateral_strain = den > 0 ? num / den : 0.0;
+    }
+    for (const dem::Crack& c : sys.cracks) (c.mode == dem::CrackMode::tension ? x.cracks_tension : x.cracks_shear)++;
+    samples_.push_back(x);
+    return samples_.back();
+}
+
+bool LabMonitor::finished() const {
+    if (samples_.empty()) return false;
+    const LabSample& last = samples_.back();
+    if (last.axial_strain >= lab_.max_strain) return true;
+    // After the peak: the stress has fallen below stop_fraction of it, the specimen has cracked (an
+    // elastic wobble near the start does not stop the test), and the drop is not the peak sample itself.
+    std::size_t peak = 0;
+    for (std::size_t k = 1; k < samples_.size(); ++k)
+        if (samples_[k].stress > samples_[peak].stress) peak = k;
+    const double peak_stress = samples_[peak].stress;
+    return peak_stress > 0 && peak + 2 < samples_.size() && last.cracks_tension + last.cracks_shear > 0 &&
+           last.stress < lab_.stop_fraction * peak_stress;
+}
+
+LabResult LabMonitor::result() const {
+    LabResult r;
+    if (samples_.empty()) return r;
+    std::size_t peak = 0;
+    for (std::size_t k = 1; k < samples_.size(); ++k)
+        if (samples_[k].stress > samples_[peak].stress) peak = k;
+    r.peak_stress = samples_[peak].stress;
+    r.peak_strain = samples_[peak].axial_strain;
+    const LabSample& last = samples_.back();
+    r.peak_passed = last.stress < lab_.stop_fraction * r.peak_stress;
+    if (lab_.test == LabTest::brazilian || r.peak_stress <= 0) return r;
+    // Secant modulus from the first sample to the point where the rising curve first reaches half the
+    // peak (linear interpolation between the samples around it); nu over the same interval.
+    const LabSample& s0 = samples_.front();
+    const double half = 0.5 * r.peak_stress;
+    for (std::size_t k = 1; k <= peak; ++k) {
+        if (samples_[k].stress < half) continue;
+        const LabSample& a = samples_[k - 1];
+        const LabSample& b = samples_[k];
+        const double t = b.stress > a.stress ? (half - a.stress) / (b.stress - a.stress) : 1.0;
+        const double eps = a.axial_strain + t * (b.axial_strain - a.axial_strain) - s0.axial_strain;
+        const double lat = a.lateral_strain + t * (b.lateral_strain - a.lateral_strain) - s0.lateral_strain;
+        if (eps > 0) {
+            r.young_modulus = (half - s0.stress) / eps;
+            r.poisson_ratio = lat / eps;
+        }
+        break;
+    }
+    return r;
+}
+
+std::string LabMonitor::csv_header() {
+    return "step,time,axial_strain,lateral_strain,stress,cracks_tension,cracks_shear,cracks\n";
+}
+
+std::string LabMonitor::csv_row(const LabSample& s) {
+    return fmt::format("{},{:.12g},{:.12g},{:.12g},{:.12g},{},{},{}\n", s.step, s.time, s.axial_strain,
+                       s.lateral_strain, s.stress, s.cracks_tension, s.cracks_shear, s.cracks_tension + s.cracks_shear);
+}
+
+std::vector<LabSample> LabMonitor::read_csv(const std::string& path, long long last_step) {
+    std::vector<LabSample> rows;
+    std::ifstream in(path);
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line)) {
+        if (in.eof()) break;  // a torn last line
+        LabSample s;
+        char comma;
+        long long total;
+        std::istringstream f(line);
+        f >> s.step >> comma >> s.time >> comma >> s.axial_strain >> comma >> s.lateral_strain >> comma >> s.stress >>
+            comma >> s.cracks_tension >> comma >> s.cracks_shear >> comma >> total;
+        if (!f || s.step > last_step) break;
+        rows.push_back(s);
+    }
+    return rows;
+}
+
+long long lab_step_limit(const LabSection& lab, const LabGeometry& g, double dt) {
+    return static_cast<long long>(std::ceil(lab.max_strain * g.platen_gap / (2.0 * lab.platen_velocity * dt))) + 1;
+}
+
+}  // namespace topple::scenario

@@ -1,0 +1,82 @@
+#pragma once
+// Laboratory tests of the bonded rock as scenarios (PHYSICS.md 10e; Potyondy & Cundall 2004; ISRM
+// suggested methods): a UCS prism or cylinder (H/W given by the case) and a Brazilian disc, cut from a
+// radius-expansion packing of the case's size distribution, bonded, and loaded between two frictionless
+// platens that move toward each other at a constant speed. The monitor samples the stress-strain curve,
+// stops the test after the peak, and derives E, nu, UCS or the tensile strength from the curve.
+#include <string>
+#include <vector>
+
+#include "topple/config/case.h"
+#include "topple/dem/dem_system.h"
+#include "topple/scenario/build_system.h"
+
+namespace topple::scenario {
+
+/// The geometry the measurements need, fixed when the specimen is made (and kept in the checkpoint).
+struct LabGeometry {
+    double platen_gap = 0;       ///< H0 (UCS) or D0 (Brazilian): platen separation at the start [m]
+    double area = 0;             ///< UCS: loaded cross-section [m^2]
+    double diameter = 0;         ///< Brazilian: D [m]
+    double thickness = 0;        ///< Brazilian: t [m]
+    double axis_x = 0, axis_y = 0;  ///< UCS: the specimen's axis (lateral strain is radial from it) [m]
+    double locked_in_stress_before = 0, locked_in_stress = 0;  ///< mean packing stress before/after reduction [Pa]
+    long long relax_steps = 0;   ///< steps of the relaxation before loading
+    long long cracks_before_loading = 0;  ///< bonds that broke in that relaxation (not counted in the test)
+};
+
+/// The two platens of a lab test (walls "platen.bottom" and "platen.top", normals +z and -z,
+/// frictionless, the case's contact law otherwise), through the given points.
+std::vector<dem::Wall> lab_platens(const Case& c, Vec3 bottom_point, Vec3 top_point);
+
+/// Makes the specimen of a lab case: packs the specimen box, cuts the shape, replaces the packing walls
+/// by the two platens (walls "platen.bottom" and "platen.top", normal along z), installs the bonds,
+/// relaxes it with the platens at rest, then sets the platen velocities. Returns a system at step 0.
+dem::DemSystem build_lab_specimen(const Case& c, PackingReport& packing, LabGeometry& geometry, std::size_t& bonds);
+
+/// One sample of the curve. Stresses compression positive [Pa]; strains: axial shortening positive,
+/// lateral extension positive [-].
+struct LabSample {
+    long long step = 0;
+    double time = 0;
+    double axial_strain = 0, lateral_strain = 0, stress = 0;
+    long long cracks_tension = 0, cracks_shear = 0;
+};
+
+/// What the curve gives (PHYSICS.md 10e). UCS: E = secant modulus at 50 % of the peak, nu = lateral over
+/// axial strain at the same point, ucs = peak stress. Brazilian: tensile_strength = 2 F_max/(pi D t).
+struct LabResult {
+    double peak_stress = 0;      ///< UCS: peak axial stress; Brazilian: 2 F_max/(pi D t) [Pa]
+    double peak_strain = 0;
+    double young_modulus = 0, poisson_ratio = 0;
+    bool peak_passed = false;    ///< the stress fell below stop_fraction of the peak after it
+};
+
+class LabMonitor {
+public:
+    LabMonitor(const LabSection& lab, const LabGeometry& g) : lab_(lab), geometry_(g) {}
+    /// Samples the system now; returns the sample (also kept).
+    const LabSample& sample(const dem::DemSystem& sys);
+    /// Puts back samples read from a run's stress_strain.csv (resume).
+    void restore(std::vector<LabSample> samples) { samples_ = std::move(samples); }
+    /// True once the stress has fallen below stop_fraction of the peak after it, or the axial strain
+    /// reached max_strain.
+    bool finished() const;
+    LabResult result() const;
+    const std::vector<LabSample>& samples() const { return samples_; }
+
+    static std::string csv_header();
+    static std::string csv_row(const LabSample& s);
+    /// Reads rows with step <= last_step from a stress_strain.csv.
+    static std::vector<LabSample> read_csv(const std::string& path, long long last_step);
+
+private:
+    LabSection lab_;
+    LabGeometry geometry_;
+    std::vector<LabSample> samples_;
+};
+
+/// Steps a lab test needs at most: until the platens have closed by max_strain of their gap.
+long long lab_step_limit(const LabSection& lab, const LabGeometry& g, double dt);
+
+}  // namespace topple::scenario
