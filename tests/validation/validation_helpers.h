@@ -57,4 +57,18 @@ inline double fit_slope(const std::vector<double>& t, const std::vector<double>&
 /// The time where a quantity that was `a` at time ta and `b` at ta + dt crosses zero (linear).
 inline double zero_crossing(double ta, double a, double b, double dt) { return ta + dt * a / (a - b); }
 
+/// The array index of the ball with global id `id` (initialize() reorders the balls), or p.size() if none.
+inline std::size_t index_of(const dem::Particles& p, long long id) {
+    for (std::size_t k = 0; k < p.size(); ++k)
+        if (p.id[k] == id) return k;
+    return p.size();
+}
+
+/// Makes ball k immune to forces and moments (inv_mass = inv_inertia = 0): the kicks leave its velocity
+/// and spin as they are, so it stays where it is, or moves exactly as prescribed.
+inline void fix_ball(dem::Particles& p, std::size_t k) {
+    p.inv_mass[k] = 0;
+    p.inv_inertia[k] = 0;
+}
+
 }  // namespace topple::validation

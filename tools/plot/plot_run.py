@@ -1,14 +1,21 @@
 #!/usr/bin/env python3
 """Plots of one Topple run: plot_run.py RUN_DIR [--color auto|speed|band]
 
-Reads RUN_DIR/series.csv (columns step, time, then named columns) and writes into RUN_DIR/plots/:
+Reads RUN_DIR/series.csv (columns step, time, then named columns) and the other files named below, and
+writes into RUN_DIR/plots/:
   energies.png     stored energies, cumulated work and dissipation, and the energy residual vs time
   unbalanced.png   unbalanced force ratio vs time (log scale)
   walls.png        wall forces wall.<name>.fx/fy/fz vs time (walls whose force is always 0 left out)
   contacts.png     contacts per particle vs time
   particles.png    side view (x-z) of RUN_DIR/particles.csv, balls to scale, if that file exists
+  cracks.png       cumulative crack counts (tension, shear, total) vs step, when series.csv counts a crack
+  stress_strain.png  lab tests: stress vs axial strain (UCS: and vs lateral strain, drawn on the negative
+                   side) from RUN_DIR/stress_strain.csv, crack counts on a twin axis, E, nu and the peak
+                   from RUN_DIR/summary.json
+  specimen.png     runs with RUN_DIR/cracks.csv: two side views (x-z, y-z) of the final balls with the
+                   cracks drawn as segments (red tension, blue shear)
 
-A plot whose columns are missing is skipped without a word; a plot that fails is reported on stderr and
+A plot whose file or columns are missing is skipped without a word; a plot that fails is reported on stderr and
 the others are still made: the exit status is 0 unless the command line is wrong.
 Needs only numpy and matplotlib (Debian's python3-matplotlib; run with /usr/bin/python3 elsewhere).
 """
@@ -23,6 +30,10 @@ STORED = [("e_kinetic", "kinetic (translation)"), ("e_kinetic_rotation", "kineti
           ("e_strain", "strain")]
 WORK = [("e_body_work", "body work (gravity)"), ("e_wall_work", "wall work")]
 DISSIPATED = [("e_local_damping", "local damping"), ("e_slip", "friction slip"), ("e_dashpot", "dashpot")]
+# Bonded-particle and smooth-joint terms: drawn only when the column is there and not all zero.
+STORED_BONDED = [("e_bond_strain", "bond strain"), ("e_joint_strain", "joint strain")]
+WORK_BONDED = [("e_dilation", "joint dilation work")]
+DISSIPATED_BONDED = [("e_breakage", "bond/joint breakage")]
 WALL_COLUMN = re.compile(r"^wall\.(.+)\.(fx|fy|fz)$")
 
 
@@ -30,9 +41,10 @@ def warn(message):
     print(f"plot_run.py: warning: {message}", file=sys.stderr)
 
 
-def read_csv(path):
+def read_csv(path, text=()):
     """The columns of a CSV file with a header line, as {name: numpy float array} in file order.
-    Cells that are not numbers become NaN; short rows are padded with NaN."""
+    Cells that are not numbers become NaN; short rows are padded with NaN. The columns named in text are
+    kept as numpy arrays of stripped strings instead (a missing cell: "")."""
     import numpy as np
     with open(path, newline="") as f:
         reader = csv.reader(f)
@@ -41,6 +53,7 @@ def read_csv(path):
         except StopIteration:
             return {}
         rows = []
+        words = {name: [] for name in text if name in header}
         for row in reader:
             if not row or all(not c.strip() for c in row):
                 continue
@@ -51,8 +64,23 @@ def read_csv(path):
                 except (IndexError, ValueError):
                     values.append(math.nan)
             rows.append(values)
+            for name in words:
+                k = header.index(name)
+                words[name].append(row[k].strip() if k < len(row) else "")
     data = np.array(rows, dtype=float).reshape(len(rows), len(header))
-    return {name: data[:, k] for k, name in enumerate(header)}
+    columns = {name: data[:, k] for k, name in enumerate(header)}
+    for name, cells in words.items():
+        columns[name] = np.array(cells, dtype=str)
+    return columns
+
+
+def nonzero(columns, name):
+    """Whether the column is there and holds a finite value other than 0."""
+    import numpy as np
+    if name not in columns:
+        return False
+    v = columns[name]
+    return bool(np.any(np.isfinite(v) & (v != 0)))
 
 
 def save(fig, path):
@@ -80,7 +108,11 @@ def plot_energies(series, out):
     import matplotlib.pyplot as plt
     t, xlabel = time_axis(series)
     stored = [(c, label) for c, label in STORED if c in series]
-    spent = [(c, label) for c, label in WORK + DISSIPATED if c in series]
+    stored += [(c, label) for c, label in STORED_BONDED if nonzero(series, c)]
+    work = [(c, label) for c, label in WORK if c in series]
+    work += [(c, label) for c, label in WORK_BONDED if nonzero(series, c)]
+    spent = work + [(c, label) for c, label in DISSIPATED if c in series]
+    spent += [(c, label) for c, label in DISSIPATED_BONDED if nonzero(series, c)]
     residual = "e_residual" in series
     panels = [p for p in (stored, spent, [("e_residual", "residual")] if residual else []) if p]
     if t is None or not panels:
@@ -104,7 +136,7 @@ def plot_energies(series, out):
         ax = axes[k]
         k += 1
         for c, label in spent:
-            style = "-" if c in dict(WORK) else "--"
+            style = "-" if c in dict(work) else "--"
             ax.plot(t, series[c], style, label=label)
         ax.set_ylabel("cumulated [J]")
         ax.set_title("Work done on the balls (solid) and energy dissipated (dashed), since step 0")
@@ -254,6 +286,362 @@ def plot_particles(path, out, color):
     return True
 
 
+def read_summary(run):
+    """RUN_DIR/summary.json as a dict; {} when it is missing or unreadable."""
+    import json
+    try:
+        with open(os.path.join(run, "summary.json")) as f:
+            j = json.load(f)
+        return j if isinstance(j, dict) else {}
+    except Exception:
+        return {}
+
+
+def case_name(run, summary):
+    name = summary.get("case")
+    if isinstance(name, str) and name:
+        return name
+    return os.path.basename(os.path.normpath(run)) or run
+
+
+def number(d, key):
+    """d[key] as a finite float, else None."""
+    try:
+        v = float(d.get(key))
+    except (TypeError, ValueError, AttributeError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+CRACK_COLORS = {"tension": "tab:red", "shear": "tab:blue", "total": "k"}
+
+
+def plot_cracks(series, out, case):
+    """Cumulative crack counts vs step: tension, shear, their total (and the joint-site share if any)."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+    if "step" not in series or not ("cracks_tension" in series and "cracks_shear" in series):
+        return False
+    tension, shear = series["cracks_tension"], series["cracks_shear"]
+    total = tension + shear
+    if not np.any(np.isfinite(total) & (total > 0)):
+        return False
+    step = series["step"]
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    ax.plot(step, total, color=CRACK_COLORS["total"], lw=1.8, label=f"total ({final_count(total)})")
+    ax.plot(step, tension, color=CRACK_COLORS["tension"], label=f"tension ({final_count(tension)})")
+    ax.plot(step, shear, color=CRACK_COLORS["shear"], label=f"shear ({final_count(shear)})")
+    if nonzero(series, "cracks_joint"):
+        ax.plot(step, series["cracks_joint"], ":", color="tab:purple",
+                label=f"of which at joints ({final_count(series['cracks_joint'])})")
+    ax.set_xlabel("step")
+    ax.set_ylabel("cracks (cumulative count)")
+    ax.set_title(f"Cracks (broken bonds and bonded joints) of case '{case}'")
+    ax.set_ylim(bottom=0)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", fontsize="small")
+    fig.tight_layout()
+    save(fig, os.path.join(out, "cracks.png"))
+    return True
+
+
+def final_count(v):
+    import numpy as np
+    finite = v[np.isfinite(v)]
+    return int(finite[-1]) if finite.size else 0
+
+
+def plot_stress_strain(path, out, summary, case):
+    """Lab test curve: stress [MPa] vs axial strain (right) and, for UCS, vs lateral strain drawn on the
+    negative side (left); crack counts on a twin axis; E, nu and the peak from summary.json."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+    curve = read_csv(path)
+    if not all(c in curve for c in ("axial_strain", "stress")):
+        return False
+    ok = np.isfinite(curve["axial_strain"]) & np.isfinite(curve["stress"])
+    if not ok.any():
+        return False
+    curve = {c: v[ok] for c, v in curve.items()}
+    axial = 100 * curve["axial_strain"]  # [%]
+    stress = curve["stress"] / 1e6  # [MPa]
+    specimen = summary.get("specimen") if isinstance(summary.get("specimen"), dict) else {}
+    test = specimen.get("test")
+    lateral = None
+    if "lateral_strain" in curve and nonzero(curve, "lateral_strain") and test != "brazilian":
+        lateral = -100 * curve["lateral_strain"]  # extension positive in the file, drawn on the negative side
+    if test not in ("ucs", "brazilian"):
+        test = "ucs" if lateral is not None or "ucs" in summary else ("brazilian" if "tensile_strength" in summary
+                                                                       else None)
+
+    fig, ax = plt.subplots(figsize=(10, 7.2))
+    handles = []
+    handles += ax.plot(axial, stress, color="k", lw=1.8, label="stress vs axial strain")
+    if lateral is not None:
+        handles += ax.plot(lateral, stress, color="tab:green", lw=1.8,
+                           label="stress vs lateral strain (extension, drawn negative)")
+        ax.axvline(0, color="k", lw=0.6)
+    peak = int(np.argmax(stress))
+    handles += ax.plot([axial[peak]], [stress[peak]], "o", color="tab:orange", ms=7, zorder=5,
+                       label=f"peak {stress[peak]:.3g} MPa at axial strain {axial[peak]:.3g} %")
+
+    young = number(summary, "young_modulus")
+    if young is not None and young > 0:
+        # the secant from the first sample to the point where the curve reaches half the peak
+        peak_stress = number(summary, "ucs")
+        peak_stress = peak_stress if peak_stress is not None else float(curve["stress"][peak])
+        s0, e0 = float(curve["stress"][0]), float(curve["axial_strain"][0])
+        half = 0.5 * peak_stress
+        e_half = e0 + (half - s0) / young
+        handles += ax.plot([100 * e0, 100 * e_half], [s0 / 1e6, half / 1e6], "--", color="tab:orange", lw=2,
+                           label=f"secant modulus E = {young / 1e9:.3g} GPa (first sample to 50 % of the peak)")
+        ax.plot([100 * e_half], [half / 1e6], "s", color="tab:orange", ms=5)
+
+    # the crack counts on a twin axis, against the axial strain
+    if "cracks_tension" in curve and "cracks_shear" in curve:
+        tension, shear = curve["cracks_tension"], curve["cracks_shear"]
+        total = curve["cracks"] if "cracks" in curve else tension + shear
+        if np.any(np.isfinite(total) & (total > 0)):
+            ax2 = ax.twinx()
+            for values, key, label in ((total, "total", "total"), (tension, "tension", "tension"),
+                                       (shear, "shear", "shear")):
+                handles += ax2.plot(axial, values, drawstyle="steps-post", color=CRACK_COLORS[key], lw=1,
+                                    alpha=0.7, ls=":" if key == "total" else "-",
+                                    label=f"cracks, {label} ({final_count(values)})")
+            ax2.set_ylabel("cracks (cumulative count)")
+            ax2.set_ylim(bottom=0)
+            ax.set_zorder(ax2.get_zorder() + 1)  # the stress curves above the crack counts
+            ax.patch.set_visible(False)
+
+    if test == "brazilian":
+        ax.set_ylabel("indirect tensile stress 2F / (pi D t) [MPa]")
+        ax.set_xlabel("axial strain: platen gap shortening / initial gap [%]")
+    else:
+        ax.set_ylabel("axial stress F / A [MPa]")
+        ax.set_xlabel("strain [%]   (lateral < 0 < axial)" if lateral is not None else "axial strain [%]")
+    ax.set_ylim(bottom=min(0.0, float(np.min(stress))))
+    ax.grid(True, alpha=0.3)
+
+    # the results, in a box
+    lines = []
+    if test == "brazilian":
+        sigma_t = number(summary, "tensile_strength")
+        if sigma_t is not None:
+            lines.append(f"tensile strength = {sigma_t / 1e6:.3g} MPa")
+    else:
+        ucs = number(summary, "ucs")
+        if ucs is not None:
+            lines.append(f"UCS = {ucs / 1e6:.3g} MPa")
+        if young is not None:
+            lines.append(f"E = {young / 1e9:.3g} GPa")
+        nu = number(summary, "poisson_ratio")
+        if nu is not None:
+            lines.append(f"nu = {nu:.3g}")
+    eps_peak = number(summary, "peak_axial_strain")
+    if eps_peak is not None:
+        lines.append(f"axial strain at peak = {100 * eps_peak:.3g} %")
+    if lines:
+        ax.text(0.02, 0.97, "\n".join(lines), transform=ax.transAxes, va="top", ha="left", fontsize="medium",
+                bbox=dict(boxstyle="round", facecolor="white", alpha=0.85, edgecolor="0.6"), zorder=10)
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize="small",
+              frameon=False)
+
+    label = {"ucs": "UCS test", "brazilian": "Brazilian test"}.get(test, "Lab test")
+    width, height = number(specimen, "width"), number(specimen, "height")
+    shape = specimen.get("shape")
+    size = ""
+    if width is not None and height is not None:
+        if test == "brazilian":
+            size = f": disc D = {1000 * width:.3g} mm, t = {1000 * height:.3g} mm"
+        else:
+            size = f": {shape or 'specimen'} {1000 * width:.3g} mm wide, {1000 * height:.3g} mm high"
+    ax.set_title(f"{label} of case '{case}'{size}")
+    fig.tight_layout()
+    save(fig, os.path.join(out, "stress_strain.png"))
+    return True
+
+
+def read_vtp_arrays(path, names):
+    """Named point arrays of a Topple particle snapshot (.vtp, appended raw, UInt64 headers, little
+    endian) as {name: numpy array of shape (n, components)}, plus "Step" when the file gives it.
+    None when the file is not in that form."""
+    import numpy as np
+    with open(path, "rb") as f:
+        raw = f.read()
+    mark = raw.find(b'<AppendedData encoding="raw">')
+    if mark < 0:
+        return None
+    head = raw[:mark].decode("latin-1")
+    if 'header_type="UInt64"' not in head or 'byte_order="LittleEndian"' not in head:
+        return None
+    start = raw.find(b"_", mark) + 1
+    if start <= 0:
+        return None
+    types = {"Float64": "<f8", "Int64": "<i8", "Int32": "<i4", "Float32": "<f4", "UInt8": "u1"}
+    arrays = {}
+    for tag in re.findall(r"<DataArray\b[^>]*>", head):
+        attrs = dict(re.findall(r'(\w+)="([^"]*)"', tag))
+        name = attrs.get("Name")
+        if name not in names or attrs.get("format") != "appended" or attrs.get("type") not in types:
+            continue
+        at = start + int(attrs["offset"])
+        size = int(np.frombuffer(raw, dtype="<u8", count=1, offset=at)[0])
+        values = np.frombuffer(raw, dtype=types[attrs["type"]], count=size // np.dtype(types[attrs["type"]]).itemsize,
+                               offset=at + 8)
+        arrays[name] = values.reshape(-1, int(attrs.get("NumberOfComponents", "1")))
+    m = re.search(r'Name="Step"[^>]*format="ascii">\s*(-?\d+)', head)
+    if m:
+        arrays["Step"] = int(m.group(1))
+    return arrays
+
+
+def final_displacement(run, balls):
+    """|displacement| [m] of the balls of particles.csv (in its row order) from the last particle
+    snapshot, when that snapshot holds the same balls at the same places (the final state); else None."""
+    import numpy as np
+    folder = os.path.join(run, "snapshots")
+    try:
+        snaps = sorted(f for f in os.listdir(folder) if re.fullmatch(r"particles_\d+\.vtp", f))
+    except OSError:
+        return None
+    if not snaps or "id" not in balls:
+        return None
+    try:
+        a = read_vtp_arrays(os.path.join(folder, snaps[-1]), {"id", "displacement", "Points"})
+    except (OSError, ValueError, KeyError, IndexError):  # a torn or foreign file: no colours
+        return None
+    if not a or not all(k in a for k in ("id", "displacement", "Points")):
+        return None
+    ids = a["id"][:, 0]
+    if ids.size != balls["id"].size or a["displacement"].shape != (ids.size, 3) or a["Points"].shape != (ids.size, 3):
+        return None
+    order = np.argsort(ids, kind="stable")
+    where = np.searchsorted(ids[order], balls["id"])
+    where = np.clip(where, 0, ids.size - 1)
+    rows = order[where]
+    if not np.array_equal(ids[rows], balls["id"]):
+        return None
+    points = a["Points"][rows]
+    here = np.column_stack([balls["x"], balls["y"], balls["z"]])
+    scale = max(float(np.max(balls["radius"])), 1e-300)
+    if not np.all(np.abs(points - here) <= 1e-9 * scale + 1e-12 * np.abs(here)):
+        return None  # the snapshot is of another state than particles.csv
+    return np.linalg.norm(a["displacement"][rows], axis=1)
+
+
+def crack_segments(cracks, keep, a, b):
+    """Segments [(p, q)] in the view plane of axes a, b (0 x, 1 y, 2 z): through each crack's centre,
+    perpendicular to its normal projected onto the plane, of half-length the crack's radius."""
+    import numpy as np
+    pos = [cracks[c][keep] for c in ("x", "y", "z")]
+    nrm = [cracks[c][keep] for c in ("nx", "ny", "nz")]
+    r = cracks["radius"][keep]
+    na, nb = nrm[a], nrm[b]
+    length = np.hypot(na, nb)
+    flat = length < 1e-9  # a crack seen face on: no direction in this plane, drawn along the first axis
+    da = np.where(flat, 1.0, -nb / np.where(flat, 1.0, length))
+    db = np.where(flat, 0.0, na / np.where(flat, 1.0, length))
+    p = np.column_stack([pos[a] - r * da, pos[b] - r * db])
+    q = np.column_stack([pos[a] + r * da, pos[b] + r * db])
+    return np.stack([p, q], axis=1)
+
+
+def plot_specimen(run, out, summary, case):
+    """The broken specimen: side views x-z and y-z of the final balls, the cracks over them."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from matplotlib.collections import EllipseCollection, LineCollection
+    from matplotlib.colors import LinearSegmentedColormap
+    balls = read_csv(os.path.join(run, "particles.csv"))
+    cracks = read_csv(os.path.join(run, "cracks.csv"), text=("mode", "site"))
+    if not all(c in balls for c in ("x", "y", "z", "radius")) or balls["x"].size == 0:
+        return False
+    needed = ("x", "y", "z", "nx", "ny", "nz", "radius", "mode")
+    if not all(c in cracks for c in needed):
+        return False
+    ok = np.isfinite(balls["radius"]) & (balls["radius"] > 0)
+    for c in ("x", "y", "z"):
+        ok &= np.isfinite(balls[c])
+    if not ok.any():
+        return False
+    balls = {c: v[ok] for c, v in balls.items()}
+    n = balls["x"].size
+    good = np.isfinite(cracks["radius"]) & (cracks["radius"] > 0)
+    for c in ("x", "y", "z", "nx", "ny", "nz"):
+        good &= np.isfinite(cracks[c])
+    mode = cracks["mode"]
+    site = cracks["site"] if "site" in cracks else np.full(mode.size, "", dtype=str)
+    tension, shear = good & (mode == "tension"), good & (mode == "shear")
+
+    disp = None
+    try:
+        disp = final_displacement(run, balls)
+    except Exception:
+        disp = None
+
+    lo = [float(np.min(balls[c] - balls["radius"])) for c in ("x", "y", "z")]
+    hi = [float(np.max(balls[c] + balls["radius"])) for c in ("x", "y", "z")]
+    span = [max(h - l, 1e-12) for l, h in zip(lo, hi)]
+    views = [(0, 2, "x-z, seen from -y"), (1, 2, "y-z, seen from +x")]
+    names = "xyz"
+    width = 11.0
+    height = min(max(width * 0.85 * span[2] / (span[0] + span[1]), 3.5), 11.0)
+    fig, axes = plt.subplots(1, 2, figsize=(width + (1.2 if disp is not None else 0), height + 1.8),
+                             gridspec_kw={"width_ratios": [span[0], span[1]]}, squeeze=False)
+    axes = axes[0]
+    if disp is not None:
+        cmap = LinearSegmentedColormap.from_list("light_greys", ["#f4f4f4", "#8c8c8c"])
+        dmm = 1000 * disp
+        # the scale up to the 98th percentile: a few balls flung off do not wash out the specimen
+        d_lo, d_hi = float(np.min(dmm)), float(np.percentile(dmm, 98))
+        d_hi = max(d_hi, d_lo + 1e-12)
+        extend = "max" if float(np.max(dmm)) > d_hi else "neither"
+    coll = None
+    for ax, (a, b, label) in zip(axes, views):
+        depth = balls[names[3 - a - b]]
+        order = np.argsort(-depth if a == 0 else depth, kind="stable")  # the nearest drawn last
+        d = 2 * balls["radius"][order]
+        coll = EllipseCollection(d, d, np.zeros(n), units="xy",
+                                 offsets=np.column_stack([balls[names[a]][order], balls[names[b]][order]]),
+                                 transOffset=ax.transData, edgecolors="0.55", linewidths=0.25 if n > 2000 else 0.4,
+                                 facecolors="0.88" if disp is None else None, cmap=cmap if disp is not None else None)
+        if disp is not None:
+            coll.set_array(dmm[order])
+            coll.set_clim(d_lo, d_hi)
+        ax.add_collection(coll)
+        for keep, color in ((tension, CRACK_COLORS["tension"]), (shear, CRACK_COLORS["shear"])):
+            if keep.any():
+                ax.add_collection(LineCollection(crack_segments(cracks, keep, a, b), colors=color, linewidths=1.6,
+                                                 capstyle="round", zorder=3))
+        pad_a, pad_b = 0.03 * span[a], 0.03 * span[b]
+        ax.set_xlim(lo[a] - pad_a, hi[a] + pad_a)
+        ax.set_ylim(lo[b] - pad_b, hi[b] + pad_b)
+        ax.set_aspect("equal")
+        ax.set_xlabel(f"{names[a]} [m]")
+        ax.set_ylabel(f"{names[b]} [m]")
+        ax.set_title(label)
+        ax.tick_params(labelsize="small")
+
+    def counted(keep, what):
+        joint = int(np.count_nonzero(keep & (site == "joint")))
+        return f"{what}: {int(np.count_nonzero(keep))}" + (f" ({joint} at joints)" if joint else "")
+
+    handles = [plt.Line2D([], [], color=CRACK_COLORS["tension"], lw=2, label=counted(tension, "tension")),
+               plt.Line2D([], [], color=CRACK_COLORS["shear"], lw=2, label=counted(shear, "shear"))]
+    total = int(np.count_nonzero(tension | shear))
+    step = summary.get("steps")
+    at = f" at step {step}" if isinstance(step, int) else ""
+    fig.suptitle(f"Specimen of case '{case}'{at}: {n} balls to scale, {total} cracks\n"
+                 "cracks: segments across the crack normal, half-length = crack radius, projected on the view")
+    fig.legend(handles=handles, loc="lower center", ncol=2, fontsize="medium", frameon=False)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    if disp is not None:
+        fig.colorbar(coll, ax=list(axes), label="ball displacement since step 0 [mm]", shrink=0.8, pad=0.02,
+                     extend=extend)
+    save(fig, os.path.join(out, "specimen.png"))
+    return True
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description="Plots of one Topple run directory.")
     parser.add_argument("run_dir", help="the run directory (holds series.csv, particles.csv)")
@@ -307,6 +695,27 @@ def main(argv=None):
                 written.append("particles")
         except Exception as e:
             warn(f"particles.png failed: {type(e).__name__}: {e}")
+    summary = read_summary(run)
+    case = case_name(run, summary)
+    if series:
+        try:
+            if plot_cracks(series, out, case):
+                written.append("cracks")
+        except Exception as e:
+            warn(f"cracks.png failed: {type(e).__name__}: {e}")
+    curve_path = os.path.join(run, "stress_strain.csv")
+    if os.path.exists(curve_path):
+        try:
+            if plot_stress_strain(curve_path, out, summary, case):
+                written.append("stress_strain")
+        except Exception as e:
+            warn(f"stress_strain.png failed: {type(e).__name__}: {e}")
+    if os.path.exists(os.path.join(run, "cracks.csv")) and os.path.exists(particles_path):
+        try:
+            if plot_specimen(run, out, summary, case):
+                written.append("specimen")
+        except Exception as e:
+            warn(f"specimen.png failed: {type(e).__name__}: {e}")
     if written:
         print(f"plots written to {out}: " + ", ".join(f"{w}.png" for w in written))
     return 0

@@ -9,6 +9,7 @@
 
 #include "topple/config/load_case.h"
 #include "topple/core/error.h"
+#include "topple/scenario/calibrate.h"
 #include "topple/scenario/run.h"
 
 int main(int argc, char** argv) {
@@ -34,6 +35,15 @@ int main(int argc, char** argv) {
     run->add_flag("--force", force, "overwrite a non-empty run directory");
     run->add_flag("--quiet", quiet, "no progress line");
 
+    CLI::App* calibrate = app.add_subcommand(
+        "calibrate", "find the bonded rock's micro parameters that give a calibration case's macro targets");
+    calibrate->add_option("case", case_file, "calibration case (TOML with [calibration])")->required();
+    calibrate->add_option("--out", out_dir, "run directory (default runs/<run.name>)");
+    calibrate->add_option("--threads", threads, "OpenMP threads (default: run.threads, else all cores)")
+        ->check(CLI::Range(1, 4096));
+    calibrate->add_option("--set", sets, "override a case value: key.path=value (repeatable)");
+    calibrate->add_flag("--force", force, "overwrite a non-empty run directory");
+
     CLI::App* check = app.add_subcommand("check", "validate a case and print it with every default filled");
     check->add_option("case", case_file, "case file (TOML)")->required();
     check->add_option("--set", sets, "override a case value: key.path=value (repeatable)");
@@ -56,8 +66,26 @@ int main(int argc, char** argv) {
             std::fputs(resolved_toml(c).c_str(), stdout);
             return 0;
         }
+        if (*calibrate) {
+            const Case c = load_case(case_file, sets);
+            if (!c.calibration.enabled) {
+                std::fprintf(stderr, "error: %s has no [calibration] table: `topple calibrate` needs a calibration "
+                             "case (docs/CASES.md); run a lab case with `topple run`\n", case_file.c_str());
+                return scenario::kExitInputError;
+            }
+            scenario::RunOptions o;
+            o.out_dir = out_dir;
+            o.threads = threads > 0 ? threads : c.run.threads;
+            o.force = force;
+            return scenario::calibrate_case(c, o);
+        }
         if (*run) {
             Case c = load_case(case_file, sets);
+            if (c.calibration.enabled) {
+                std::fprintf(stderr, "error: %s is a calibration case: run it with `topple calibrate %s`\n",
+                             case_file.c_str(), case_file.c_str());
+                return scenario::kExitInputError;
+            }
             scenario::RunOptions o;
             o.out_dir = out_dir;
             o.threads = threads;

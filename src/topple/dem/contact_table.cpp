@@ -134,7 +134,7 @@ void BondTable::remove_rows(const std::vector<uint8_t>& keep, std::size_t balls)
 }
 
 void JointTable::resize(std::size_t n) {
-    resize_all(n, i, j, set, active, state, njx, njy, njz, area);
+    resize_all(n, i, j, set, active, state, njx, njy, njz, area, reach2);
     second_force.assign(n, SideForce{});
 }
 
@@ -145,8 +145,8 @@ void JointTable::build_gather_index(std::size_t balls) {
 
 void merge_joint_pairs(JointTable& table, const std::vector<uint32_t>& new_i, const std::vector<uint32_t>& new_j,
                        const std::vector<uint16_t>& new_set, std::size_t balls) {
-    // The new rows: every new pair, plus the bonded rows of the old table that the new list lacks (a
-    // bonded joint lives until it breaks), in (i, j) order.
+    // The new rows: every new pair, plus the active rows of the old table that the new list lacks (a joint
+    // contact lives until it breaks or ends by its own criterion, dem_bonds.cpp), in (i, j) order.
     std::vector<uint32_t> ai, aj;
     std::vector<uint16_t> aset;
     std::vector<long> from;  // old row carried into each new row, -1 if none
@@ -157,7 +157,7 @@ void merge_joint_pairs(JointTable& table, const std::vector<uint32_t>& new_i, co
     };
     for (std::size_t k = 0; k < new_i.size(); ++k) {
         while (o < table.size() && pair_less(table.i[o], table.j[o], new_i[k], new_j[k])) {
-            if (table.active[o] && table.state[o].bonded) take_old(o);
+            if (table.active[o]) take_old(o);
             ++o;
         }
         if (o < table.size() && table.i[o] == new_i[k] && table.j[o] == new_j[k]) {
@@ -168,7 +168,7 @@ void merge_joint_pairs(JointTable& table, const std::vector<uint32_t>& new_i, co
         }
     }
     for (; o < table.size(); ++o)
-        if (table.active[o] && table.state[o].bonded) take_old(o);
+        if (table.active[o]) take_old(o);
     JointTable next;
     next.resize(ai.size());
     next.i = std::move(ai), next.j = std::move(aj), next.set = std::move(aset);
@@ -178,6 +178,7 @@ void merge_joint_pairs(JointTable& table, const std::vector<uint32_t>& new_i, co
         next.active[k] = table.active[q], next.state[k] = table.state[q];
         next.njx[k] = table.njx[q], next.njy[k] = table.njy[q], next.njz[k] = table.njz[q];
         next.area[k] = table.area[q];
+        next.reach2[k] = table.reach2[q];
     }
     table = std::move(next);
     table.build_gather_index(balls);

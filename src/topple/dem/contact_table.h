@@ -101,7 +101,8 @@ struct BondTable {
 /// is created when such a pair enters the Verlet list and becomes active when the balls first touch (or
 /// at bond installation, when their gap is within the tolerance); from then on it follows the joint law
 /// with the set's normal, oriented from i's side to j's side at activation. Rows are merged like
-/// ContactTable's; a bonded joint row is kept even when the pair leaves the Verlet list.
+/// ContactTable's; an active row is kept even when the pair leaves the Verlet list, until it breaks
+/// free and ends (DemSystem::joint_forces).
 struct JointTable {
     std::vector<uint32_t> i, j;
     std::vector<uint16_t> set;              ///< index of the joint set (DemSettings::joints)
@@ -109,6 +110,9 @@ struct JointTable {
     std::vector<SmoothJointState> state;
     std::vector<double> njx, njy, njz;      ///< oriented joint normal, fixed at activation
     std::vector<double> area;               ///< A = pi (lambda min(R1, R2))^2 [m^2]
+    /// Squared centre distance beyond which an unbonded joint contact ends: (R1 + R2)^2, or the squared
+    /// distance at installation when the balls were apart then (within the gap) [m^2].
+    std::vector<double> reach2;
     std::vector<SideForce> second_force;
     std::vector<uint32_t> first, second_offset, second_row, second_slot;
 
@@ -118,7 +122,7 @@ struct JointTable {
 };
 
 /// Replaces the joint table's pairs by new_i, new_j, new_set (sorted by (i, j)), keeping the state of the
-/// pairs present in both, and the bonded rows that are not in the new list.
+/// pairs present in both, and the active rows that are not in the new list.
 void merge_joint_pairs(JointTable& table, const std::vector<uint32_t>& new_i, const std::vector<uint32_t>& new_j,
                        const std::vector<uint16_t>& new_set, std::size_t balls);
 

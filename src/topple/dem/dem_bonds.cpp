@@ -62,6 +62,77 @@ inline Crack make_crack(const DemSystem& s, uint32_t a, uint32_t b, const PairKi
 
 }  // namespace
 
+namespace {
+
+// Bonds are evaluated in chunks like the linear rows (dem_system.cpp): gather into contiguous staging
+// arrays, the law in a vectorized loop, then scatter in row order. The loop does the operations of
+// parallel_bond_increment / parallel_bond_stress / parallel_bond_check, in their order, so the results
+// are the bits of the scalar law (tests/unit/test_dem_parallel_bond.cpp tests that law).
+constexpr std::size_t kBondChunk = 128;
+
+struct BondStaging {
+    double ex[kBondChunk], ey[kBondChunk], ez[kBondChunk], ra[kBondChunk], rb[kBondChunk];
+    double dvx[kBondChunk], dvy[kBondChunk], dvz[kBondChunk];
+    double wax[kBondChunk], way[kBondChunk], waz[kBondChunk], wbx[kBondChunk], wby[kBondChunk], wbz[kBondChunk];
+    // state in, then out
+    double fn[kBondChunk], fsx[kBondChunk], fsy[kBondChunk], fsz[kBondChunk];
+    double mtx[kBondChunk], mty[kBondChunk], mtz[kBondChunk], mbx[kBondChunk], mby[kBondChunk], mbz[kBondChunk];
+    double ten[kBondChunk], coh[kBondChunk];
+    // out: the load on B (force, moment about B's centre) and the moment on A
+    double fx[kBondChunk], fy[kBondChunk], fz[kBondChunk], mx[kBondChunk], my[kBondChunk], mz[kBondChunk];
+    double max_[kBondChunk], may[kBondChunk], maz[kBondChunk];
+    int broke[kBondChunk];  // 0 intact, 1 tension, 2 shear
+};
+
+void evaluate_staged_bonds(BondStaging& st, std::size_t count, const ParallelBondModel& model, double tan_friction,
+                           double step_dt) {
+    const double rmul = model.radius_multiplier, emod = model.emod, kratio = model.kratio;
+#pragma omp simd
+    for (std::size_t q = 0; q < count; ++q) {
+        // pair_kinematics
+        const double ex = st.ex[q], ey = st.ey[q], ez = st.ez[q], ra = st.ra[q], rb = st.rb[q];
+        const double d = std::sqrt(ex * ex + ey * ey + ez * ez);
+        const double nx = ex / d, ny = ey / d, nz = ez / d;
+        const double overlap = ra + rb - d;
+        const double la = ra - 0.5 * overlap, lb = rb - 0.5 * overlap;
+        const double qx = la * st.wax[q] + lb * st.wbx[q], qy = la * st.way[q] + lb * st.wby[q],
+                     qz = la * st.waz[q] + lb * st.wbz[q];
+        const double vx = st.dvx[q] - (qy * nz - qz * ny);
+        const double vy = st.dvy[q] - (qz * nx - qx * nz);
+        const double vz = st.dvz[q] - (qx * ny - qy * nx);
+        // bond_geometry, parallel_bond_stiffness (fmin of two finite radii = the smaller)
+        const double r = rmul * (rb < ra ? rb : ra);
+        const double r2sq = r * r;
+        BondGeometry g{r, std::numbers::pi * r2sq, std::numbers::pi * r2sq * r2sq / 4.0,
+                       std::numbers::pi * r2sq * r2sq / 2.0};
+        const double kn = emod / (ra + rb);
+        const double ks = kn / kratio;
+        BondState s{st.fn[q], st.fsx[q], st.fsy[q], st.fsz[q], st.mtx[q], st.mty[q], st.mtz[q],
+                    st.mbx[q], st.mby[q], st.mbz[q]};
+        parallel_bond_increment(s, g, kn, ks, nx, ny, nz, vx, vy, vz, st.wbx[q] - st.wax[q], st.wby[q] - st.way[q],
+                                st.wbz[q] - st.waz[q], step_dt);
+        const BondStress stress = parallel_bond_stress(s, model, g);
+        // parallel_bond_check, branch-free
+        const double ten = st.ten[q];
+        const bool tension = stress.sigma >= ten;
+        const double tau_c = st.coh[q] - (stress.sigma_n < ten ? stress.sigma_n : ten) * tan_friction;
+        const bool shear = stress.tau >= tau_c;
+        st.broke[q] = tension ? 1 : (shear ? 2 : 0);
+        st.fn[q] = s.fn, st.fsx[q] = s.fsx, st.fsy[q] = s.fsy, st.fsz[q] = s.fsz;
+        st.mtx[q] = s.mtx, st.mty[q] = s.mty, st.mtz[q] = s.mtz;
+        st.mbx[q] = s.mbx, st.mby[q] = s.mby, st.mbz[q] = s.mbz;
+        // parallel_bond_load and apply_pair_load
+        const BondLoad load = parallel_bond_load(s, nx, ny, nz);
+        const double cx = nz * load.fy - ny * load.fz, cy = nx * load.fz - nz * load.fx,
+                     cz = ny * load.fx - nx * load.fy;
+        st.fx[q] = load.fx, st.fy[q] = load.fy, st.fz[q] = load.fz;
+        st.mx[q] = load.mx + lb * cx, st.my[q] = load.my + lb * cy, st.mz[q] = load.mz + lb * cz;
+        st.max_[q] = la * cx - load.mx, st.may[q] = la * cy - load.my, st.maz[q] = la * cz - load.mz;
+    }
+}
+
+}  // namespace
+
 void DemSystem::bond_forces(std::size_t b0, std::size_t b1, Dissipation& sum, std::vector<Crack>& out) {
     BondTable& t = bonds;
     const BallKinematics* kin = kinematics_.data();
@@ -69,34 +140,57 @@ void DemSystem::bond_forces(std::size_t b0, std::size_t b1, Dissipation& sum, st
     const double step_dt = evaluating_kick_ ? dt : 0.0;
     const ParallelBondModel& model = settings.bond;
     const double tan_friction = std::tan(model.friction_angle);
-    for (uint32_t k = t.first[b0]; k < t.first[b1]; ++k) {
-        const uint32_t a = t.i[k], b = t.j[k];
-        const BallKinematics& A = kin[a];
-        const BallKinematics& B = kin[b];
-        const PairKinematics pk = pair_kinematics(A, B);
-        const BondGeometry g = bond_geometry(model, A.r, B.r);
-        const BondStiffness ks = parallel_bond_stiffness(model, A.r, B.r);
-        BondState& st = t.state[k];
-        parallel_bond_increment(st, g, ks.kn, ks.ks, pk.nx, pk.ny, pk.nz, pk.vx, pk.vy, pk.vz, B.wx - A.wx,
-                                B.wy - A.wy, B.wz - A.wz, step_dt);
-        const BondBreak broke = parallel_bond_check(parallel_bond_stress(st, model, g), t.tensile_strength[k],
-                                                    t.cohesion[k], tan_friction);
-        if (broke != BondBreak::none) {
-            // The bond's loads vanish at once (PHYSICS.md 3.5); its strain energy is released.
-            const double released = parallel_bond_strain_energy(st, g, ks.kn, ks.ks);
-            sum.breakage += released;
-            sum.bond_broke = true;
-            out.push_back(make_crack(*this, a, b, pk, pk.nx, pk.ny, pk.nz, g.radius, released,
-                                     broke == BondBreak::tension ? CrackMode::tension : CrackMode::shear,
-                                     CrackSite::matrix));
-            st = {};
-            bond_keep_[k] = 0;
-            t.second_force[t.second_slot[k]] = {};
-            continue;
+    BondStaging st;
+    for (std::size_t begin = t.first[b0]; begin < t.first[b1]; begin += kBondChunk) {
+        const std::size_t end = std::min<std::size_t>(t.first[b1], begin + kBondChunk), count = end - begin;
+        // 1. Gather.
+        for (std::size_t q = 0; q < count; ++q) {
+            const std::size_t k = begin + q;
+            const BallKinematics& A = kin[t.i[k]];
+            const BallKinematics& B = kin[t.j[k]];
+            st.ex[q] = B.x - A.x, st.ey[q] = B.y - A.y, st.ez[q] = B.z - A.z, st.ra[q] = A.r, st.rb[q] = B.r;
+            st.dvx[q] = B.vx - A.vx, st.dvy[q] = B.vy - A.vy, st.dvz[q] = B.vz - A.vz;
+            st.wax[q] = A.wx, st.way[q] = A.wy, st.waz[q] = A.wz, st.wbx[q] = B.wx, st.wby[q] = B.wy, st.wbz[q] = B.wz;
+            const BondState& s = t.state[k];
+            st.fn[q] = s.fn, st.fsx[q] = s.fsx, st.fsy[q] = s.fsy, st.fsz[q] = s.fsz;
+            st.mtx[q] = s.mtx, st.mty[q] = s.mty, st.mtz[q] = s.mtz, st.mbx[q] = s.mbx, st.mby[q] = s.mby;
+            st.mbz[q] = s.mbz;
+            st.ten[q] = t.tensile_strength[k], st.coh[q] = t.cohesion[k];
         }
-        const BondLoad load = parallel_bond_load(st, pk.nx, pk.ny, pk.nz);
-        apply_pair_load(pk, load.fx, load.fy, load.fz, load.mx, load.my, load.mz, t.second_force[t.second_slot[k]],
-                        first[a]);
+        // 2. The law.
+        evaluate_staged_bonds(st, count, model, tan_friction, step_dt);
+        // 3. Scatter in row order: state, j side to its slot, i side to ball i's sum; breakages recorded.
+        for (std::size_t q = 0; q < count; ++q) {
+            const std::size_t k = begin + q;
+            const uint32_t a = t.i[k], b = t.j[k];
+            BondState& s = t.state[k];
+            s = {st.fn[q], st.fsx[q], st.fsy[q], st.fsz[q], st.mtx[q], st.mty[q], st.mtz[q], st.mbx[q], st.mby[q],
+                 st.mbz[q]};
+            SideForce& second = t.second_force[t.second_slot[k]];
+            // An evaluation without a kick adds no increment: nothing can break there (a bond of zero strength
+            // would otherwise "break" at installation).
+            if (st.broke[q] && evaluating_kick_) {
+                // The bond's loads vanish at once (PHYSICS.md 3.5); its strain energy is released.
+                const BallKinematics& A = kin[a];
+                const BallKinematics& B = kin[b];
+                const PairKinematics pk = pair_kinematics(A, B);
+                const BondGeometry g = bond_geometry(model, A.r, B.r);
+                const BondStiffness ks = parallel_bond_stiffness(model, A.r, B.r);
+                const double released = parallel_bond_strain_energy(s, g, ks.kn, ks.ks);
+                sum.breakage += released;
+                sum.bond_broke = true;
+                out.push_back(make_crack(*this, a, b, pk, pk.nx, pk.ny, pk.nz, g.radius, released,
+                                         st.broke[q] == 1 ? CrackMode::tension : CrackMode::shear, CrackSite::matrix));
+                s = {};
+                bond_keep_[k] = 0;
+                second = {};
+                continue;
+            }
+            second = {st.fx[q], st.fy[q], st.fz[q], st.mx[q], st.my[q], st.mz[q]};
+            SideForce& f = first[a];
+            f.fx -= st.fx[q], f.fy -= st.fy[q], f.fz -= st.fz[q];
+            f.mx += st.max_[q], f.my += st.may[q], f.mz += st.maz[q];
+        }
     }
 }
 
@@ -110,6 +204,24 @@ void DemSystem::joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, s
         const BallKinematics& A = kin[a];
         const BallKinematics& B = kin[b];
         const SmoothJointModel& law = settings.joints[t.set[k]].law;
+        if (t.active[k] && !t.state[k].bonded) {
+            // An unbonded joint contact ends (PHYSICS.md 4.3) when the balls have slid past each other along
+            // the joint (their discs projected on the plane no longer overlap: tangential offset > R1 + R2;
+            // Yade ends it after a slide of the same order), or when it is open and the balls have come
+            // apart. Its force goes now, the strain energy it still held is booked with the slip; it starts
+            // afresh if the balls touch again.
+            const double ex = B.x - A.x, ey = B.y - A.y, ez = B.z - A.z;
+            const double d2 = ex * ex + ey * ey + ez * ez;
+            const double en = ex * t.njx[k] + ey * t.njy[k] + ez * t.njz[k];
+            const double rsum = A.r + B.r;
+            const SmoothJointState& js = t.state[k];
+            const bool open = js.fn == 0 && js.fsx == 0 && js.fsy == 0 && js.fsz == 0;
+            if (d2 - en * en > rsum * rsum || (open && d2 > t.reach2[k])) {
+                sum.slip += joint_strain_energy(js, t.area[k], law);
+                t.state[k] = {};
+                t.active[k] = 0;
+            }
+        }
         if (!t.active[k]) {
             // A joint contact that forms during the run starts unbonded, with no force, when the balls
             // first touch (PHYSICS.md 4.4): its equilibrium gap is zero.
@@ -126,6 +238,7 @@ void DemSystem::joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, s
                                                 {B.x, B.y, B.z});
             t.njx[k] = nj.x, t.njy[k] = nj.y, t.njz[k] = nj.z;
             t.area[k] = smooth_joint_area(law, A.r, B.r);
+            t.reach2[k] = rsum * rsum;
             t.active[k] = 1;
         }
         const PairKinematics pk = pair_kinematics(A, B);
@@ -134,11 +247,12 @@ void DemSystem::joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, s
         double slip = 0, dilation = 0;
         const JointBreak broke = smooth_joint_update(st, law, t.area[k], t.njx[k], t.njy[k], t.njz[k], pk.vx, pk.vy,
                                                      pk.vz, step_dt, &slip, &dilation);
-        sum.slip += slip;
         sum.dilation += dilation;
+        if (broke == JointBreak::none) sum.slip += slip;
         if (broke != JointBreak::none) {
-            // Released: the strain energy the bonded joint would hold after this step, less what the
-            // unbonded joint keeps and what slipped (PHYSICS.md 5).
+            // Released: the strain energy the bonded joint would hold after this step less what the unbonded
+            // joint keeps (PHYSICS.md 5). The drop of a shear break from the cohesive force to the friction
+            // limit is the breakage's, not the slip's: this step books no slip.
             const Vec3 nj{t.njx[k], t.njy[k], t.njz[k]};
             const Vec3 du{pk.vx * step_dt, pk.vy * step_dt, pk.vz * step_dt};
             const double dun = dot(du, nj);
@@ -147,8 +261,8 @@ void DemSystem::joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, s
             trial.fn -= law.kn * t.area[k] * dun;
             trial.fsx -= law.ks * t.area[k] * dus.x, trial.fsy -= law.ks * t.area[k] * dus.y;
             trial.fsz -= law.ks * t.area[k] * dus.z;
-            const double released = std::fmax(0.0, joint_strain_energy(trial, t.area[k], law) -
-                                                        joint_strain_energy(st, t.area[k], law) - slip);
+            const double released =
+                std::fmax(0.0, joint_strain_energy(trial, t.area[k], law) - joint_strain_energy(st, t.area[k], law));
             sum.breakage += released;
             out.push_back(make_crack(*this, a, b, pk, nj.x, nj.y, nj.z, std::sqrt(t.area[k] / std::numbers::pi),
                                      released, broke == JointBreak::tension ? CrackMode::tension : CrackMode::shear,
@@ -226,6 +340,8 @@ std::size_t DemSystem::install_bonds(const BondInstallation& spec) {
             joint_rows.state.push_back(smooth_joint_state(js.law));
             joint_rows.njx.push_back(nj.x), joint_rows.njy.push_back(nj.y), joint_rows.njz.push_back(nj.z);
             joint_rows.area.push_back(smooth_joint_area(js.law, p.radius[a], p.radius[b]));
+            const double rsum = p.radius[a] + p.radius[b];
+            joint_rows.reach2.push_back(std::max(rsum * rsum, dot(p.position(b) - p.position(a), p.position(b) - p.position(a))));
             continue;
         }
         if (!spec.parallel_bonds) continue;

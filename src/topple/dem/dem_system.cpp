@@ -688,7 +688,9 @@ EnergyReport DemSystem::energy() const {
         Sum& operator+=(const Sum& o) { kt += o.kt, kr += o.kr; return *this; }
     };
     const Sum kin = deterministic_sum<Sum>(p.size(), [&](std::size_t b) {
-        const double m = p.mass[b], inertia = 1.0 / p.inv_inertia[b];
+        // A fixed ball (inv_inertia = 0) has no kinetic energy of its own: its motion is prescribed.
+        const double m = p.inv_mass[b] > 0 ? p.mass[b] : 0.0;
+        const double inertia = p.inv_inertia[b] > 0 ? 1.0 / p.inv_inertia[b] : 0.0;
         return Sum{0.5 * m * (p.vx[b] * p.vx[b] + p.vy[b] * p.vy[b] + p.vz[b] * p.vz[b]),
                    0.5 * inertia * (p.wx[b] * p.wx[b] + p.wy[b] * p.wy[b] + p.wz[b] * p.wz[b])};
     });
@@ -793,7 +795,7 @@ std::size_t DemSystem::memory_bytes() const {
            bytes_of(bonds.i, bonds.j, bonds.state, bonds.tensile_strength, bonds.cohesion, bonds.second_force,
                     bonds.first, bonds.second_offset, bonds.second_row, bonds.second_slot) +
            bytes_of(joints.i, joints.j, joints.set, joints.active, joints.state, joints.njx, joints.njy, joints.njz,
-                    joints.area, joints.second_force, joints.first, joints.second_offset, joints.second_row,
+                    joints.area, joints.reach2, joints.second_force, joints.first, joints.second_offset, joints.second_row,
                     joints.second_slot) +
            bytes_of(cracks) +
            bytes_of(ref_x, ref_y, ref_z, wall_travel, first_side, kinematics_) + grid_.memory_bytes();

@@ -95,7 +95,8 @@ void particle_columns(Io&& io, Sys& s) {
     io(s.bonds.i), io(s.bonds.j), io(s.bonds.state), io(s.bonds.tensile_strength), io(s.bonds.cohesion);
     io(s.bonds.second_force);
     io(s.joints.i), io(s.joints.j), io(s.joints.set), io(s.joints.active), io(s.joints.state);
-    io(s.joints.njx), io(s.joints.njy), io(s.joints.njz), io(s.joints.area), io(s.joints.second_force);
+    io(s.joints.njx), io(s.joints.njy), io(s.joints.njz), io(s.joints.area), io(s.joints.reach2);
+    io(s.joints.second_force);
     io(s.cracks);
 }
 
@@ -194,7 +195,7 @@ Checkpoint read_checkpoint(const std::string& path) {
     for (const std::vector<uint32_t>* v : {&s.joints.i, &s.joints.j})
         for (uint32_t k : *v)
             if (k >= n) r.fail("joint contact index out of range");
-    for (const auto* v : {&s.joints.njx, &s.joints.njy, &s.joints.njz, &s.joints.area})
+    for (const auto* v : {&s.joints.njx, &s.joints.njy, &s.joints.njz, &s.joints.area, &s.joints.reach2})
         if (v->size() != jrows) r.fail("joint contact arrays of different lengths");
     if (s.joints.j.size() != jrows || s.joints.set.size() != jrows || s.joints.active.size() != jrows ||
         s.joints.state.size() != jrows || s.joints.second_force.size() != jrows)

@@ -41,10 +41,11 @@ std::vector<dem::Wall> lab_platens(const Case& c, Vec3 bottom_point, Vec3 top_po
     return make_walls(platens);
 }
 
-dem::DemSystem build_lab_specimen(const Case& c, PackingReport& packing, LabGeometry& g, std::size_t& bonds) {
-    const LabSection& lab = c.lab;
-    // 1. Pack the specimen's box (the region the loader made from width and height) between
-    //    frictionless walls.
+dem::DemSystem pack_lab_box(const Case& c, PackingReport& packing) {
+    // The packing is a geometric stage: frictionless balls of the case's size distribution grown to its
+    // porosity in the specimen's box, with a reference contact law (deformability E* = 100 MPa,
+    // kratio 1, no dashpot) instead of the case's, so that the geometry depends only on the seed, the
+    // size distribution, the porosity and the box, never on the micro parameters being calibrated.
     Case mould = c;
     WallSpec box;
     box.name = "mould";
@@ -52,15 +53,24 @@ dem::DemSystem build_lab_specimen(const Case& c, PackingReport& packing, LabGeom
     box.min = c.particles.region_min, box.max = c.particles.region_max;
     box.friction = 0;
     mould.walls = {box};
+    mould.contact = ContactSection{};
+    mould.contact.stiffness = StiffnessMode::deformability;
+    mould.contact.emod = 1e8;
+    mould.contact.kratio = 1;
+    mould.dem.timestep_auto = true;
+    mould.dem.safety_factor = 0.8;
     dem::DemSystem packed = build_system(mould, packing);
-    // The locked-in stress of the packing, lowered before bonding to 1 % of the bond tensile strength
-    // (PC2004 section 3.1 installs a low isotropic stress first; the bonds then hold a nearly stress-free
-    // assembly, and the specimen keeps its shape when the mould is taken away).
-    const StressReduction sr =
-        reduce_locked_in_stress(packed, c.particles.region_min, c.particles.region_max, 0.01 * c.bonds.tensile_strength);
-    packing.porosity = sr.porosity;
-    g.locked_in_stress_before = sr.stress_before, g.locked_in_stress = sr.stress_after;
+    // The overlaps left by the growth, reduced to 1e-5 of the pair's size before bonding: the locked-in
+    // stress of the rock is then of the order of its modulus times 1e-5 (24 kPa for 2.4 GPa), which the
+    // bonds hold once the mould is taken away.
+    const OverlapReduction r = reduce_locked_in_overlap(packed, c.particles.region_min, c.particles.region_max, 1e-5);
+    packing.porosity = r.porosity;
+    packing.steps += 500LL * r.rounds;
+    return packed;
+}
 
+dem::DemSystem build_lab_specimen(const Case& c, const dem::DemSystem& packed, LabGeometry& g, std::size_t& bonds) {
+    const LabSection& lab = c.lab;
     // 2. Cut the shape: every ball whose centre is inside it. The cylinder's axis is z; the disc's is y.
     const Vec3 lo = c.particles.region_min, hi = c.particles.region_max, mid = 0.5 * (lo + hi);
     const double radius = 0.5 * lab.width;
@@ -219,6 +229,26 @@ std::vector<LabSample> LabMonitor::read_csv(const std::string& path, long long l
         rows.push_back(s);
     }
     return rows;
+}
+
+LabResult run_lab_test(const Case& c, const dem::DemSystem& packed, LabMonitor* monitor_out) {
+    LabGeometry g;
+    std::size_t bonds = 0;
+    dem::DemSystem s = build_lab_specimen(c, packed, g, bonds);
+    LabMonitor monitor(c.lab, g);
+    monitor.sample(s);
+    const long long limit = lab_step_limit(c.lab, g, s.dt);
+    const long long last = c.run.steps > 0 ? std::min(c.run.steps, limit) : limit;
+    const long long every = std::max<long long>(1, c.output.series_every);
+    while (s.step_index < last) {
+        s.step();
+        if (s.step_index % every == 0 || s.step_index == last) {
+            monitor.sample(s);
+            if (monitor.finished()) break;
+        }
+    }
+    if (monitor_out) *monitor_out = monitor;
+    return monitor.result();
 }
 
 long long lab_step_limit(const LabSection& lab, const LabGeometry& g, double dt) {

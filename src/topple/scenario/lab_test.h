@@ -20,7 +20,6 @@ struct LabGeometry {
     double diameter = 0;         ///< Brazilian: D [m]
     double thickness = 0;        ///< Brazilian: t [m]
     double axis_x = 0, axis_y = 0;  ///< UCS: the specimen's axis (lateral strain is radial from it) [m]
-    double locked_in_stress_before = 0, locked_in_stress = 0;  ///< mean packing stress before/after reduction [Pa]
     long long relax_steps = 0;   ///< steps of the relaxation before loading
     long long cracks_before_loading = 0;  ///< bonds that broke in that relaxation (not counted in the test)
 };
@@ -29,10 +28,18 @@ struct LabGeometry {
 /// frictionless, the case's contact law otherwise), through the given points.
 std::vector<dem::Wall> lab_platens(const Case& c, Vec3 bottom_point, Vec3 top_point);
 
-/// Makes the specimen of a lab case: packs the specimen box, cuts the shape, replaces the packing walls
-/// by the two platens (walls "platen.bottom" and "platen.top", normal along z), installs the bonds,
-/// relaxes it with the platens at rest, then sets the platen velocities. Returns a system at step 0.
-dem::DemSystem build_lab_specimen(const Case& c, PackingReport& packing, LabGeometry& geometry, std::size_t& bonds);
+/// The geometric stage of a lab test: the specimen's box packed by radius expansion (frictionless, with
+/// a reference contact law, overlaps reduced), independent of the micro parameters. Deterministic: the
+/// same case gives the same packing, so a calibration packs once and every round (and every later run
+/// of the lab case) starts from the same balls.
+dem::DemSystem pack_lab_box(const Case& c, PackingReport& packing);
+
+/// Makes the specimen of a lab case from its packed box: cuts the shape, replaces the mould by the two
+/// platens (walls "platen.bottom" and "platen.top", normal along z), installs the bonds with the case's
+/// micro parameters, relaxes it with the platens at rest, then sets the platen velocities. Returns a
+/// system at step 0.
+dem::DemSystem build_lab_specimen(const Case& c, const dem::DemSystem& packed, LabGeometry& geometry,
+                                  std::size_t& bonds);
 
 /// One sample of the curve. Stresses compression positive [Pa]; strains: axial shortening positive,
 /// lateral extension positive [-].
@@ -75,6 +82,11 @@ private:
     LabGeometry geometry_;
     std::vector<LabSample> samples_;
 };
+
+/// A lab test without a run directory (tests, quick studies): builds the specimen from `packed`, loads it
+/// until the monitor says it is finished (sampling every output.series_every steps) and returns the
+/// result; `monitor_out`, if given, receives the monitor (its samples: the curve).
+LabResult run_lab_test(const Case& c, const dem::DemSystem& packed, LabMonitor* monitor_out = nullptr);
 
 /// Steps a lab test needs at most: until the platens have closed by max_strain of their gap.
 long long lab_step_limit(const LabSection& lab, const LabGeometry& g, double dt);

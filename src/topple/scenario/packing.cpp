@@ -145,19 +145,23 @@ ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start
     return {target, coordination, steps};
 }
 
-double mean_contact_stress(const dem::DemSystem& sys, Vec3 lo, Vec3 hi) {
+namespace {
+double mean_relative_overlap(const dem::DemSystem& sys, long long& touching) {
     const dem::Particles& p = sys.balls;
     const dem::ContactTable& c = sys.contacts;
-    double sum = 0;
+    double rel = 0;
+    touching = 0;
     for (std::size_t k = 0; k < c.size(); ++k) {
-        if (c.normal_force[k] <= 0) continue;
-        sum += c.normal_force[k] * norm(p.position(c.j[k]) - p.position(c.i[k]));
+        const uint32_t a = c.i[k], b = c.j[k];
+        const double rsum = p.radius[a] + p.radius[b];
+        const double overlap = rsum - norm(p.position(b) - p.position(a));
+        if (overlap > 0) rel += overlap / rsum, ++touching;
     }
-    const Vec3 size = hi - lo;
-    return sum / (3.0 * size.x * size.y * size.z);
+    return touching > 0 ? rel / static_cast<double>(touching) : 0.0;
 }
+}  // namespace
 
-StressReduction reduce_locked_in_stress(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double target) {
+OverlapReduction reduce_locked_in_overlap(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double target) {
     dem::Particles& p = sys.balls;
     const std::size_t n = p.size();
     const dem::DemSettings saved = sys.settings;
@@ -166,20 +170,11 @@ StressReduction reduce_locked_in_stress(dem::DemSystem& sys, Vec3 lo, Vec3 hi, d
     sys.settings.contact.friction = 0;
     sys.settings.local_damping = 0.7;
     sys.settings.gravity = {};
-    StressReduction r{mean_contact_stress(sys, lo, hi), 0, 0, 0};
-    double stress = r.stress_before;
-    for (; r.rounds < 30 && stress > target; ++r.rounds) {
-        const dem::ContactTable& c = sys.contacts;
-        double rel = 0;
-        long long touching = 0;
-        for (std::size_t k = 0; k < c.size(); ++k) {
-            const uint32_t a = c.i[k], b = c.j[k];
-            const double rsum = p.radius[a] + p.radius[b];
-            const double overlap = rsum - norm(p.position(b) - p.position(a));
-            if (overlap > 0) rel += overlap / rsum, ++touching;
-        }
-        if (touching == 0) break;
-        const double scale = 1.0 - rel / static_cast<double>(touching) * (1.0 - target / stress);
+    long long touching = 0;
+    OverlapReduction r{mean_relative_overlap(sys, touching), 0, 0, 0};
+    double overlap = r.overlap_before;
+    for (; r.rounds < 30 && overlap > target && touching > 0; ++r.rounds) {
+        const double scale = 1.0 - (overlap - target);
         for (std::size_t b = 0; b < n; ++b) {
             p.radius[b] *= scale;
             const double r3 = p.radius[b] * p.radius[b] * p.radius[b];
@@ -189,9 +184,9 @@ StressReduction reduce_locked_in_stress(dem::DemSystem& sys, Vec3 lo, Vec3 hi, d
         }
         sys.rebuild_neighbors();
         for (int s = 0; s < 500; ++s) sys.step();
-        stress = mean_contact_stress(sys, lo, hi);
+        overlap = mean_relative_overlap(sys, touching);
     }
-    r.stress_after = stress;
+    r.overlap_after = overlap;
     double solid = 0;
     for (double radius : p.radius) solid += 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
     const Vec3 size = hi - lo;

@@ -39,20 +39,18 @@ double expansion_start_scale(double target_porosity);
 /// resets velocities, the ledger and the clock so that the run starts at step 0 from rest.
 ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start_scale);
 
-/// Mean stress of the balls in the box [lo, hi] from their ball-ball contacts (Love-Weber formula,
-/// sigma = sum_c F_n d_c / (3 V), compression positive; d_c the distance between the centres) [Pa].
-double mean_contact_stress(const dem::DemSystem& sys, Vec3 lo, Vec3 hi);
-
-struct StressReduction {
-    double stress_before, stress_after, porosity;
+struct OverlapReduction {
+    double overlap_before, overlap_after;  ///< mean relative overlap delta/(R1 + R2) of touching pairs [-]
+    double porosity;
     int rounds;
 };
 
-/// Lowers the locked-in stress of a packing below `target` (PHYSICS.md 3.5: bonds are installed after
-/// the locked-in isotropic stress has been reduced; Potyondy & Cundall 2004 section 3.1): shrinks every
-/// radius by the mean relative overlap times (1 - target/sigma), which is what the stress is
-/// proportional to, relaxes 500 steps without friction under local damping 0.7, and repeats (at most
-/// 30 rounds). Mass and inertia follow the radii; velocities end at zero.
-StressReduction reduce_locked_in_stress(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double target);
+/// Lowers the locked-in overlaps of a packing (PHYSICS.md 3.5: bonds are installed after the locked-in
+/// isotropic stress has been reduced; Potyondy & Cundall 2004 section 3.1) until the mean relative
+/// overlap of the touching pairs is at most `target`: shrinks every radius by the mean relative overlap
+/// less the target, relaxes 500 steps without friction under local damping 0.7, and repeats (at most 30
+/// rounds). The locked-in stress of the material is then about its modulus times the target. Mass and
+/// inertia follow the radii; velocities end at zero.
+OverlapReduction reduce_locked_in_overlap(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double target);
 
 }  // namespace topple::scenario

@@ -334,7 +334,12 @@ int run_case(Case c, const RunOptions& options) {
     std::size_t bonds = 0;
     try {
         if (r.c.lab.test != LabTest::none) {
-            r.sys = build_lab_specimen(r.c, packing, geometry, bonds);
+            if (options.lab_packing) {
+                r.sys = build_lab_specimen(r.c, *options.lab_packing, geometry, bonds);
+            } else {
+                const dem::DemSystem packed = pack_lab_box(r.c, packing);
+                r.sys = build_lab_specimen(r.c, packed, geometry, bonds);
+            }
         } else {
             r.sys = build_system(r.c, packing);
             bonds = install_bonds(r.c, r.sys);
@@ -362,14 +367,12 @@ int run_case(Case c, const RunOptions& options) {
         const long long limit = lab_step_limit(r.c.lab, geometry, r.sys.dt);
         r.counters.steps_total = r.c.run.steps > 0 ? std::min(r.c.run.steps, limit) : limit;
         r.lab.emplace(r.c.lab, geometry);
-        r.log.info("lab specimen: {} balls, locked-in stress {:.4g} Pa lowered to {:.4g} Pa, platen gap {:.5g} m, "
-                   "relaxed {} steps before loading ({} bonds broke then); loading at {:.4g} m/s per platen, at "
-                   "most {} steps",
-                   r.sys.balls.size(), geometry.locked_in_stress_before, geometry.locked_in_stress,
-                   geometry.platen_gap, geometry.relax_steps, geometry.cracks_before_loading,
-                   r.c.lab.platen_velocity, r.counters.steps_total);
-        io::write_file_atomic(r.dir + "/stress_strain.csv", LabMonitor::csv_header() +
-                                                                LabMonitor::csv_row(r.lab->sample(r.sys)));
+        const LabSample& start = r.lab->sample(r.sys);
+        r.log.info("lab specimen: {} balls, platen gap {:.5g} m, relaxed {} steps before loading ({} bonds broke "
+                   "then), platen stress at the start {:.4g} Pa; loading at {:.4g} m/s per platen, at most {} steps",
+                   r.sys.balls.size(), geometry.platen_gap, geometry.relax_steps, geometry.cracks_before_loading,
+                   start.stress, r.c.lab.platen_velocity, r.counters.steps_total);
+        io::write_file_atomic(r.dir + "/stress_strain.csv", LabMonitor::csv_header() + LabMonitor::csv_row(start));
     }
     r.counters.checkpoint_every = r.c.output.checkpoint_every;
     r.counters.packing_porosity = packing.porosity;

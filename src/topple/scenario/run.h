@@ -1,11 +1,13 @@
 #pragma once
 // A run of a case: one directory with everything it produces (DESIGN.md "One run, one directory"),
 // the explicit step loop, checkpoints, resume, and the stop/diverge paths.
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "topple/config/case.h"
+#include "topple/dem/dem_system.h"
 
 namespace topple::scenario {
 
@@ -16,6 +18,9 @@ struct RunOptions {
     std::optional<long long> checkpoint_every; ///< overrides output.checkpoint_every
     bool force = false;                        ///< allow writing into a non-empty directory
     bool quiet = false;                        ///< no progress line
+    /// A lab test's packed box (pack_lab_box of this case) made beforehand, e.g. once for all the rounds
+    /// of a calibration; null: the run packs it (the same balls, the packing being deterministic).
+    std::shared_ptr<const dem::DemSystem> lab_packing;
 };
 
 /// Exit codes of `topple run` / `topple resume`.

@@ -1,0 +1,135 @@
+// Lab tests of the bonded rock (PHYSICS.md 10e), quick variants on small specimens cut from one packing.
+// References: dimensional analysis of the quasi-static bonded-particle model (Potyondy & Cundall 2004,
+// IJRMMS 41:1329, section 3: the macro modulus scales with the micro moduli at fixed stiffness ratios,
+// the strengths with the bond strengths), the quasi-static requirement of PHYSICS.md 10e (halving the
+// platen rate changes the peak by under 2 %), and PC2004's observation that the cracks of a UCS test of
+// a bonded-particle rock are mostly tensile (section 3.3).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "topple/config/load_case.h"
+#include "topple/scenario/lab_test.h"
+
+namespace topple::scenario {
+namespace {
+
+const std::string kCases = std::string(TOPPLE_SOURCE_DIR) + "/cases/";
+
+// A 30 x 30 x 60 mm prism (about 650 balls) of cases/ucs.toml, and a 40 x 20 mm disc of
+// cases/brazilian.toml: small enough for the default tests, large enough for a crack pattern.
+Case small_ucs(std::vector<std::string> more = {}) {
+    more.insert(more.begin(), {"lab.width=0.03", "lab.height=0.06"});
+    return load_case(kCases + "ucs.toml", more);
+}
+
+Case small_brazilian(std::vector<std::string> more = {}) {
+    more.insert(more.begin(), {"lab.width=0.04", "lab.height=0.02"});
+    return load_case(kCases + "brazilian.toml", more);
+}
+
+const dem::DemSystem& ucs_packing() {
+    static const dem::DemSystem packed = [] {
+        PackingReport r;
+        return pack_lab_box(small_ucs(), r);
+    }();
+    return packed;
+}
+
+const dem::DemSystem& brazilian_packing() {
+    static const dem::DemSystem packed = [] {
+        PackingReport r;
+        return pack_lab_box(small_brazilian(), r);
+    }();
+    return packed;
+}
+
+const LabResult& ucs_reference() {
+    static const LabResult r = run_lab_test(small_ucs(), ucs_packing());
+    return r;
+}
+
+std::string set(const std::string& key, double value) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.17g", value);
+    return key + "=" + buf;
+}
+
+TEST(LabTests, UcsCurveHasAPeakAndTheUsualPropertiesOfRock) {
+    const LabResult& r = ucs_reference();
+    std::printf("small UCS: E %.4g Pa, nu %.4f, UCS %.4g Pa at axial strain %.4g\n", r.young_modulus, r.poisson_ratio,
+                r.peak_stress, r.peak_strain);
+    ASSERT_TRUE(r.peak_passed) << "the stress did not fall below stop_fraction of the peak";
+    EXPECT_GT(r.peak_stress, 0);
+    EXPECT_GT(r.young_modulus, 0);
+    // nu of a bonded sphere packing with kn/ks > 1 lies in (0, 0.5) (an isotropic elastic solid).
+    EXPECT_GT(r.poisson_ratio, 0.0);
+    EXPECT_LT(r.poisson_ratio, 0.5);
+}
+
+TEST(LabTests, UcsCracksAreMostlyTensile) {
+    LabMonitor m(small_ucs().lab, {});
+    run_lab_test(small_ucs(), ucs_packing(), &m);
+    const LabSample& last = m.samples().back();
+    std::printf("UCS cracks: %lld tension, %lld shear\n", last.cracks_tension, last.cracks_shear);
+    EXPECT_GT(last.cracks_tension + last.cracks_shear, 0);
+    EXPECT_GT(last.cracks_tension, last.cracks_shear) << "PC2004 section 3.3: mostly tensile cracks";
+}
+
+TEST(LabTests, ModulusScalesWithTheMicroModuliAndStrengthDoesNot) {
+    // Every stiffness x2 at the same ratios: a quasi-static linear-elastic response doubles E and leaves
+    // nu and the strengths unchanged. What remains is the dynamics of the loading (the wave speed grows
+    // by sqrt 2 at the same platen speed), which the quasi-static bound below also covers.
+    const Case base = small_ucs();
+    const Case stiff = small_ucs({set("contact.emod", 2 * base.contact.emod), set("bonds.emod", 2 * base.bonds.emod)});
+    const LabResult& a = ucs_reference();
+    const LabResult b = run_lab_test(stiff, ucs_packing());
+    std::printf("moduli x2: E ratio %.5f, nu ratio %.5f, UCS ratio %.5f\n", b.young_modulus / a.young_modulus,
+                b.poisson_ratio / a.poisson_ratio, b.peak_stress / a.peak_stress);
+    EXPECT_NEAR(b.young_modulus / a.young_modulus, 2.0, 2.0 * 0.02);
+    EXPECT_NEAR(b.poisson_ratio / a.poisson_ratio, 1.0, 0.02);
+    EXPECT_NEAR(b.peak_stress / a.peak_stress, 1.0, 0.02);
+}
+
+TEST(LabTests, StrengthScalesWithTheBondStrengths) {
+    // Both bond strengths x2: the peak doubles, the modulus (measured at half the peak, before the
+    // cracks that matter) stays.
+    const Case base = small_ucs();
+    const Case strong = small_ucs({set("bonds.tensile_strength", 2 * base.bonds.tensile_strength),
+                                   set("bonds.cohesion", 2 * base.bonds.cohesion)});
+    const LabResult& a = ucs_reference();
+    const LabResult b = run_lab_test(strong, ucs_packing());
+    std::printf("strengths x2: UCS ratio %.5f, E ratio %.5f\n", b.peak_stress / a.peak_stress,
+                b.young_modulus / a.young_modulus);
+    EXPECT_NEAR(b.peak_stress / a.peak_stress, 2.0, 2.0 * 0.03);
+    EXPECT_NEAR(b.young_modulus / a.young_modulus, 1.0, 0.02);
+}
+
+TEST(LabTests, UcsIsQuasiStatic) {
+    // PHYSICS.md 10e: halving the platen rate changes the peak by under 2 %.
+    const Case base = small_ucs();
+    const LabResult slow = run_lab_test(small_ucs({set("lab.platen_velocity", 0.5 * base.lab.platen_velocity)}),
+                                        ucs_packing());
+    std::printf("half platen rate: UCS %.6g -> %.6g Pa (%+.3f %%)\n", ucs_reference().peak_stress, slow.peak_stress,
+                100 * (slow.peak_stress / ucs_reference().peak_stress - 1.0));
+    EXPECT_LT(std::fabs(slow.peak_stress / ucs_reference().peak_stress - 1.0), 0.02);
+}
+
+TEST(LabTests, BrazilianStrengthScalesWithTheBondTensileStrength) {
+    // sigma_t = 2 F_max / (pi D t) (ISRM 1978); with both bond strengths x2 it doubles.
+    const Case base = small_brazilian();
+    const LabResult a = run_lab_test(base, brazilian_packing());
+    ASSERT_TRUE(a.peak_passed);
+    const LabResult b = run_lab_test(small_brazilian({set("bonds.tensile_strength", 2 * base.bonds.tensile_strength),
+                                                      set("bonds.cohesion", 2 * base.bonds.cohesion)}),
+                                     brazilian_packing());
+    std::printf("Brazilian strengths x2: sigma_t %.6g -> %.6g Pa (ratio %.5f)\n", a.peak_stress, b.peak_stress,
+                b.peak_stress / a.peak_stress);
+    EXPECT_NEAR(b.peak_stress / a.peak_stress, 2.0, 2.0 * 0.03);
+}
+
+}  // namespace
+}  // namespace topple::scenario
