@@ -114,7 +114,7 @@ std::vector<dem::Wall> make_walls(const Case& c) {
     return walls;
 }
 
-dem::DemSystem build_system(const Case& c, PackingReport& packing) {
+dem::DemSystem build_system(const Case& c, PackingReport& packing, long long relax_cap) {
     dem::DemSystem sys;
     sys.settings = make_settings(c);
     sys.settings.joints.clear();  // the joints start at the bonding stage (install_bonds), after packing
@@ -137,7 +137,7 @@ dem::DemSystem build_system(const Case& c, PackingReport& packing) {
         for (const ParticleInit& p : place_without_overlap(c.file, lo, hi, n, s0 * ps.radius_min, s0 * ps.radius_max,
                                                            density, c.run.seed))
             sys.balls.add(p.id, p.x, p.v, p.w, p.radius / s0, p.density);
-        const ExpansionResult e = expand_radii(sys, lo, hi, s0);
+        const ExpansionResult e = expand_radii(sys, lo, hi, s0, relax_cap);
         packing.porosity = e.porosity;
         packing.coordination = e.coordination;
         packing.steps = e.steps;

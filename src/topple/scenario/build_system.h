@@ -22,6 +22,7 @@ std::size_t install_bonds(const Case& c, dem::DemSystem& sys);
 /// The case's walls (a box becomes six planes).
 std::vector<dem::Wall> make_walls(const Case& c);
 /// A ready-to-run system: settings, walls, balls (from the CSV, or generated and packed), initialized.
-dem::DemSystem build_system(const Case& c, PackingReport& packing);
+/// relax_cap: the most relaxation steps of a radius expansion (expand_radii).
+dem::DemSystem build_system(const Case& c, PackingReport& packing, long long relax_cap = 20000);
 
 }  // namespace topple::scenario

@@ -59,7 +59,8 @@ dem::DemSystem pack_lab_box(const Case& c, PackingReport& packing) {
     mould.contact.kratio = 1;
     mould.dem.timestep_auto = true;
     mould.dem.safety_factor = 0.8;
-    dem::DemSystem packed = build_system(mould, packing);
+    // The growth's own relaxation is short (1,000 steps): the overlap reduction below relaxes in rounds.
+    dem::DemSystem packed = build_system(mould, packing, 1000);
     // The overlaps left by the growth, reduced to 1e-5 of the pair's size before bonding: the locked-in
     // stress of the rock is then of the order of its modulus times 1e-5 (24 kPa for 2.4 GPa), which the
     // bonds hold once the mould is taken away.

@@ -89,7 +89,7 @@ double expansion_start_scale(double target_porosity) {
     return std::min(1.0, std::cbrt((1 - 0.8) / std::max(1e-9, 1 - target_porosity)));
 }
 
-ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start_scale) {
+ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start_scale, long long relax_cap) {
     dem::Particles& p = sys.balls;
     const std::size_t n = p.size();
     const std::vector<double> final_radius = p.radius;
@@ -107,8 +107,12 @@ ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start
     sys.settings.gravity = {};
     sys.settings.max_overlap = 1.0;
 
+    // Each ball's final radius by its id: initialize() sorts the balls spatially, after which the array
+    // order is no longer that of final_radius.
+    std::unordered_map<long long, double> final_of;
+    for (std::size_t b = 0; b < n; ++b) final_of[p.id[b]] = final_radius[b];
     auto set_scale = [&](double s) {
-        for (std::size_t b = 0; b < n; ++b) p.radius[b] = s * final_radius[b];
+        for (std::size_t b = 0; b < n; ++b) p.radius[b] = s * final_of.at(p.id[b]);
     };
     set_scale(start_scale);
     for (double r : final_radius) sys.radius_bound = std::max(sys.radius_bound, r);
@@ -119,11 +123,12 @@ ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start
     for (int g = 1; g <= growth_stages; ++g) {
         set_scale(start_scale + (1.0 - start_scale) * g / growth_stages);
         sys.rebuild_neighbors();
+        // The stiffness grows with the radii (deformability: k ~ R): the step must follow it.
+        if (sys.settings.timestep_auto) sys.dt = sys.estimate_timestep();
         for (int s = 0; s < steps_per_stage; ++s, ++steps) sys.step();
     }
     // Relax to equilibrium: unbalanced-force ratio below 1e-3, checked every 100 steps.
-    const long long cap = 20000;
-    for (long long s = 0; s < cap; s += 100) {
+    for (long long s = 0; s < relax_cap; s += 100) {
         for (int q = 0; q < 100; ++q, ++steps) sys.step();
         if (sys.unbalanced_force_ratio() < 1e-3) break;
     }
@@ -183,6 +188,7 @@ OverlapReduction reduce_locked_in_overlap(dem::DemSystem& sys, Vec3 lo, Vec3 hi,
             p.inv_inertia[b] = 1.0 / (0.4 * p.mass[b] * p.radius[b] * p.radius[b]);
         }
         sys.rebuild_neighbors();
+        if (sys.settings.timestep_auto) sys.dt = sys.estimate_timestep();
         for (int s = 0; s < 500; ++s) sys.step();
         overlap = mean_relative_overlap(sys, touching);
     }

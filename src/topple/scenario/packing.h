@@ -35,9 +35,10 @@ double expansion_start_scale(double target_porosity);
 
 /// Grows the balls of `sys` (already holding them at their final radius, mass and inertia, placed
 /// without overlap at `start_scale` times that radius) from that fraction of their radius to full size without friction, with local damping 0.7, then relaxes until
-/// the unbalanced-force ratio is below 1e-3 (or a step cap). Restores the case's friction and damping;
+/// the unbalanced-force ratio is below 1e-3 (or relax_cap steps). Restores the case's friction and damping;
 /// resets velocities, the ledger and the clock so that the run starts at step 0 from rest.
-ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start_scale);
+ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start_scale,
+                             long long relax_cap = 20000);
 
 struct OverlapReduction {
     double overlap_before, overlap_after;  ///< mean relative overlap delta/(R1 + R2) of touching pairs [-]
