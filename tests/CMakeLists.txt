@@ -15,13 +15,18 @@ function(topple_gtest file label)
   endif()
   target_compile_definitions(${name} PRIVATE TOPPLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              TOPPLE_BINARY="$<TARGET_FILE:topple>")
+  # One label per test: a list would have to survive gtest_discover_tests' generated script, where its
+  # ';' splits it into a property name (and a _long test would then run in `make test`).
   set(labels ${label})
+  set(timeout 1500)
   if(name MATCHES "_long$")
-    list(APPEND labels long)
+    set(labels long)
+    set(timeout 7200)
   endif()
   # One thread each: ctest runs tests side by side on the two cores (thread independence is tested by
   # tests/determinism).
-  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" ENVIRONMENT "OMP_NUM_THREADS=1" DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${labels} TIMEOUT ${timeout} ENVIRONMENT "OMP_NUM_THREADS=1"
+                       DISCOVERY_TIMEOUT 60)
 endfunction()
 
 file(GLOB unit_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp)

@@ -378,6 +378,13 @@ std::size_t DemSystem::install_bonds(const BondInstallation& spec) {
     rebuild_neighbors();
     if (settings.timestep_auto) dt = estimate_timestep();
     compute_forces(false);
+    if (step_index == 0) {
+        // Bonding before step 0 is part of the set-up: the ledger starts from the bonded state (the linear
+        // rows that became joint rows took their strain energy with them).
+        const EnergyReport e = energy();
+        energy_ledger = {};
+        energy_ledger.initial = e.kinetic_translation + e.kinetic_rotation + e.strain + e.bond_strain + e.joint_strain;
+    }
     return bonds.size();
 }
 

@@ -418,10 +418,11 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
 
 DemSystem::Dissipation DemSystem::wall_contact_forces() {
     const BallKinematics* kin = kinematics_.data();
-    const double step_dt = dt;
+    double step_dt = dt;
     const double overlap_limit = settings.max_overlap;
     WallContactTable& wc = wall_contacts;
     const std::size_t wrows = wc.size();
+    if (!evaluating_kick_) step_dt = 0.0;  // an evaluation of the present state adds no shear increment
     const std::size_t nblocks = (wrows + kReductionBlock - 1) / kReductionBlock;
     std::vector<Dissipation> partial(nblocks);
     // Ball-wall contacts: the wall is body 1 (velocity v_wall, no rotation), the ball body 2.

@@ -24,25 +24,25 @@ constexpr std::size_t kPairs = 4;  // E, nu, tensile strength, UCS/tensile
 
 /// The micro parameters a round runs with.
 struct Micro {
-    double contact_emod, contact_kratio, bond_emod, bond_kratio, tensile_strength, cohesion, moment_contribution;
+    double contact_emod, contact_kratio, bond_emod, bond_kratio, tensile_strength, cohesion, gap_ratio;
 };
 
 Micro micro_of(const Case& c) {
     return {c.contact.emod,          c.contact.kratio, c.bonds.emod, c.bonds.kratio, c.bonds.tensile_strength,
-            c.bonds.cohesion, c.bonds.moment_contribution};
+            c.bonds.cohesion, c.bonds.gap_ratio};
 }
 
 Micro scaled(const Micro& m0, const std::array<double, kPairs>& logf) {
-    const double fe = std::exp(logf[0]), fk = std::exp(logf[1]), fs = std::exp(logf[2]), fb = std::exp(logf[3]);
+    const double fe = std::exp(logf[0]), fk = std::exp(logf[1]), fs = std::exp(logf[2]), fm = std::exp(logf[3]);
     return {m0.contact_emod * fe, m0.contact_kratio * fk, m0.bond_emod * fe, m0.bond_kratio * fk,
-            m0.tensile_strength * fs, m0.cohesion * fs, m0.moment_contribution * fb};
+            m0.tensile_strength * fs, m0.cohesion * fs, std::min(1.0, m0.gap_ratio * fm)};
 }
 
 void apply(Case& c, const Micro& m) {
     c.contact.emod = m.contact_emod, c.contact.kratio = m.contact_kratio;
     c.bonds.emod = m.bond_emod, c.bonds.kratio = m.bond_kratio;
     c.bonds.tensile_strength = m.tensile_strength, c.bonds.cohesion = m.cohesion;
-    c.bonds.moment_contribution = m.moment_contribution;
+    c.bonds.gap_ratio = m.gap_ratio;
 }
 
 struct Macro {
@@ -83,8 +83,8 @@ std::string fragment_text(const Case& ucs, const Micro& m, const Macro& target, 
         "\n[bonds]\ngap_ratio = {:.17g}\nradius_multiplier = {:.17g}\nemod = {:.17g}\nkratio = {:.17g}\n"
         "tensile_strength = {:.17g}\ntensile_strength_sd = {:.17g}\ncohesion = {:.17g}\ncohesion_sd = {:.17g}\n"
         "friction_angle = {:.17g}\nmoment_contribution = {:.17g}\n",
-        b.gap_ratio, b.radius_multiplier, m.bond_emod, m.bond_kratio, m.tensile_strength, b.tensile_strength_sd,
-        m.cohesion, b.cohesion_sd, b.friction_angle * 180.0 / 3.14159265358979323846, m.moment_contribution);
+        m.gap_ratio, b.radius_multiplier, m.bond_emod, m.bond_kratio, m.tensile_strength, b.tensile_strength_sd,
+        m.cohesion, b.cohesion_sd, b.friction_angle * 180.0 / 3.14159265358979323846, b.moment_contribution);
     return t;
 }
 
@@ -135,11 +135,12 @@ int calibrate_case(const Case& c, const RunOptions& options) {
     const Macro target{cal.young_modulus, cal.poisson_ratio, cal.ucs, cal.tensile_strength};
     const std::array<double, kPairs> goal = driven(target);
     // d log(measured) / d log(factor) before two rounds tell: E ~ E*, nu grows with kappa, sigma_t ~ the
-    // strengths, and UCS/sigma_t falls as beta-bar rises (PHYSICS.md 3.4).
-    const std::array<double, kPairs> default_slope{1.0, 1.0, 1.0, -0.3};
-    const std::array<double, kPairs> slope_lo{0.1, 0.1, 0.1, -3.0}, slope_hi{3.0, 3.0, 3.0, -0.05};
-    // beta-bar stays in (0, 1]: log f_beta <= log(1 / beta_0).
-    const double max_log_beta = std::log(1.0 / std::max(1e-6, start.moment_contribution));
+    // strengths, and UCS/sigma_t grows slowly with the bond installation gap (measured 0.11).
+    const std::array<double, kPairs> default_slope{1.0, 1.0, 1.0, 0.11};
+    // The first three responses rise with their factor; the gap's effect on UCS/sigma_t may take either
+    // sign (it rose from gap 0.1 to 0.3 on a small specimen, fell at 0.5 on the full one): its slope keeps
+    // the sign the rounds show, with |slope| >= 0.02.
+    const std::array<double, kPairs> slope_lo{0.1, 0.1, 0.1, -3.0}, slope_hi{3.0, 3.0, 3.0, 3.0};
     std::array<double, kPairs> logf{}, prev_logf{}, prev_logm{};
     struct Round {
         Micro micro;
@@ -149,7 +150,7 @@ int calibrate_case(const Case& c, const RunOptions& options) {
     std::vector<Round> rounds;
     std::string history =
         "round,contact_emod,contact_kratio,bond_emod,bond_kratio,bond_tensile_strength,bond_cohesion,"
-        "moment_contribution,young_modulus,"
+        "gap_ratio,young_modulus,"
         "poisson_ratio,ucs,tensile_strength,worst_difference\n";
     bool met = false;
     for (int k = 1; k <= cal.max_iterations && !met; ++k) {
@@ -179,7 +180,7 @@ int calibrate_case(const Case& c, const RunOptions& options) {
         history += fmt::format(
             "{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.6g}\n", k,
             m.contact_emod, m.contact_kratio, m.bond_emod, m.bond_kratio, m.tensile_strength, m.cohesion,
-            m.moment_contribution, got.young_modulus, got.poisson_ratio, got.ucs, got.tensile_strength, worst);
+            m.gap_ratio, got.young_modulus, got.poisson_ratio, got.ucs, got.tensile_strength, worst);
         io::write_file_atomic(dir + "/rounds.csv", history);
         log.info("round {:2}: E {:.4g} GPa  nu {:.4f}  UCS {:.4g} MPa  sigma_t {:.4g} MPa  worst {:+.2f} %", k,
                  got.young_modulus * 1e-9, got.poisson_ratio, got.ucs * 1e-6, got.tensile_strength * 1e-6,
@@ -198,12 +199,12 @@ int calibrate_case(const Case& c, const RunOptions& options) {
             double slope = default_slope[i];
             if (k > 1 && std::fabs(logf[i] - prev_logf[i]) > 1e-3) {
                 slope = std::clamp((logm - prev_logm[i]) / (logf[i] - prev_logf[i]), slope_lo[i], slope_hi[i]);
+                if (std::fabs(slope) < 0.02) slope = slope < 0 ? -0.02 : 0.02;
             }
             const double step = std::clamp((std::log(goal[i]) - logm) / slope, -std::log(2.0), std::log(2.0));
             next[i] += step;
             prev_logm[i] = logm;
         }
-        next[3] = std::min(next[3], max_log_beta);
         prev_logf = logf;
         logf = next;
     }
@@ -233,9 +234,9 @@ int calibrate_case(const Case& c, const RunOptions& options) {
              best.macro.young_modulus * 1e-9, 100 * relative(best.macro.young_modulus, target.young_modulus));
     log.info("");
     log.info("micro parameters: contact E* {:.4g} Pa, kratio {:.4g}; bond E* {:.4g} Pa, kratio {:.4g}, tensile "
-             "strength {:.4g} Pa, cohesion {:.4g} Pa, moment contribution {:.4g} -> {}/calibrated.toml",
+             "strength {:.4g} Pa, cohesion {:.4g} Pa, installation gap ratio {:.4g} -> {}/calibrated.toml",
              best.micro.contact_emod, best.micro.contact_kratio, best.micro.bond_emod, best.micro.bond_kratio,
-             best.micro.tensile_strength, best.micro.cohesion, best.micro.moment_contribution, dir);
+             best.micro.tensile_strength, best.micro.cohesion, best.micro.gap_ratio, dir);
     if (!met) {
         log.info("not calibrated: after {} rounds the worst difference is {:.2f} % (tolerance {:.2f} %); the best "
                  "round is written",
