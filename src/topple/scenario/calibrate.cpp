@@ -20,38 +20,38 @@ namespace topple::scenario {
 namespace fs = std::filesystem;
 namespace {
 
-constexpr std::size_t kPairs = 4;  // E, nu, tensile strength, UCS/tensile
+constexpr std::size_t kPairs = 3;  // E, nu, the strength level sqrt(UCS sigma_t)
 
 /// The micro parameters a round runs with.
 struct Micro {
-    double contact_emod, contact_kratio, bond_emod, bond_kratio, tensile_strength, cohesion, gap_ratio;
+    double contact_emod, contact_kratio, bond_emod, bond_kratio, tensile_strength, cohesion;
 };
 
 Micro micro_of(const Case& c) {
     return {c.contact.emod,          c.contact.kratio, c.bonds.emod, c.bonds.kratio, c.bonds.tensile_strength,
-            c.bonds.cohesion, c.bonds.gap_ratio};
+            c.bonds.cohesion};
 }
 
 Micro scaled(const Micro& m0, const std::array<double, kPairs>& logf) {
-    const double fe = std::exp(logf[0]), fk = std::exp(logf[1]), fs = std::exp(logf[2]), fm = std::exp(logf[3]);
+    const double fe = std::exp(logf[0]), fk = std::exp(logf[1]), fs = std::exp(logf[2]);
     return {m0.contact_emod * fe, m0.contact_kratio * fk, m0.bond_emod * fe, m0.bond_kratio * fk,
-            m0.tensile_strength * fs, m0.cohesion * fs, std::min(1.0, m0.gap_ratio * fm)};
+            m0.tensile_strength * fs, m0.cohesion * fs};
 }
 
 void apply(Case& c, const Micro& m) {
     c.contact.emod = m.contact_emod, c.contact.kratio = m.contact_kratio;
     c.bonds.emod = m.bond_emod, c.bonds.kratio = m.bond_kratio;
     c.bonds.tensile_strength = m.tensile_strength, c.bonds.cohesion = m.cohesion;
-    c.bonds.gap_ratio = m.gap_ratio;
 }
 
 struct Macro {
     double young_modulus = 0, poisson_ratio = 0, ucs = 0, tensile_strength = 0;
 };
 
-/// The four macro values as the quantities the four pairs drive (E, nu, sigma_t, UCS/sigma_t).
+/// The macro values as the quantities the three factors drive: E, nu, and the strength level
+/// sqrt(UCS sigma_t) (both strengths scale with the bond strengths; their ratio is the model's own).
 std::array<double, kPairs> driven(const Macro& m) {
-    return {m.young_modulus, m.poisson_ratio, m.tensile_strength, m.ucs / m.tensile_strength};
+    return {m.young_modulus, m.poisson_ratio, std::sqrt(m.ucs * m.tensile_strength)};
 }
 
 nlohmann::json read_summary(const std::string& dir) {
@@ -83,7 +83,7 @@ std::string fragment_text(const Case& ucs, const Micro& m, const Macro& target, 
         "\n[bonds]\ngap_ratio = {:.17g}\nradius_multiplier = {:.17g}\nemod = {:.17g}\nkratio = {:.17g}\n"
         "tensile_strength = {:.17g}\ntensile_strength_sd = {:.17g}\ncohesion = {:.17g}\ncohesion_sd = {:.17g}\n"
         "friction_angle = {:.17g}\nmoment_contribution = {:.17g}\n",
-        m.gap_ratio, b.radius_multiplier, m.bond_emod, m.bond_kratio, m.tensile_strength, b.tensile_strength_sd,
+        b.gap_ratio, b.radius_multiplier, m.bond_emod, m.bond_kratio, m.tensile_strength, b.tensile_strength_sd,
         m.cohesion, b.cohesion_sd, b.friction_angle * 180.0 / 3.14159265358979323846, b.moment_contribution);
     return t;
 }
@@ -134,23 +134,21 @@ int calibrate_case(const Case& c, const RunOptions& options) {
     const Micro start = micro_of(ucs);
     const Macro target{cal.young_modulus, cal.poisson_ratio, cal.ucs, cal.tensile_strength};
     const std::array<double, kPairs> goal = driven(target);
-    // d log(measured) / d log(factor) before two rounds tell: E ~ E*, nu grows with kappa, sigma_t ~ the
-    // strengths, and UCS/sigma_t grows slowly with the bond installation gap (measured 0.11).
-    const std::array<double, kPairs> default_slope{1.0, 1.0, 1.0, 0.11};
-    // The first three responses rise with their factor; the gap's effect on UCS/sigma_t may take either
-    // sign (it rose from gap 0.1 to 0.3 on a small specimen, fell at 0.5 on the full one): its slope keeps
-    // the sign the rounds show, with |slope| >= 0.02.
-    const std::array<double, kPairs> slope_lo{0.1, 0.1, 0.1, -3.0}, slope_hi{3.0, 3.0, 3.0, 3.0};
+    // d log(measured) / d log(factor) before two rounds tell: E ~ E*, nu grows with kappa, the strengths ~
+    // the bond strengths.
+    const std::array<double, kPairs> default_slope{1.0, 1.0, 1.0};
+    const std::array<double, kPairs> slope_lo{0.1, 0.1, 0.1}, slope_hi{3.0, 3.0, 3.0};
     std::array<double, kPairs> logf{}, prev_logf{}, prev_logm{};
     struct Round {
         Micro micro;
         Macro macro;
-        double worst;
+        double worst;         ///< the largest difference of the four macro values
+        double driven_worst;  ///< the largest difference of E, nu and sqrt(UCS sigma_t)
     };
     std::vector<Round> rounds;
     std::string history =
         "round,contact_emod,contact_kratio,bond_emod,bond_kratio,bond_tensile_strength,bond_cohesion,"
-        "gap_ratio,young_modulus,"
+        "young_modulus,"
         "poisson_ratio,ucs,tensile_strength,worst_difference\n";
     bool met = false;
     for (int k = 1; k <= cal.max_iterations && !met; ++k) {
@@ -176,17 +174,24 @@ int calibrate_case(const Case& c, const RunOptions& options) {
                                        std::fabs(relative(got.poisson_ratio, target.poisson_ratio)),
                                        std::fabs(relative(got.ucs, target.ucs)),
                                        std::fabs(relative(got.tensile_strength, target.tensile_strength))});
-        rounds.push_back({m, got, worst});
+        // How close the three driven quantities are: the round to keep, and when to stop trying.
+        const std::array<double, kPairs> now = driven(got);
+        double driven_worst = 0;
+        for (std::size_t i = 0; i < kPairs; ++i)
+            driven_worst = std::max(driven_worst, std::fabs(relative(now[i], goal[i])));
+        rounds.push_back({m, got, worst, driven_worst});
         history += fmt::format(
-            "{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.6g}\n", k,
+            "{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.6g}\n", k,
             m.contact_emod, m.contact_kratio, m.bond_emod, m.bond_kratio, m.tensile_strength, m.cohesion,
-            m.gap_ratio, got.young_modulus, got.poisson_ratio, got.ucs, got.tensile_strength, worst);
+            got.young_modulus, got.poisson_ratio, got.ucs, got.tensile_strength, worst);
         io::write_file_atomic(dir + "/rounds.csv", history);
         log.info("round {:2}: E {:.4g} GPa  nu {:.4f}  UCS {:.4g} MPa  sigma_t {:.4g} MPa  worst {:+.2f} %", k,
                  got.young_modulus * 1e-9, got.poisson_ratio, got.ucs * 1e-6, got.tensile_strength * 1e-6,
                  100 * worst);
         met = worst <= cal.tolerance;
-        if (met) break;
+        // Done when every target is met, or when the three driven quantities are within a third of the
+        // tolerance: what is left then is the model's own UCS/sigma_t, which no factor here moves.
+        if (met || driven_worst <= cal.tolerance / 3) break;
         // One secant step per pair, in log-log space.
         const std::array<double, kPairs> measured = driven(got);
         std::array<double, kPairs> next = logf;
@@ -199,7 +204,6 @@ int calibrate_case(const Case& c, const RunOptions& options) {
             double slope = default_slope[i];
             if (k > 1 && std::fabs(logf[i] - prev_logf[i]) > 1e-3) {
                 slope = std::clamp((logm - prev_logm[i]) / (logf[i] - prev_logf[i]), slope_lo[i], slope_hi[i]);
-                if (std::fabs(slope) < 0.02) slope = slope < 0 ? -0.02 : 0.02;
             }
             const double step = std::clamp((std::log(goal[i]) - logm) / slope, -std::log(2.0), std::log(2.0));
             next[i] += step;
@@ -211,7 +215,9 @@ int calibrate_case(const Case& c, const RunOptions& options) {
 
     // The best round (all of them within the tolerance if met): Table 3's form, and the fragment.
     const Round& best =
-        *std::min_element(rounds.begin(), rounds.end(), [](const Round& a, const Round& b) { return a.worst < b.worst; });
+        *std::min_element(rounds.begin(), rounds.end(), [](const Round& a, const Round& b) {
+            return std::max(a.worst, a.driven_worst) < std::max(b.worst, b.driven_worst);
+        });
     std::string table = "macro_parameter,target,obtained,difference_percent\n";
     auto line = [&](const char* name, double t, double o) {
         table += fmt::format("{},{:.6g},{:.6g},{:.2f}\n", name, t, o, 100 * relative(o, t));
@@ -234,9 +240,9 @@ int calibrate_case(const Case& c, const RunOptions& options) {
              best.macro.young_modulus * 1e-9, 100 * relative(best.macro.young_modulus, target.young_modulus));
     log.info("");
     log.info("micro parameters: contact E* {:.4g} Pa, kratio {:.4g}; bond E* {:.4g} Pa, kratio {:.4g}, tensile "
-             "strength {:.4g} Pa, cohesion {:.4g} Pa, installation gap ratio {:.4g} -> {}/calibrated.toml",
+             "strength {:.4g} Pa, cohesion {:.4g} Pa -> {}/calibrated.toml",
              best.micro.contact_emod, best.micro.contact_kratio, best.micro.bond_emod, best.micro.bond_kratio,
-             best.micro.tensile_strength, best.micro.cohesion, best.micro.gap_ratio, dir);
+             best.micro.tensile_strength, best.micro.cohesion, dir);
     if (!met) {
         log.info("not calibrated: after {} rounds the worst difference is {:.2f} % (tolerance {:.2f} %); the best "
                  "round is written",
