@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <unordered_map>
 
 #include "topple/core/error.h"
@@ -12,6 +13,30 @@ namespace topple::scenario {
 namespace {
 // RNG streams of the packing, so that each draw has its own sequence.
 constexpr uint64_t kStreamRadius = 1, kStreamPosition = 2;
+
+/// The packing's physics for the time it runs: no friction (balls and walls), local damping 0.7, no
+/// gravity; the case's settings and wall laws come back when it goes out of scope.
+class PackingPhysics {
+public:
+    explicit PackingPhysics(dem::DemSystem& sys) : sys_(sys), settings_(sys.settings) {
+        for (auto& w : sys.walls) walls_.push_back(w.contact), w.contact.friction = 0;
+        sys.settings.contact.friction = 0;
+        sys.settings.local_damping = 0.7;
+        sys.settings.gravity = {};
+    }
+    ~PackingPhysics() {
+        sys_.settings = settings_;
+        for (std::size_t w = 0; w < sys_.walls.size(); ++w) sys_.walls[w].contact = walls_[w];
+    }
+    PackingPhysics(const PackingPhysics&) = delete;
+    PackingPhysics& operator=(const PackingPhysics&) = delete;
+
+private:
+    dem::DemSystem& sys_;
+    const dem::DemSettings settings_;
+    std::vector<dem::LinearModel> walls_;
+};
+
 }  // namespace
 
 double seeded_radius(uint64_t seed, long long k, double r_min, double r_max) {
@@ -99,12 +124,7 @@ ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start
     const double volume = size.x * size.y * size.z;
 
     const double target = 1 - solid / volume;
-    const dem::DemSettings saved = sys.settings;
-    std::vector<dem::LinearModel> saved_walls;
-    for (auto& w : sys.walls) saved_walls.push_back(w.contact), w.contact.friction = 0;
-    sys.settings.contact.friction = 0;
-    sys.settings.local_damping = 0.7;
-    sys.settings.gravity = {};
+    std::optional<PackingPhysics> physics(std::in_place, sys);
     sys.settings.max_overlap = 1.0;
 
     // Each ball's final radius by its id: initialize() sorts the balls spatially, after which the array
@@ -135,8 +155,7 @@ ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start
     const double coordination = 2.0 * static_cast<double>(sys.active_contacts()) / static_cast<double>(n);
 
     // Back to the case's physics, at rest, at step 0.
-    sys.settings = saved;
-    for (std::size_t w = 0; w < sys.walls.size(); ++w) sys.walls[w].contact = saved_walls[w];
+    physics.reset();  // back to the case's physics
     for (std::size_t b = 0; b < n; ++b) {
         p.vx[b] = p.vy[b] = p.vz[b] = p.wx[b] = p.wy[b] = p.wz[b] = 0;
         p.x0[b] = p.x[b], p.y0[b] = p.y[b], p.z0[b] = p.z[b];
@@ -169,12 +188,7 @@ double mean_relative_overlap(const dem::DemSystem& sys, long long& touching) {
 OverlapReduction reduce_locked_in_overlap(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double target) {
     dem::Particles& p = sys.balls;
     const std::size_t n = p.size();
-    const dem::DemSettings saved = sys.settings;
-    std::vector<dem::LinearModel> saved_walls;
-    for (auto& w : sys.walls) saved_walls.push_back(w.contact), w.contact.friction = 0;
-    sys.settings.contact.friction = 0;
-    sys.settings.local_damping = 0.7;
-    sys.settings.gravity = {};
+    std::optional<PackingPhysics> physics(std::in_place, sys);
     long long touching = 0;
     OverlapReduction r{mean_relative_overlap(sys, touching), 0, 0, 0};
     double overlap = r.overlap_before;
@@ -197,8 +211,7 @@ OverlapReduction reduce_locked_in_overlap(dem::DemSystem& sys, Vec3 lo, Vec3 hi,
     for (double radius : p.radius) solid += 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
     const Vec3 size = hi - lo;
     r.porosity = 1.0 - solid / (size.x * size.y * size.z);
-    sys.settings = saved;
-    for (std::size_t w = 0; w < sys.walls.size(); ++w) sys.walls[w].contact = saved_walls[w];
+    physics.reset();  // back to the case's physics
     for (std::size_t b = 0; b < n; ++b) p.vx[b] = p.vy[b] = p.vz[b] = p.wx[b] = p.wy[b] = p.wz[b] = 0;
     return r;
 }
