@@ -209,6 +209,8 @@ void expect_same_case(const Case& a, const Case& b) {
     EXPECT_EQ(g.tensile_strength, h.tensile_strength);
     EXPECT_EQ(g.tolerance, h.tolerance);
     EXPECT_EQ(g.max_iterations, h.max_iterations);
+    EXPECT_EQ(g.ucs_specimens, h.ucs_specimens);
+    EXPECT_EQ(g.brazilian_specimens, h.brazilian_specimens);
 }
 
 /// A case with generated particles, deformability stiffness and every optional key left out.
@@ -978,17 +980,22 @@ TEST(ConfigLoad, CalibrationCase) {
     EXPECT_EQ(c.calibration.tensile_strength, 1.4e6);
     EXPECT_EQ(c.calibration.tolerance, 0.03);
     EXPECT_EQ(c.calibration.max_iterations, 12);
+    EXPECT_EQ(c.calibration.ucs_specimens, 5);
+    EXPECT_EQ(c.calibration.brazilian_specimens, 10);
     EXPECT_EQ(c.lab.test, topple::LabTest::none);
     EXPECT_FALSE(c.bonds.enabled);
 
     // Round trip from another folder: the lab cases are referred to by their absolute paths.
     const Case a =
-        load_case((dir / "cal.toml").string(), {"calibration.tolerance=0.5", "calibration.max_iterations=100"});
+        load_case((dir / "cal.toml").string(), {"calibration.tolerance=0.5", "calibration.max_iterations=100",
+                                                "calibration.ucs_specimens=2", "calibration.brazilian_specimens=50"});
     fs::create_directories(dir / "runs/cal");
     write_text(dir / "runs/cal/case.resolved.toml", resolved_toml(a));
     const Case b = load_case((dir / "runs/cal/case.resolved.toml").string());
     expect_same_case(a, b);
     EXPECT_EQ(b.calibration.max_iterations, 100);
+    EXPECT_EQ(b.calibration.ucs_specimens, 2);
+    EXPECT_EQ(b.calibration.brazilian_specimens, 50);
 
     struct Bad {
         std::vector<std::string> sets;
@@ -1002,6 +1009,8 @@ TEST(ConfigLoad, CalibrationCase) {
         {{"calibration.poisson_ratio=0"}, "calibration.poisson_ratio", "allowed \\(0, 0.5\\)"},
         {{"calibration.tolerance=0.6"}, "calibration.tolerance", "allowed \\(0, 0.5\\]"},
         {{"calibration.max_iterations=0"}, "calibration.max_iterations", "allowed \\[1, 100\\]"},
+        {{"calibration.ucs_specimens=0"}, "calibration.ucs_specimens", "allowed \\[1, 50\\]"},
+        {{"calibration.brazilian_specimens=51"}, "calibration.brazilian_specimens", "allowed \\[1, 50\\]"},
         {{"calibration.ucs=-1"}, "calibration.ucs", "allowed > 0 Pa"},
         {{"calibration.brazilian_case=\"labs\""}, "calibration.brazilian_case", "labs: not a file"},
         {{"calibration.ucs_cas=\"x\""}, "calibration.ucs_cas", "unknown key \\(did you mean 'ucs_case'\\?\\)"},

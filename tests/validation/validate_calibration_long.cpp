@@ -3,6 +3,8 @@
 // 0.16, Young's modulus 2.4 GPa) for the dry rock, and the same times the softening coefficient 0.49 for
 // the submerged rock (seed section 3.2). The issue asks for all four within 3 %; E and nu are, and the
 // strength level sqrt(UCS sigma_t) is, but not UCS and sigma_t one by one (see check_rock).
+// The calibration itself is checked in the default tests by validate_calibration (recovery of known
+// parameters).
 //  1. cases/ucs.toml and cases/brazilian.toml (and their *_soft twins), with the committed fragments
 //     cases/rock_dry.toml / rock_soft.toml, give the targets within 3 %: anyone can rerun a line of the
 //     table.
@@ -14,6 +16,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -27,12 +30,9 @@ namespace {
 
 const std::string kCases = std::string(TOPPLE_SOURCE_DIR) + "/cases/";
 
-LabResult lab(const std::string& file) {
-    const Case c = load_case(kCases + file);
-    PackingReport r;
-    const dem::DemSystem packed = pack_lab_box(c, r);
-    return run_lab_test(c, packed);
-}
+/// The mean of `count` specimens of a lab case (what `topple calibrate` compares with the targets, with
+/// its default 5 UCS and 10 Brazilian specimens).
+LabResult lab(const std::string& file, int count) { return mean_lab_result(load_case(kCases + file), count); }
 
 void expect_within(const char* what, double obtained, double target, double tol) {
     std::printf("%-18s target %.5g obtained %.5g difference %+.2f %%\n", what, target, obtained,
@@ -40,13 +40,14 @@ void expect_within(const char* what, double obtained, double target, double tol)
     EXPECT_LE(std::fabs(obtained - target) / target, tol) << what;
 }
 
-// E, nu and the strength level sqrt(UCS sigma_t) within 3 %. UCS and sigma_t are printed, and each is
-// held to 15 %: their ratio is the model's own, about 3.4 against the seed's 4.0 (docs/STATUS.md, known
-// limitations; scenario/calibrate.h lists what was tried), which puts UCS about 8 % low and sigma_t
-// about 8 % high. Not a tolerance to widen: the issue's 3 % on each is not met, and this says so.
+// E, nu and the strength level sqrt(UCS sigma_t) within 3 % (means of 5 prisms and 10 discs, as the
+// calibration takes them). UCS and sigma_t are printed, and each is held to 15 %: their ratio is the
+// model's own, about 3.5 against the seed's 4.0 (docs/VALIDATION.md "What sets UCS/sigma_t"), which puts
+// UCS about 6-7 % low and sigma_t about 6-7 % high. Not a tolerance to widen: the issue's 3 % on each
+// is not met, and this says so.
 void check_rock(const std::string& suffix, double factor) {
-    const LabResult u = lab("ucs" + suffix + ".toml");
-    const LabResult b = lab("brazilian" + suffix + ".toml");
+    const LabResult u = lab("ucs" + suffix + ".toml", 5);
+    const LabResult b = lab("brazilian" + suffix + ".toml", 10);
     expect_within("Young's modulus", u.young_modulus, factor * 2.4e9, 0.03);
     expect_within("Poisson's ratio", u.poisson_ratio, factor * 0.16, 0.03);
     expect_within("sqrt(UCS sigma_t)", std::sqrt(u.peak_stress * b.peak_stress), factor * std::sqrt(5.6e6 * 1.4e6),
@@ -92,7 +93,11 @@ TEST(CalibratedRock, CalibrationFromTheSeedsTableFourConverges) {
     int rows = 0;
     double ucs = 0, sigma = 0;
     while (std::getline(table, line)) {
-        const double diff = std::stod(line.substr(line.rfind(',') + 1));
+        // macro_parameter,target,obtained,difference_percent,specimens,scatter_percent
+        std::stringstream fields(line);
+        std::string field;
+        for (int i = 0; i < 4; ++i) std::getline(fields, field, ',');
+        const double diff = std::stod(field);
         std::printf("%s\n", line.c_str());
         if (line.rfind("ucs", 0) == 0) ucs = diff;
         else if (line.rfind("tensile", 0) == 0) sigma = diff;

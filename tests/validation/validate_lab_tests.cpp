@@ -6,6 +6,7 @@
 // a bonded-particle rock are mostly tensile (section 3.3).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -98,17 +99,36 @@ TEST(LabTests, ModulusScalesWithTheMicroModuli) {
 }
 
 TEST(LabTests, ModulusDoesNotDependOnTheBondStrengths) {
-    // Both bond strengths x2: the modulus, measured at half the peak, stays (the peak is printed: about
-    // x2, within the crack-path scatter of the small specimen, see above).
+    // Both bond strengths x2. The strengths enter only the breakage check, so until the first crack of
+    // either run the two tests are the same computation: their stress-strain samples must be bitwise
+    // equal (the exact form of "the elastic response does not depend on the strengths", Potyondy &
+    // Cundall 2004 section 3). The secant E at half the peak is then asserted within 2 %. The secant nu
+    // at half the peak is printed, not asserted: with the peak doubled it is taken over twice the
+    // strain, and the lateral response of the packing is not linear over that range (platen seating,
+    // gaps of bonded pairs closing, microcracks before half the peak). Measured: x1.005 in E, x1.031 in
+    // nu on this specimen.
     const Case base = small_ucs();
     const Case strong = small_ucs({set("bonds.tensile_strength", 2 * base.bonds.tensile_strength),
                                    set("bonds.cohesion", 2 * base.bonds.cohesion)});
-    const LabResult& a = ucs_reference();
-    const LabResult b = run_lab_test(strong, ucs_packing());
-    std::printf("strengths x2: UCS ratio %.5f (not asserted), E ratio %.5f, nu ratio %.5f\n",
+    LabMonitor ma(base.lab, {}), mb(strong.lab, {});
+    const LabResult a = run_lab_test(base, ucs_packing(), &ma);
+    const LabResult b = run_lab_test(strong, ucs_packing(), &mb);
+    std::printf("strengths x2: UCS ratio %.5f (not asserted), E ratio %.5f, nu ratio %.5f (not asserted)\n",
                 b.peak_stress / a.peak_stress, b.young_modulus / a.young_modulus, b.poisson_ratio / a.poisson_ratio);
+    std::size_t same = 0;
+    const std::vector<LabSample>&sa = ma.samples(), &sb = mb.samples();
+    for (; same < std::min(sa.size(), sb.size()); ++same) {
+        const LabSample &x = sa[same], &y = sb[same];
+        if (x.cracks_tension + x.cracks_shear > 0 || y.cracks_tension + y.cracks_shear > 0) break;
+        ASSERT_EQ(x.step, y.step);
+        ASSERT_EQ(x.axial_strain, y.axial_strain) << "sample " << same;
+        ASSERT_EQ(x.lateral_strain, y.lateral_strain) << "sample " << same;
+        ASSERT_EQ(x.stress, y.stress) << "sample " << same;
+    }
+    std::printf("identical up to the first crack: %zu samples, to stress %.4g Pa (%.0f %% of the weaker peak)\n",
+                same, sa[same - 1].stress, 100 * sa[same - 1].stress / a.peak_stress);
+    EXPECT_GT(same, 10u) << "the first crack came at once: nothing elastic was compared";
     EXPECT_NEAR(b.young_modulus / a.young_modulus, 1.0, 0.02);
-    EXPECT_NEAR(b.poisson_ratio / a.poisson_ratio, 1.0, 0.02);
 }
 
 TEST(LabTests, UcsIsQuasiStatic) {

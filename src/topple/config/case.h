@@ -153,6 +153,10 @@ struct CalibrationSection {
     double tensile_strength = 0;      ///< target Brazilian tensile strength [Pa]
     double tolerance = 0.03;          ///< relative, every target
     int max_iterations = 12;          ///< rounds of lab tests
+    /// Specimens per test and round: packings of the lab case's seed, seed + 1, ...; each round compares
+    /// their means with the targets (ISRM suggested methods: at least five UCS and ten Brazilian specimens).
+    int ucs_specimens = 5;
+    int brazilian_specimens = 10;
 };
 
 /// A case after parsing, defaults and validation: everything a run needs, nothing of TOML.

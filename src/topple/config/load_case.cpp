@@ -664,7 +664,7 @@ std::string resolve_case_path(const TableReader& t, const std::string& key, cons
 
 CalibrationSection read_calibration(const TableReader& t, const fs::path& case_dir) {
     t.refuse_unknown({"ucs_case", "brazilian_case", "young_modulus", "poisson_ratio", "ucs", "tensile_strength",
-                      "tolerance", "max_iterations"});
+                      "tolerance", "max_iterations", "ucs_specimens", "brazilian_specimens"});
     CalibrationSection c;
     c.enabled = true;
     c.ucs_case = t.string("ucs_case");
@@ -677,6 +677,8 @@ CalibrationSection read_calibration(const TableReader& t, const fs::path& case_d
     c.tensile_strength = t.real("tensile_strength", positive("Pa"));
     c.tolerance = t.real("tolerance", Range{0.0, 0.5, true, false, "", "relative"}, 0.03);
     c.max_iterations = static_cast<int>(t.integer("max_iterations", IntRange{1, 100}, 12));
+    c.ucs_specimens = static_cast<int>(t.integer("ucs_specimens", IntRange{1, 50}, 5));
+    c.brazilian_specimens = static_cast<int>(t.integer("brazilian_specimens", IntRange{1, 50}, 10));
     return c;
 }
 

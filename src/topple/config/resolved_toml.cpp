@@ -69,6 +69,8 @@ std::string resolved_calibration(const Case& c, TomlWriter& w) {
     w.real("tensile_strength", k.tensile_strength);
     w.real("tolerance", k.tolerance);
     w.integer("max_iterations", k.max_iterations);
+    w.integer("ucs_specimens", k.ucs_specimens);
+    w.integer("brazilian_specimens", k.brazilian_specimens);
     return w.text();
 }
 

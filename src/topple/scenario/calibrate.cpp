@@ -62,6 +62,77 @@ nlohmann::json read_summary(const std::string& dir) {
 
 double relative(double obtained, double target) { return (obtained - target) / target; }
 
+/// One test's specimens: the lab case, and its packings for the seeds run.seed, run.seed + 1, ...
+struct Specimens {
+    Case lab;
+    std::vector<uint64_t> seeds;
+    std::vector<std::shared_ptr<const dem::DemSystem>> packings;
+    std::size_t mean_balls = 0;
+    double mean_porosity = 0;
+};
+
+Specimens pack_specimens(const Case& lab, int count) {
+    Specimens s;
+    s.lab = lab;
+    for (int k = 0; k < count; ++k) {
+        Case c = lab;
+        c.run.seed = lab.run.seed + static_cast<uint64_t>(k);
+        PackingReport r;
+        s.packings.push_back(std::make_shared<const dem::DemSystem>(pack_lab_box(c, r)));
+        s.seeds.push_back(c.run.seed);
+        s.mean_balls += s.packings.back()->balls.size();
+        s.mean_porosity += r.porosity;
+    }
+    s.mean_balls /= s.seeds.size();
+    s.mean_porosity /= static_cast<double>(s.seeds.size());
+    return s;
+}
+
+/// Runs every specimen of `set` with the micro parameters `m` into PREFIX_seedNN; appends a line per
+/// specimen to `csv`. Returns their summaries; `rc` is the exit code of the first failed run (and the
+/// summaries stop there), else kExitOk.
+std::vector<nlohmann::json> run_specimens(const Specimens& set, const Micro& m, const std::string& prefix,
+                                          RunOptions options, std::string& csv, int& rc, Log& log) {
+    std::vector<nlohmann::json> out;
+    const bool ucs = set.lab.lab.test == LabTest::ucs;
+    for (std::size_t k = 0; k < set.seeds.size(); ++k) {
+        Case c = set.lab;
+        c.run.seed = set.seeds[k];
+        apply(c, m);
+        options.out_dir = fmt::format("{}_seed{:02}", prefix, set.seeds[k]);
+        options.lab_packing = set.packings[k];
+        rc = run_case(c, options);
+        if (rc != kExitOk) return out;
+        out.push_back(read_summary(options.out_dir));
+        const nlohmann::json& j = out.back();
+        csv += ucs ? fmt::format("ucs,{},{:.17g},{:.17g},{:.17g},\n", set.seeds[k], j.at("young_modulus").get<double>(),
+                                 j.at("poisson_ratio").get<double>(), j.at("ucs").get<double>())
+                   : fmt::format("brazilian,{},,,,{:.17g}\n", set.seeds[k], j.at("tensile_strength").get<double>());
+        // Progress: a round is 15 lab runs by default, minutes on the full-size specimens.
+        log.info("  {} specimen {}/{} (seed {}): {} {:.4g} MPa in {:.1f} s", ucs ? "UCS" : "Brazilian", k + 1,
+                 set.seeds.size(), set.seeds[k], ucs ? "UCS" : "sigma_t",
+                 1e-6 * j.at(ucs ? "ucs" : "tensile_strength").get<double>(), j.at("wall_seconds").get<double>());
+    }
+    return out;
+}
+
+/// The mean of one summary key over the specimens, and the scatter: sample standard deviation / mean.
+struct Statistic {
+    double mean = 0, scatter = 0;
+};
+
+Statistic statistic(const std::vector<nlohmann::json>& summaries, const char* key) {
+    Statistic s;
+    const double n = static_cast<double>(summaries.size());
+    for (const nlohmann::json& j : summaries) s.mean += j.at(key).get<double>() / n;
+    if (summaries.size() > 1) {
+        double ss = 0;
+        for (const nlohmann::json& j : summaries) ss += (j.at(key).get<double>() - s.mean) * (j.at(key).get<double>() - s.mean);
+        s.scatter = std::sqrt(ss / (n - 1)) / std::fabs(s.mean);
+    }
+    return s;
+}
+
 std::string fragment_text(const Case& ucs, const Micro& m, const Macro& target, const Macro& got,
                           const std::string& calibration_file) {
     std::string t = fmt::format(
@@ -120,17 +191,18 @@ int calibrate_case(const Case& c, const RunOptions& options) {
              cal.brazilian_case);
     io::write_file_atomic(dir + "/case.resolved.toml", resolved_toml(c));
 
-    // The specimens' packings, once: geometric and deterministic (pack_lab_box).
-    PackingReport pu, pb;
+    // The specimens' packings, once: geometric and deterministic (pack_lab_box), one per seed.
     RunOptions run_options;
     run_options.threads = options.threads;
     run_options.quiet = true;
     run_options.force = true;
-    const auto ucs_box = std::make_shared<const dem::DemSystem>(pack_lab_box(ucs, pu));
-    const auto braz_box = std::make_shared<const dem::DemSystem>(pack_lab_box(braz, pb));
-    log.info("packed: UCS box {} balls (porosity {:.4f}), Brazilian box {} balls (porosity {:.4f})",
-             ucs_box->balls.size(), pu.porosity, braz_box->balls.size(), pb.porosity);
-
+    const Specimens ucs_set = pack_specimens(ucs, cal.ucs_specimens);
+    const Specimens braz_set = pack_specimens(braz, cal.brazilian_specimens);
+    log.info("packed: {} UCS boxes of {} balls (porosity {:.4f}; seeds {} to {}), {} Brazilian boxes of {} balls "
+             "(porosity {:.4f}; seeds {} to {})",
+             ucs_set.seeds.size(), ucs_set.mean_balls, ucs_set.mean_porosity, ucs_set.seeds.front(),
+             ucs_set.seeds.back(), braz_set.seeds.size(), braz_set.mean_balls, braz_set.mean_porosity,
+             braz_set.seeds.front(), braz_set.seeds.back());
     const Micro start = micro_of(ucs);
     const Macro target{cal.young_modulus, cal.poisson_ratio, cal.ucs, cal.tensile_strength};
     const std::array<double, kPairs> goal = driven(target);
@@ -141,35 +213,35 @@ int calibrate_case(const Case& c, const RunOptions& options) {
     std::array<double, kPairs> logf{}, prev_logf{}, prev_logm{};
     struct Round {
         Micro micro;
-        Macro macro;
+        Macro macro;          ///< the means over the specimens
+        Macro scatter;        ///< their sample standard deviations over the means (0 with one specimen)
         double worst;         ///< the largest difference of the four macro values
         double driven_worst;  ///< the largest difference of E, nu and sqrt(UCS sigma_t)
     };
     std::vector<Round> rounds;
     std::string history =
         "round,contact_emod,contact_kratio,bond_emod,bond_kratio,bond_tensile_strength,bond_cohesion,"
-        "young_modulus,"
-        "poisson_ratio,ucs,tensile_strength,worst_difference\n";
+        "young_modulus,poisson_ratio,ucs,tensile_strength,worst_difference,young_modulus_scatter,"
+        "poisson_ratio_scatter,ucs_scatter,tensile_strength_scatter\n";
     bool met = false;
     for (int k = 1; k <= cal.max_iterations && !met; ++k) {
         const Micro m = scaled(start, logf);
-        Case u = ucs, b = braz;
-        apply(u, m);
-        apply(b, m);
         const std::string round_dir = fmt::format("{}/round_{:02}", dir, k);
-        run_options.out_dir = round_dir + "/ucs";
-        run_options.lab_packing = ucs_box;
-        const int ru = run_case(u, run_options);
-        run_options.out_dir = round_dir + "/brazilian";
-        run_options.lab_packing = braz_box;
-        const int rb = run_case(b, run_options);
+        std::string specimens_csv = "test,seed,young_modulus,poisson_ratio,ucs,tensile_strength\n";
+        int ru = kExitOk, rb = kExitOk;
+        const std::vector<nlohmann::json> su =
+            run_specimens(ucs_set, m, round_dir + "/ucs", run_options, specimens_csv, ru, log);
+        std::vector<nlohmann::json> sb;
+        if (ru == kExitOk) sb = run_specimens(braz_set, m, round_dir + "/brazilian", run_options, specimens_csv, rb, log);
+        io::write_file_atomic(round_dir + "/specimens.csv", specimens_csv);
         if (ru != kExitOk || rb != kExitOk) {
             log.info("round {}: a lab run failed (exit codes UCS {}, Brazilian {}); see {}", k, ru, rb, round_dir);
             return ru != kExitOk ? ru : rb;
         }
-        const nlohmann::json su = read_summary(round_dir + "/ucs"), sb = read_summary(round_dir + "/brazilian");
-        Macro got{su.at("young_modulus").get<double>(), su.at("poisson_ratio").get<double>(),
-                  su.at("ucs").get<double>(), sb.at("tensile_strength").get<double>()};
+        const Statistic e = statistic(su, "young_modulus"), nu = statistic(su, "poisson_ratio"),
+                        q = statistic(su, "ucs"), t = statistic(sb, "tensile_strength");
+        const Macro got{e.mean, nu.mean, q.mean, t.mean};
+        const Macro scatter{e.scatter, nu.scatter, q.scatter, t.scatter};
         const double worst = std::max({std::fabs(relative(got.young_modulus, target.young_modulus)),
                                        std::fabs(relative(got.poisson_ratio, target.poisson_ratio)),
                                        std::fabs(relative(got.ucs, target.ucs)),
@@ -179,15 +251,18 @@ int calibrate_case(const Case& c, const RunOptions& options) {
         double driven_worst = 0;
         for (std::size_t i = 0; i < kPairs; ++i)
             driven_worst = std::max(driven_worst, std::fabs(relative(now[i], goal[i])));
-        rounds.push_back({m, got, worst, driven_worst});
+        rounds.push_back({m, got, scatter, worst, driven_worst});
         history += fmt::format(
-            "{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.6g}\n", k,
-            m.contact_emod, m.contact_kratio, m.bond_emod, m.bond_kratio, m.tensile_strength, m.cohesion,
-            got.young_modulus, got.poisson_ratio, got.ucs, got.tensile_strength, worst);
+            "{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.6g},{:.6g},{:.6g},"
+            "{:.6g},{:.6g}\n",
+            k, m.contact_emod, m.contact_kratio, m.bond_emod, m.bond_kratio, m.tensile_strength, m.cohesion,
+            got.young_modulus, got.poisson_ratio, got.ucs, got.tensile_strength, worst, scatter.young_modulus,
+            scatter.poisson_ratio, scatter.ucs, scatter.tensile_strength);
         io::write_file_atomic(dir + "/rounds.csv", history);
-        log.info("round {:2}: E {:.4g} GPa  nu {:.4f}  UCS {:.4g} MPa  sigma_t {:.4g} MPa  worst {:+.2f} %", k,
-                 got.young_modulus * 1e-9, got.poisson_ratio, got.ucs * 1e-6, got.tensile_strength * 1e-6,
-                 100 * worst);
+        log.info("round {:2} (means of {} UCS and {} Brazilian specimens): E {:.4g} GPa  nu {:.4f}  UCS {:.4g} MPa "
+                 "(scatter {:.1f} %)  sigma_t {:.4g} MPa (scatter {:.1f} %)  worst {:+.2f} %",
+                 k, su.size(), sb.size(), got.young_modulus * 1e-9, got.poisson_ratio, got.ucs * 1e-6,
+                 100 * scatter.ucs, got.tensile_strength * 1e-6, 100 * scatter.tensile_strength, 100 * worst);
         met = worst <= cal.tolerance;
         // Done when every target is met, or when the three driven quantities are within a third of the
         // tolerance: what is left then is the model's own UCS/sigma_t, which no factor here moves.
@@ -218,26 +293,32 @@ int calibrate_case(const Case& c, const RunOptions& options) {
         *std::min_element(rounds.begin(), rounds.end(), [](const Round& a, const Round& b) {
             return std::max(a.worst, a.driven_worst) < std::max(b.worst, b.driven_worst);
         });
-    std::string table = "macro_parameter,target,obtained,difference_percent\n";
-    auto line = [&](const char* name, double t, double o) {
-        table += fmt::format("{},{:.6g},{:.6g},{:.2f}\n", name, t, o, 100 * relative(o, t));
+    std::string table = "macro_parameter,target,obtained,difference_percent,specimens,scatter_percent\n";
+    auto line = [&](const char* name, double t, double o, int specimens, double scatter) {
+        table += fmt::format("{},{:.6g},{:.6g},{:.2f},{},{:.2f}\n", name, t, o, 100 * relative(o, t), specimens,
+                             100 * scatter);
     };
-    line("ucs_Pa", target.ucs, best.macro.ucs);
-    line("tensile_strength_Pa", target.tensile_strength, best.macro.tensile_strength);
-    line("poisson_ratio", target.poisson_ratio, best.macro.poisson_ratio);
-    line("young_modulus_Pa", target.young_modulus, best.macro.young_modulus);
+    line("ucs_Pa", target.ucs, best.macro.ucs, cal.ucs_specimens, best.scatter.ucs);
+    line("tensile_strength_Pa", target.tensile_strength, best.macro.tensile_strength, cal.brazilian_specimens,
+         best.scatter.tensile_strength);
+    line("poisson_ratio", target.poisson_ratio, best.macro.poisson_ratio, cal.ucs_specimens,
+         best.scatter.poisson_ratio);
+    line("young_modulus_Pa", target.young_modulus, best.macro.young_modulus, cal.ucs_specimens,
+         best.scatter.young_modulus);
     io::write_file_atomic(dir + "/calibration.csv", table);
     io::write_file_atomic(dir + "/calibrated.toml", fragment_text(ucs, best.micro, target, best.macro, c.file));
     log.info("");
-    log.info("{:<32}{:>14}{:>14}{:>12}", "Macro parameter", "Target", "Obtained", "Diff. (%)");
-    log.info("{:<32}{:>14.4f}{:>14.4f}{:>12.2f}", "Uniaxial compr. strength (MPa)", target.ucs * 1e-6,
-             best.macro.ucs * 1e-6, 100 * relative(best.macro.ucs, target.ucs));
-    log.info("{:<32}{:>14.4f}{:>14.4f}{:>12.2f}", "Tensile strength (MPa)", target.tensile_strength * 1e-6,
-             best.macro.tensile_strength * 1e-6, 100 * relative(best.macro.tensile_strength, target.tensile_strength));
-    log.info("{:<32}{:>14.4f}{:>14.4f}{:>12.2f}", "Poisson's ratio", target.poisson_ratio, best.macro.poisson_ratio,
-             100 * relative(best.macro.poisson_ratio, target.poisson_ratio));
-    log.info("{:<32}{:>14.4f}{:>14.4f}{:>12.2f}", "Young's modulus (GPa)", target.young_modulus * 1e-9,
-             best.macro.young_modulus * 1e-9, 100 * relative(best.macro.young_modulus, target.young_modulus));
+    log.info("{:<32}{:>14}{:>14}{:>12}{:>14}", "Macro parameter", "Target", "Obtained", "Diff. (%)", "Scatter (%)");
+    auto row = [&](const char* name, double unit, double t, double o, double scatter) {
+        log.info("{:<32}{:>14.4f}{:>14.4f}{:>12.2f}{:>14.1f}", name, t * unit, o * unit, 100 * relative(o, t),
+                 100 * scatter);
+    };
+    row("Uniaxial compr. strength (MPa)", 1e-6, target.ucs, best.macro.ucs, best.scatter.ucs);
+    row("Tensile strength (MPa)", 1e-6, target.tensile_strength, best.macro.tensile_strength,
+        best.scatter.tensile_strength);
+    row("Poisson's ratio", 1, target.poisson_ratio, best.macro.poisson_ratio, best.scatter.poisson_ratio);
+    row("Young's modulus (GPa)", 1e-9, target.young_modulus, best.macro.young_modulus, best.scatter.young_modulus);
+    log.info("(means over the specimens; scatter: their sample standard deviation over the mean)");
     log.info("");
     log.info("micro parameters: contact E* {:.4g} Pa, kratio {:.4g}; bond E* {:.4g} Pa, kratio {:.4g}, tensile "
              "strength {:.4g} Pa, cohesion {:.4g} Pa -> {}/calibrated.toml",

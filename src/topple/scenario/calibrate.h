@@ -8,18 +8,21 @@
 //   f_E  scales the contact and bond moduli E*, E-bar*        -> Young's modulus E
 //   f_k  scales the contact and bond stiffness ratios kappa    -> Poisson's ratio nu
 //   f_s  scales both bond strengths sigma-bar_c and c-bar      -> the strength level sqrt(UCS sigma_t)
-// Each round runs both tests with the current parameters, then takes one secant (quasi-Newton) step per
-// pair in log-log space: log f += (log target - log measured) / slope, the slope estimated from the last
-// two rounds (default 1 until two rounds differ; clamped to [0.1, 3]; steps limited to a factor 2). It
-// stops when all four targets are met, or when E, nu and the strength level are within a third of the
-// tolerance. The ratio UCS/sigma_t is then the model's own: no factor tried moved it toward the
-// seed's 4.0 (measured, on these specimens: the cohesion/tension ratio of the bonds from 1.3 to 60,
-// 3.31 to 3.53; beta-bar 0.72 -> 0.36, 3.57 -> 3.41; a strength scatter of 0.4, 3.23 -> 3.22;
-// friction 0.2 -> 0.8, 3.23 -> 2.87; the installation gap 0.1 -> 0.3 -> 0.5, 3.2-3.6 on a small
-// specimen and 2.9-3.0 on the full one), so with a ratio below 4 UCS ends below its target and sigma_t
-// above it, by about the same factor (docs/STATUS.md).
+// Each round runs both tests on every specimen with the current parameters and compares the MEANS with the
+// targets, as a laboratory does (ISRM suggested methods: at least five UCS and ten Brazilian specimens;
+// calibration.ucs_specimens / brazilian_specimens). One specimen is not enough: with these specimens
+// (11 balls across the disc) the Brazilian strength of single discs scatters by 14 % (sample standard
+// deviation, 10 seeds) and the UCS by 4 %, so one pair of specimens gives UCS/sigma_t anywhere from 2.9
+// to 4.4, and calibrating it would fit the packing, not the rock.
+// Then one secant (quasi-Newton) step per pair in log-log space: log f += (log target - log measured) /
+// slope, the slope estimated from the last two rounds (default 1 until two rounds differ; clamped to
+// [0.1, 3]; steps limited to a factor 2). It stops when all four targets are met, or when E, nu and the
+// strength level are within a third of the tolerance. The ratio UCS/sigma_t is then the model's own:
+// no micro parameter moves it much (measured with 4 UCS and 10 Brazilian specimens, paired seeds, against
+// the dry rock's 3.56: docs/VALIDATION.md "What sets UCS/sigma_t"), so with a ratio below the seed's 4.0
+// UCS ends below its target and sigma_t above it, by about the same factor (docs/STATUS.md).
 // The specimens are packed once (pack_lab_box is geometric and deterministic), so each round differs
-// only by the micro parameters and a later run of the lab case repeats its round exactly.
+// only by the micro parameters, and a run of the lab case with run.seed = s repeats specimen s exactly.
 #include <string>
 
 #include "topple/config/case.h"

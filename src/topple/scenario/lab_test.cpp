@@ -256,4 +256,19 @@ long long lab_step_limit(const LabSection& lab, const LabGeometry& g, double dt)
     return static_cast<long long>(std::ceil(lab.max_strain * g.platen_gap / (2.0 * lab.platen_velocity * dt))) + 1;
 }
 
+LabResult mean_lab_result(const Case& c, int count) {
+    LabResult mean;
+    for (int k = 0; k < count; ++k) {
+        Case one = c;
+        one.run.seed = c.run.seed + static_cast<uint64_t>(k);
+        PackingReport r;
+        const LabResult x = run_lab_test(one, pack_lab_box(one, r));
+        mean.young_modulus += x.young_modulus / count;
+        mean.poisson_ratio += x.poisson_ratio / count;
+        mean.peak_stress += x.peak_stress / count;
+        mean.peak_strain += x.peak_strain / count;
+    }
+    return mean;
+}
+
 }  // namespace topple::scenario

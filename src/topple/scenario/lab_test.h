@@ -88,6 +88,10 @@ private:
 /// result; `monitor_out`, if given, receives the monitor (its samples: the curve).
 LabResult run_lab_test(const Case& c, const dem::DemSystem& packed, LabMonitor* monitor_out = nullptr);
 
+/// The means of E, nu and the peak over `count` specimens of `c` (seeds run.seed, run.seed + 1, ...,
+/// each packed by pack_lab_box): what `topple calibrate` compares with its targets.
+LabResult mean_lab_result(const Case& c, int count);
+
 /// Steps a lab test needs at most: until the platens have closed by max_strain of their gap.
 long long lab_step_limit(const LabSection& lab, const LabGeometry& g, double dt);
 
