@@ -19,7 +19,7 @@
 // [0.1, 3]; steps limited to a factor 2). It stops when all four targets are met, or when E, nu and the
 // strength level are within a third of the tolerance. The ratio UCS/sigma_t is then the model's own:
 // no micro parameter moves it much (measured with 4 UCS and 10 Brazilian specimens, paired seeds, against
-// the dry rock's 3.56: docs/VALIDATION.md "What sets UCS/sigma_t"), so with a ratio below the seed's 4.0
+// the dry rock's 3.53: docs/VALIDATION.md "What sets UCS/sigma_t"), so with a ratio below the seed's 4.0
 // UCS ends below its target and sigma_t above it, by about the same factor (docs/STATUS.md).
 // The specimens are packed once (pack_lab_box is geometric and deterministic), so each round differs
 // only by the micro parameters, and a run of the lab case with run.seed = s repeats specimen s exactly.
