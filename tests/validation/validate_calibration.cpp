@@ -102,9 +102,12 @@ TEST(Calibration, RecoversKnownMicroParametersFromTheirMacroValues) {
         ++rows;
     }
     EXPECT_EQ(rows, 4);
-    for (int s = 0; s < kBrazilianSpecimens; ++s)
-        EXPECT_TRUE(fs::exists(dir / ("run/round_01/brazilian_seed0" + std::to_string(rock.run.seed + s)) /
-                               "summary.json"));
+    for (int s = 0; s < kBrazilianSpecimens; ++s) {
+        char name[64];
+        std::snprintf(name, sizeof name, "run/round_01/brazilian_seed%02llu",
+                      static_cast<unsigned long long>(specimen_case(rock, s).run.seed));
+        EXPECT_TRUE(fs::exists(dir / name / "summary.json")) << name;
+    }
 
     // The parameters found, against the known ones. The macro targets are met within 3 %, and E ~ E*,
     // nu ~ kappa^0.6 and the strengths ~ the bond strengths (measured slopes), so each parameter is

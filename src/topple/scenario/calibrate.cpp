@@ -62,9 +62,9 @@ nlohmann::json read_summary(const std::string& dir) {
 
 double relative(double obtained, double target) { return (obtained - target) / target; }
 
-/// One test's specimens: the lab case, and its packings for the seeds run.seed, run.seed + 1, ...
+/// One test's specimens (specimen_case 0, 1, ...): the cases, their seeds and their packings.
 struct Specimens {
-    Case lab;
+    std::vector<Case> cases;
     std::vector<uint64_t> seeds;
     std::vector<std::shared_ptr<const dem::DemSystem>> packings;
     std::size_t mean_balls = 0;
@@ -73,13 +73,11 @@ struct Specimens {
 
 Specimens pack_specimens(const Case& lab, int count) {
     Specimens s;
-    s.lab = lab;
     for (int k = 0; k < count; ++k) {
-        Case c = lab;
-        c.run.seed = lab.run.seed + static_cast<uint64_t>(k);
+        s.cases.push_back(specimen_case(lab, k));
         PackingReport r;
-        s.packings.push_back(std::make_shared<const dem::DemSystem>(pack_lab_box(c, r)));
-        s.seeds.push_back(c.run.seed);
+        s.packings.push_back(std::make_shared<const dem::DemSystem>(pack_lab_box(s.cases.back(), r)));
+        s.seeds.push_back(s.cases.back().run.seed);
         s.mean_balls += s.packings.back()->balls.size();
         s.mean_porosity += r.porosity;
     }
@@ -94,10 +92,9 @@ Specimens pack_specimens(const Case& lab, int count) {
 std::vector<nlohmann::json> run_specimens(const Specimens& set, const Micro& m, const std::string& prefix,
                                           RunOptions options, std::string& csv, int& rc, Log& log) {
     std::vector<nlohmann::json> out;
-    const bool ucs = set.lab.lab.test == LabTest::ucs;
+    const bool ucs = set.cases.front().lab.test == LabTest::ucs;
     for (std::size_t k = 0; k < set.seeds.size(); ++k) {
-        Case c = set.lab;
-        c.run.seed = set.seeds[k];
+        Case c = set.cases[k];
         apply(c, m);
         options.out_dir = fmt::format("{}_seed{:02}", prefix, set.seeds[k]);
         options.lab_packing = set.packings[k];

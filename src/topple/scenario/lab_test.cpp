@@ -256,11 +256,16 @@ long long lab_step_limit(const LabSection& lab, const LabGeometry& g, double dt)
     return static_cast<long long>(std::ceil(lab.max_strain * g.platen_gap / (2.0 * lab.platen_velocity * dt))) + 1;
 }
 
+Case specimen_case(const Case& c, int k) {
+    Case one = c;
+    one.run.seed = c.run.seed + static_cast<uint64_t>(k);
+    return one;
+}
+
 LabResult mean_lab_result(const Case& c, int count) {
     LabResult mean;
     for (int k = 0; k < count; ++k) {
-        Case one = c;
-        one.run.seed = c.run.seed + static_cast<uint64_t>(k);
+        const Case one = specimen_case(c, k);
         PackingReport r;
         const LabResult x = run_lab_test(one, pack_lab_box(one, r));
         mean.young_modulus += x.young_modulus / count;

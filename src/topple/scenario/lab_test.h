@@ -88,8 +88,11 @@ private:
 /// result; `monitor_out`, if given, receives the monitor (its samples: the curve).
 LabResult run_lab_test(const Case& c, const dem::DemSystem& packed, LabMonitor* monitor_out = nullptr);
 
-/// The means of E, nu and the peak over `count` specimens of `c` (seeds run.seed, run.seed + 1, ...,
-/// each packed by pack_lab_box): what `topple calibrate` compares with its targets.
+/// Specimen k of a lab case: the case with run.seed + k (its packing, and so its balls, differ).
+Case specimen_case(const Case& c, int k);
+
+/// The means of E, nu and the peak over `count` specimens of `c` (specimen_case 0 .. count - 1, each
+/// packed by pack_lab_box): what `topple calibrate` compares with its targets.
 LabResult mean_lab_result(const Case& c, int count);
 
 /// Steps a lab test needs at most: until the platens have closed by max_strain of their gap.
