@@ -559,7 +559,7 @@ TEST(BondedPair, BreakageLeavesOtherBondsIntact) {
         worst = std::max(worst, norm(p) / (m * u));
         if (s.cracks.size() > cracks_before && s.bonds.size() == 1) {
             jump = norm(p);
-            survivor = std::fabs(s.bonds.state[0].fn);  // the surviving bond's force in the breaking step
+            survivor = std::fabs(s.bonds.fn[0]);  // the surviving bond's force in the breaking step
         }
     }
     std::printf(

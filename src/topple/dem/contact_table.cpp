@@ -106,7 +106,7 @@ void WallContactTable::build_gather_index(std::size_t balls) {
 }
 
 void BondTable::resize(std::size_t n) {
-    resize_all(n, i, j, state, tensile_strength, cohesion);
+    resize_all(n, i, j, fn, fsx, fsy, fsz, mtx, mty, mtz, mbx, mby, mbz, tensile_strength, cohesion);
     second_force.assign(n, SideForce{});
 }
 
@@ -122,12 +122,13 @@ void BondTable::remove_rows(const std::vector<uint8_t>& keep, std::size_t balls)
     std::size_t m = 0;
     for (std::size_t k = 0; k < size(); ++k) {
         if (!keep[k]) continue;
-        i[m] = i[k], j[m] = j[k], state[m] = state[k];
+        i[m] = i[k], j[m] = j[k];
+        set_state(m, state(k));
         tensile_strength[m] = tensile_strength[k], cohesion[m] = cohesion[k];
         kept_force.push_back(second_force[second_slot[k]]);
         ++m;
     }
-    resize_all(m, i, j, state, tensile_strength, cohesion);
+    resize_all(m, i, j, fn, fsx, fsy, fsz, mtx, mty, mtz, mbx, mby, mbz, tensile_strength, cohesion);
     build_pair_gather_index(i, j, balls, first, second_offset, second_row, second_slot);
     second_force.assign(m, SideForce{});
     for (std::size_t k = 0; k < m; ++k) second_force[second_slot[k]] = kept_force[k];

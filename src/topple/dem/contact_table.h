@@ -84,13 +84,23 @@ void merge_wall_pairs(WallContactTable& table, const std::vector<uint32_t>& new_
 /// list. The linear part of a bonded contact is the pair's row in ContactTable, as for any pair.
 struct BondTable {
     std::vector<uint32_t> i, j;
-    std::vector<BondState> state;           ///< loads carried, zero at installation
+    // The loads each bond carries (the fields of BondState, one column each, zero at installation): the
+    // vectorized law reads and writes them in place, rows begin..end being contiguous.
+    std::vector<double> fn, fsx, fsy, fsz, mtx, mty, mtz, mbx, mby, mbz;
     std::vector<double> tensile_strength;   ///< sigma-bar_c of each bond [Pa] (scatter drawn at installation)
     std::vector<double> cohesion;           ///< c-bar of each bond [Pa]
     std::vector<SideForce> second_force;    ///< j side, in slot order (as ContactTable)
     std::vector<uint32_t> first, second_offset, second_row, second_slot;
 
     std::size_t size() const { return i.size(); }
+    /// The loads of bond k as one BondState (the scalar law's form), and back.
+    BondState state(std::size_t k) const {
+        return {fn[k], fsx[k], fsy[k], fsz[k], mtx[k], mty[k], mtz[k], mbx[k], mby[k], mbz[k]};
+    }
+    void set_state(std::size_t k, const BondState& s) {
+        fn[k] = s.fn, fsx[k] = s.fsx, fsy[k] = s.fsy, fsz[k] = s.fsz, mtx[k] = s.mtx, mty[k] = s.mty;
+        mtz[k] = s.mtz, mbx[k] = s.mbx, mby[k] = s.mby, mbz[k] = s.mbz;
+    }
     void resize(std::size_t n);
     void build_gather_index(std::size_t balls);
     /// Removes the rows with keep[k] == 0 (broken bonds) and rebuilds the gather index.

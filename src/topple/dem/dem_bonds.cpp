@@ -64,8 +64,10 @@ inline Crack make_crack(const DemSystem& s, uint32_t a, uint32_t b, const PairKi
 
 namespace {
 
-// Bonds are evaluated in chunks like the linear rows (dem_system.cpp): gather into contiguous staging
-// arrays, the law in a vectorized loop, then scatter in row order. The loop does the operations of
+// Bonds are evaluated in chunks like the linear rows (dem_system.cpp): gather the balls' kinematics into
+// contiguous staging arrays, the law in a vectorized loop, then scatter in row order. The bond loads and
+// strengths are the table's own columns, contiguous over the chunk's rows: the law reads and writes them
+// in place (no copy through the staging). The loop does the operations of
 // parallel_bond_increment / parallel_bond_stress / parallel_bond_check, in their order, so the results
 // are the bits of the scalar law (tests/unit/test_dem_parallel_bond.cpp tests that law).
 constexpr std::size_t kBondChunk = 128;
@@ -74,19 +76,29 @@ struct BondStaging {
     double ex[kBondChunk], ey[kBondChunk], ez[kBondChunk], ra[kBondChunk], rb[kBondChunk];
     double dvx[kBondChunk], dvy[kBondChunk], dvz[kBondChunk];
     double wax[kBondChunk], way[kBondChunk], waz[kBondChunk], wbx[kBondChunk], wby[kBondChunk], wbz[kBondChunk];
-    // state in, then out
-    double fn[kBondChunk], fsx[kBondChunk], fsy[kBondChunk], fsz[kBondChunk];
-    double mtx[kBondChunk], mty[kBondChunk], mtz[kBondChunk], mbx[kBondChunk], mby[kBondChunk], mbz[kBondChunk];
-    double ten[kBondChunk], coh[kBondChunk];
     // out: the load on B (force, moment about B's centre) and the moment on A
     double fx[kBondChunk], fy[kBondChunk], fz[kBondChunk], mx[kBondChunk], my[kBondChunk], mz[kBondChunk];
     double max_[kBondChunk], may[kBondChunk], maz[kBondChunk];
     int broke[kBondChunk];  // 0 intact, 1 tension, 2 shear
 };
 
-void evaluate_staged_bonds(BondStaging& st, std::size_t count, const ParallelBondModel& model, double tan_friction,
-                           double step_dt) {
+/// The law on rows begin .. begin + count of table t, with their kinematics staged in st.
+void evaluate_staged_bonds(BondStaging& st, BondTable& t, std::size_t begin, std::size_t count,
+                           const ParallelBondModel& model, double tan_friction, double step_dt) {
     const double rmul = model.radius_multiplier, emod = model.emod, kratio = model.kratio;
+    // restrict: the table's columns and the staging arrays do not overlap
+    double* __restrict fn = t.fn.data() + begin;
+    double* __restrict fsx = t.fsx.data() + begin;
+    double* __restrict fsy = t.fsy.data() + begin;
+    double* __restrict fsz = t.fsz.data() + begin;
+    double* __restrict mtx = t.mtx.data() + begin;
+    double* __restrict mty = t.mty.data() + begin;
+    double* __restrict mtz = t.mtz.data() + begin;
+    double* __restrict mbx = t.mbx.data() + begin;
+    double* __restrict mby = t.mby.data() + begin;
+    double* __restrict mbz = t.mbz.data() + begin;
+    const double* __restrict ten_ = t.tensile_strength.data() + begin;
+    const double* __restrict coh_ = t.cohesion.data() + begin;
 #pragma omp simd
     for (std::size_t q = 0; q < count; ++q) {
         // pair_kinematics
@@ -107,20 +119,19 @@ void evaluate_staged_bonds(BondStaging& st, std::size_t count, const ParallelBon
                        std::numbers::pi * r2sq * r2sq / 2.0};
         const double kn = emod / (ra + rb);
         const double ks = kn / kratio;
-        BondState s{st.fn[q], st.fsx[q], st.fsy[q], st.fsz[q], st.mtx[q], st.mty[q], st.mtz[q],
-                    st.mbx[q], st.mby[q], st.mbz[q]};
+        BondState s{fn[q], fsx[q], fsy[q], fsz[q], mtx[q], mty[q], mtz[q], mbx[q], mby[q], mbz[q]};
         parallel_bond_increment(s, g, kn, ks, nx, ny, nz, vx, vy, vz, st.wbx[q] - st.wax[q], st.wby[q] - st.way[q],
                                 st.wbz[q] - st.waz[q], step_dt);
         const BondStress stress = parallel_bond_stress(s, model, g);
         // parallel_bond_check, branch-free
-        const double ten = st.ten[q];
+        const double ten = ten_[q];
         const bool tension = stress.sigma >= ten;
-        const double tau_c = st.coh[q] - (stress.sigma_n < ten ? stress.sigma_n : ten) * tan_friction;
+        const double tau_c = coh_[q] - (stress.sigma_n < ten ? stress.sigma_n : ten) * tan_friction;
         const bool shear = stress.tau >= tau_c;
         st.broke[q] = tension ? 1 : (shear ? 2 : 0);
-        st.fn[q] = s.fn, st.fsx[q] = s.fsx, st.fsy[q] = s.fsy, st.fsz[q] = s.fsz;
-        st.mtx[q] = s.mtx, st.mty[q] = s.mty, st.mtz[q] = s.mtz;
-        st.mbx[q] = s.mbx, st.mby[q] = s.mby, st.mbz[q] = s.mbz;
+        fn[q] = s.fn, fsx[q] = s.fsx, fsy[q] = s.fsy, fsz[q] = s.fsz;
+        mtx[q] = s.mtx, mty[q] = s.mty, mtz[q] = s.mtz;
+        mbx[q] = s.mbx, mby[q] = s.mby, mbz[q] = s.mbz;
         // parallel_bond_load and apply_pair_load
         const BondLoad load = parallel_bond_load(s, nx, ny, nz);
         const double cx = nz * load.fy - ny * load.fz, cy = nx * load.fz - nz * load.fx,
@@ -151,21 +162,13 @@ void DemSystem::bond_forces(std::size_t b0, std::size_t b1, Dissipation& sum, st
             st.ex[q] = B.x - A.x, st.ey[q] = B.y - A.y, st.ez[q] = B.z - A.z, st.ra[q] = A.r, st.rb[q] = B.r;
             st.dvx[q] = B.vx - A.vx, st.dvy[q] = B.vy - A.vy, st.dvz[q] = B.vz - A.vz;
             st.wax[q] = A.wx, st.way[q] = A.wy, st.waz[q] = A.wz, st.wbx[q] = B.wx, st.wby[q] = B.wy, st.wbz[q] = B.wz;
-            const BondState& s = t.state[k];
-            st.fn[q] = s.fn, st.fsx[q] = s.fsx, st.fsy[q] = s.fsy, st.fsz[q] = s.fsz;
-            st.mtx[q] = s.mtx, st.mty[q] = s.mty, st.mtz[q] = s.mtz, st.mbx[q] = s.mbx, st.mby[q] = s.mby;
-            st.mbz[q] = s.mbz;
-            st.ten[q] = t.tensile_strength[k], st.coh[q] = t.cohesion[k];
         }
-        // 2. The law.
-        evaluate_staged_bonds(st, count, model, tan_friction, step_dt);
-        // 3. Scatter in row order: state, j side to its slot, i side to ball i's sum; breakages recorded.
+        // 2. The law (the loads updated in the table).
+        evaluate_staged_bonds(st, t, begin, count, model, tan_friction, step_dt);
+        // 3. Scatter in row order: j side to its slot, i side to ball i's sum; breakages recorded.
         for (std::size_t q = 0; q < count; ++q) {
             const std::size_t k = begin + q;
             const uint32_t a = t.i[k], b = t.j[k];
-            BondState& s = t.state[k];
-            s = {st.fn[q], st.fsx[q], st.fsy[q], st.fsz[q], st.mtx[q], st.mty[q], st.mtz[q], st.mbx[q], st.mby[q],
-                 st.mbz[q]};
             SideForce& second = t.second_force[t.second_slot[k]];
             // An evaluation without a kick adds no increment: nothing can break there (a bond of zero strength
             // would otherwise "break" at installation).
@@ -176,12 +179,12 @@ void DemSystem::bond_forces(std::size_t b0, std::size_t b1, Dissipation& sum, st
                 const PairKinematics pk = pair_kinematics(A, B);
                 const BondGeometry g = bond_geometry(model, A.r, B.r);
                 const BondStiffness ks = parallel_bond_stiffness(model, A.r, B.r);
-                const double released = parallel_bond_strain_energy(s, g, ks.kn, ks.ks);
+                const double released = parallel_bond_strain_energy(t.state(k), g, ks.kn, ks.ks);
                 sum.breakage += released;
                 sum.bond_broke = true;
                 out.push_back(make_crack(*this, a, b, pk, pk.nx, pk.ny, pk.nz, g.radius, released,
                                          st.broke[q] == 1 ? CrackMode::tension : CrackMode::shear, CrackSite::matrix));
-                s = {};
+                t.set_state(k, BondState{});
                 bond_keep_[k] = 0;
                 second = {};
                 continue;
@@ -361,7 +364,7 @@ std::size_t DemSystem::install_bonds(const BondInstallation& spec) {
         next.tensile_strength.push_back(draw(spec.tensile_strength, spec.tensile_strength_sd, 0x7465ULL));
         next.cohesion.push_back(draw(spec.cohesion, spec.cohesion_sd, 0x636fULL));
     }
-    next.state.assign(next.size(), BondState{});
+    next.resize(next.i.size());  // loads zero; the strengths are already in place
     next.build_gather_index(balls.size());
     bonds = std::move(next);
     joint_rows.second_force.assign(joint_rows.size(), SideForce{});

@@ -211,6 +211,7 @@ namespace {
 // (Measured: 64 and 128 were slower, 512 and 1024 much slower; one-line padding of the arrays: no change.)
 constexpr std::size_t kChunk = 256;
 constexpr std::size_t kBallChunk = 64;  // balls per unit of parallel work (their rows as i: ~kChunk)
+constexpr std::size_t kPrefetchRows = 8;  // how far ahead the gather asks for ball j's kinematics
 
 /// The touching rows of one chunk, in structure-of-arrays.
 struct ContactStaging {
@@ -364,6 +365,12 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
                 //    well-predicted branch).
                 std::size_t m = 0;
                 for (std::size_t k = begin; k < end; ++k) {
+                    // Ball j of a row is anywhere in the array (the i balls are in order): ask for its
+                    // kinematics (96 bytes, two cache lines) a few rows ahead, so that the misses overlap.
+                    if (k + kPrefetchRows < end) {
+                        const char* ahead = reinterpret_cast<const char*>(kin + c.j[k + kPrefetchRows]);
+                        __builtin_prefetch(ahead), __builtin_prefetch(ahead + 64);
+                    }
                     const BallKinematics& A = kin[c.i[k]];
                     const BallKinematics& B = kin[c.j[k]];
                     const double ex = B.x - A.x, ey = B.y - A.y, ez = B.z - A.z;
@@ -714,7 +721,7 @@ EnergyReport DemSystem::energy() const {
     const double bond_strain = deterministic_sum<double>(bt.size(), [&](std::size_t k) {
         const double ra = p.radius[bt.i[k]], rb = p.radius[bt.j[k]];
         const BondStiffness bs = parallel_bond_stiffness(settings.bond, ra, rb);
-        return parallel_bond_strain_energy(bt.state[k], bond_geometry(settings.bond, ra, rb), bs.kn, bs.ks);
+        return parallel_bond_strain_energy(bt.state(k), bond_geometry(settings.bond, ra, rb), bs.kn, bs.ks);
     });
     const JointTable& jt = joints;
     const double joint_strain = deterministic_sum<double>(jt.size(), [&](std::size_t k) {
@@ -793,7 +800,8 @@ std::size_t DemSystem::memory_bytes() const {
            bytes_of(c.i, c.j, c.sx, c.sy, c.sz, c.normal_force, c.second_force, c.first, c.second_offset,
                     c.second_row, c.second_slot) +
            bytes_of(w.ball, w.wall, w.sx, w.sy, w.sz, w.fx, w.fy, w.fz, w.mx, w.my, w.mz, w.normal_force, w.first) +
-           bytes_of(bonds.i, bonds.j, bonds.state, bonds.tensile_strength, bonds.cohesion, bonds.second_force,
+           bytes_of(bonds.i, bonds.j, bonds.fn, bonds.fsx, bonds.fsy, bonds.fsz, bonds.mtx, bonds.mty, bonds.mtz,
+                    bonds.mbx, bonds.mby, bonds.mbz, bonds.tensile_strength, bonds.cohesion, bonds.second_force,
                     bonds.first, bonds.second_offset, bonds.second_row, bonds.second_slot) +
            bytes_of(joints.i, joints.j, joints.set, joints.active, joints.state, joints.njx, joints.njy, joints.njz,
                     joints.area, joints.reach2, joints.second_force, joints.first, joints.second_offset, joints.second_row,

@@ -92,7 +92,9 @@ void particle_columns(Io&& io, Sys& s) {
     io(s.wall_contacts.fx), io(s.wall_contacts.fy), io(s.wall_contacts.fz), io(s.wall_contacts.mx);
     io(s.wall_contacts.my), io(s.wall_contacts.mz), io(s.wall_contacts.normal_force);
     // Bonds, joint rows (state and the last evaluation's j sides) and the cracks so far.
-    io(s.bonds.i), io(s.bonds.j), io(s.bonds.state), io(s.bonds.tensile_strength), io(s.bonds.cohesion);
+    io(s.bonds.i), io(s.bonds.j), io(s.bonds.fn), io(s.bonds.fsx), io(s.bonds.fsy), io(s.bonds.fsz);
+    io(s.bonds.mtx), io(s.bonds.mty), io(s.bonds.mtz), io(s.bonds.mbx), io(s.bonds.mby), io(s.bonds.mbz);
+    io(s.bonds.tensile_strength), io(s.bonds.cohesion);
     io(s.bonds.second_force);
     io(s.joints.i), io(s.joints.j), io(s.joints.set), io(s.joints.active), io(s.joints.state);
     io(s.joints.njx), io(s.joints.njy), io(s.joints.njz), io(s.joints.area), io(s.joints.reach2);
@@ -188,7 +190,11 @@ Checkpoint read_checkpoint(const std::string& path) {
     for (const std::vector<uint32_t>* v : {&s.bonds.i, &s.bonds.j})
         for (uint32_t k : *v)
             if (k >= n) r.fail("bond index out of range");
-    if (s.bonds.j.size() != bonds || s.bonds.state.size() != bonds || s.bonds.tensile_strength.size() != bonds ||
+    bool columns_ok = true;
+    for (const std::vector<double>* v : {&s.bonds.fn, &s.bonds.fsx, &s.bonds.fsy, &s.bonds.fsz, &s.bonds.mtx, &s.bonds.mty,
+                                         &s.bonds.mtz, &s.bonds.mbx, &s.bonds.mby, &s.bonds.mbz})
+        columns_ok = columns_ok && v->size() == bonds;
+    if (s.bonds.j.size() != bonds || !columns_ok || s.bonds.tensile_strength.size() != bonds ||
         s.bonds.cohesion.size() != bonds || s.bonds.second_force.size() != bonds)
         r.fail("bond arrays of different lengths");
     const std::size_t jrows = s.joints.i.size();
