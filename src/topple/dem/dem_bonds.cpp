@@ -71,7 +71,6 @@ namespace {
 // parallel_bond_increment / parallel_bond_stress / parallel_bond_check, in their order, so the results
 // are the bits of the scalar law (tests/unit/test_dem_parallel_bond.cpp tests that law).
 constexpr std::size_t kBondChunk = 128;
-constexpr std::size_t kBondPrefetchRows = 8;  // how far ahead the gather asks for ball j's kinematics
 
 struct BondStaging {
     double ex[kBondChunk], ey[kBondChunk], ez[kBondChunk], ra[kBondChunk], rb[kBondChunk];
@@ -158,11 +157,7 @@ void DemSystem::bond_forces(std::size_t b0, std::size_t b1, Dissipation& sum, st
         // 1. Gather.
         for (std::size_t q = 0; q < count; ++q) {
             const std::size_t k = begin + q;
-            // As in the linear gather (dem_system.cpp): ball j's kinematics asked for a few rows ahead.
-            if (q + kBondPrefetchRows < count) {
-                const char* ahead = reinterpret_cast<const char*>(kin + t.j[k + kBondPrefetchRows]);
-                __builtin_prefetch(ahead), __builtin_prefetch(ahead + 64);
-            }
+            if (q + kPrefetchRows < count) prefetch_kinematics(kin + t.j[k + kPrefetchRows]);
             const BallKinematics& A = kin[t.i[k]];
             const BallKinematics& B = kin[t.j[k]];
             st.ex[q] = B.x - A.x, st.ey[q] = B.y - A.y, st.ez[q] = B.z - A.z, st.ra[q] = A.r, st.rb[q] = B.r;

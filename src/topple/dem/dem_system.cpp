@@ -211,7 +211,6 @@ namespace {
 // (Measured: 64 and 128 were slower, 512 and 1024 much slower; one-line padding of the arrays: no change.)
 constexpr std::size_t kChunk = 256;
 constexpr std::size_t kBallChunk = 64;  // balls per unit of parallel work (their rows as i: ~kChunk)
-constexpr std::size_t kPrefetchRows = 8;  // how far ahead the gather asks for ball j's kinematics
 
 /// The touching rows of one chunk, in structure-of-arrays.
 struct ContactStaging {
@@ -365,12 +364,7 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
                 //    well-predicted branch).
                 std::size_t m = 0;
                 for (std::size_t k = begin; k < end; ++k) {
-                    // Ball j of a row is anywhere in the array (the i balls are in order): ask for its
-                    // kinematics (96 bytes, two cache lines) a few rows ahead, so that the misses overlap.
-                    if (k + kPrefetchRows < end) {
-                        const char* ahead = reinterpret_cast<const char*>(kin + c.j[k + kPrefetchRows]);
-                        __builtin_prefetch(ahead), __builtin_prefetch(ahead + 64);
-                    }
+                    if (k + kPrefetchRows < end) prefetch_kinematics(kin + c.j[k + kPrefetchRows]);
                     const BallKinematics& A = kin[c.i[k]];
                     const BallKinematics& B = kin[c.j[k]];
                     const double ex = B.x - A.x, ey = B.y - A.y, ez = B.z - A.z;

@@ -2,6 +2,7 @@
 // The DEM state and one explicit time step (PHYSICS.md 1-2, 5): the balls, the walls, the contact
 // tables, the energy ledger, and the order of the phases of a step, in plain view in step().
 // Copyable: a scenario keeps a copy of the last good state to checkpoint it if a step goes wrong.
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -62,6 +63,15 @@ struct EnergyReport {
 struct alignas(32) BallKinematics {
     double x, y, z, r, vx, vy, vz, m, wx, wy, wz, pad;
 };
+
+/// Rows of the contact and bond tables are sorted by ball i, so ball j is anywhere in the array: the
+/// gathers ask for its kinematics (both cache lines) this many rows ahead, so that the misses overlap
+/// (docs/BENCHMARKS.md: x1.05 granular, x1.10 bonded with the bond columns, x1.02 in the bond gather).
+inline constexpr std::size_t kPrefetchRows = 8;
+inline void prefetch_kinematics(const BallKinematics* ball) {
+    const char* bytes = reinterpret_cast<const char*>(ball);
+    __builtin_prefetch(bytes), __builtin_prefetch(bytes + 64);
+}
 
 /// Wall-clock seconds spent in each phase of the step (for benchmarks and profiles; never in outputs
 /// that are compared between runs).
