@@ -106,7 +106,8 @@ void WallContactTable::build_gather_index(std::size_t balls) {
 }
 
 void BondTable::resize(std::size_t n) {
-    resize_all(n, i, j, fn, fsx, fsy, fsz, mtx, mty, mtz, mbx, mby, mbz, tensile_strength, cohesion);
+    resize_all(n, i, j, tensile_strength, cohesion);
+    for (std::vector<double>* column : load_columns()) column->resize(n, 0.0);
     second_force.assign(n, SideForce{});
 }
 
@@ -128,7 +129,8 @@ void BondTable::remove_rows(const std::vector<uint8_t>& keep, std::size_t balls)
         kept_force.push_back(second_force[second_slot[k]]);
         ++m;
     }
-    resize_all(m, i, j, fn, fsx, fsy, fsz, mtx, mty, mtz, mbx, mby, mbz, tensile_strength, cohesion);
+    resize_all(m, i, j, tensile_strength, cohesion);
+    for (std::vector<double>* column : load_columns()) column->resize(m);
     build_pair_gather_index(i, j, balls, first, second_offset, second_row, second_slot);
     second_force.assign(m, SideForce{});
     for (std::size_t k = 0; k < m; ++k) second_force[second_slot[k]] = kept_force[k];

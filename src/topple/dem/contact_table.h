@@ -11,6 +11,7 @@
 //
 // Parallel bonds and smooth joints have tables of their own (BondTable, JointTable below), with the
 // same gather design: the linear table, which every granular run uses, carries no columns for them.
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -100,6 +101,14 @@ struct BondTable {
     void set_state(std::size_t k, const BondState& s) {
         fn[k] = s.fn, fsx[k] = s.fsx, fsy[k] = s.fsy, fsz[k] = s.fsz, mtx[k] = s.mtx, mty[k] = s.mty;
         mtz[k] = s.mtz, mbx[k] = s.mbx, mby[k] = s.mby, mbz[k] = s.mbz;
+    }
+    /// The ten load columns in BondState's order: the one list that resizing, the checkpoint and the
+    /// memory count go through.
+    std::array<std::vector<double>*, 10> load_columns() {
+        return {&fn, &fsx, &fsy, &fsz, &mtx, &mty, &mtz, &mbx, &mby, &mbz};
+    }
+    std::array<const std::vector<double>*, 10> load_columns() const {
+        return {&fn, &fsx, &fsy, &fsz, &mtx, &mty, &mtz, &mbx, &mby, &mbz};
     }
     void resize(std::size_t n);
     void build_gather_index(std::size_t balls);

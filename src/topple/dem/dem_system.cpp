@@ -789,13 +789,14 @@ std::size_t DemSystem::memory_bytes() const {
     const Particles& p = balls;
     const ContactTable& c = contacts;
     const WallContactTable& w = wall_contacts;
-    return bytes_of(p.id, p.x, p.y, p.z, p.vx, p.vy, p.vz, p.wx, p.wy, p.wz, p.fx, p.fy, p.fz, p.tx, p.ty, p.tz,
+    std::size_t bond_loads = 0;
+    for (const std::vector<double>* column : bonds.load_columns()) bond_loads += bytes_of(*column);
+    return bond_loads + bytes_of(p.id, p.x, p.y, p.z, p.vx, p.vy, p.vz, p.wx, p.wy, p.wz, p.fx, p.fy, p.fz, p.tx, p.ty, p.tz,
                     p.radius, p.density, p.mass, p.inv_mass, p.inv_inertia, p.x0, p.y0, p.z0) +
            bytes_of(c.i, c.j, c.sx, c.sy, c.sz, c.normal_force, c.second_force, c.first, c.second_offset,
                     c.second_row, c.second_slot) +
            bytes_of(w.ball, w.wall, w.sx, w.sy, w.sz, w.fx, w.fy, w.fz, w.mx, w.my, w.mz, w.normal_force, w.first) +
-           bytes_of(bonds.i, bonds.j, bonds.fn, bonds.fsx, bonds.fsy, bonds.fsz, bonds.mtx, bonds.mty, bonds.mtz,
-                    bonds.mbx, bonds.mby, bonds.mbz, bonds.tensile_strength, bonds.cohesion, bonds.second_force,
+           bytes_of(bonds.i, bonds.j, bonds.tensile_strength, bonds.cohesion, bonds.second_force,
                     bonds.first, bonds.second_offset, bonds.second_row, bonds.second_slot) +
            bytes_of(joints.i, joints.j, joints.set, joints.active, joints.state, joints.njx, joints.njy, joints.njz,
                     joints.area, joints.reach2, joints.second_force, joints.first, joints.second_offset, joints.second_row,

@@ -92,8 +92,8 @@ void particle_columns(Io&& io, Sys& s) {
     io(s.wall_contacts.fx), io(s.wall_contacts.fy), io(s.wall_contacts.fz), io(s.wall_contacts.mx);
     io(s.wall_contacts.my), io(s.wall_contacts.mz), io(s.wall_contacts.normal_force);
     // Bonds, joint rows (state and the last evaluation's j sides) and the cracks so far.
-    io(s.bonds.i), io(s.bonds.j), io(s.bonds.fn), io(s.bonds.fsx), io(s.bonds.fsy), io(s.bonds.fsz);
-    io(s.bonds.mtx), io(s.bonds.mty), io(s.bonds.mtz), io(s.bonds.mbx), io(s.bonds.mby), io(s.bonds.mbz);
+    io(s.bonds.i), io(s.bonds.j);
+    for (auto* column : s.bonds.load_columns()) io(*column);
     io(s.bonds.tensile_strength), io(s.bonds.cohesion);
     io(s.bonds.second_force);
     io(s.joints.i), io(s.joints.j), io(s.joints.set), io(s.joints.active), io(s.joints.state);
@@ -191,9 +191,7 @@ Checkpoint read_checkpoint(const std::string& path) {
         for (uint32_t k : *v)
             if (k >= n) r.fail("bond index out of range");
     bool columns_ok = true;
-    for (const std::vector<double>* v : {&s.bonds.fn, &s.bonds.fsx, &s.bonds.fsy, &s.bonds.fsz, &s.bonds.mtx, &s.bonds.mty,
-                                         &s.bonds.mtz, &s.bonds.mbx, &s.bonds.mby, &s.bonds.mbz})
-        columns_ok = columns_ok && v->size() == bonds;
+    for (const std::vector<double>* v : s.bonds.load_columns()) columns_ok = columns_ok && v->size() == bonds;
     if (s.bonds.j.size() != bonds || !columns_ok || s.bonds.tensile_strength.size() != bonds ||
         s.bonds.cohesion.size() != bonds || s.bonds.second_force.size() != bonds)
         r.fail("bond arrays of different lengths");
