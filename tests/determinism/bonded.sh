@@ -24,7 +24,8 @@ for _ in $(seq 1 2400); do
   sleep 0.1
 done
 [[ -f "$WORK/killed/checkpoint/checkpoint.bin" ]] || { echo "FAIL: no checkpoint after 240 s"; exit 1; }
-sleep 0.5
+# Killed at once: the checkpoint appears whole (atomic rename), and the run after it is only about 0.5 s
+# long (a pause here let it finish first on a loaded machine).
 kill -9 "$pid"; wait "$pid" 2>/dev/null || true
 [[ ! -f "$WORK/killed/summary.json" ]] || { echo "FAIL: the run finished before it was killed"; exit 1; }
 "$TOPPLE" resume "$WORK/killed" --threads 1 --quiet > "$WORK/resume.log"

@@ -1,8 +1,7 @@
 // The calibrated rock against its macro targets (label "long": `make test-long`).
 // References: the seed's Table 3 actual values (UCS 5.6 MPa, tensile strength 1.4 MPa, Poisson's ratio
 // 0.16, Young's modulus 2.4 GPa) for the dry rock, and the same times the softening coefficient 0.49 for
-// the submerged rock (seed section 3.2). The issue asks for all four within 3 %; E and nu are, and the
-// strength level sqrt(UCS sigma_t) is, but not UCS and sigma_t one by one (see check_rock).
+// the submerged rock (seed section 3.2). The issue asks for all four within 3 %, each on its own.
 // The calibration itself is checked in the default tests by validate_calibration (recovery of known
 // parameters).
 //  1. cases/ucs.toml and cases/brazilian.toml (and their *_soft twins), with the committed fragments
@@ -40,20 +39,15 @@ void expect_within(const char* what, double obtained, double target, double tol)
     EXPECT_LE(std::fabs(obtained - target) / target, tol) << what;
 }
 
-// E, nu and the strength level sqrt(UCS sigma_t) within 3 % (means of 5 prisms and 10 discs, as the
-// calibration takes them). UCS and sigma_t are printed, and each is held to 15 %: their ratio is the
-// model's own, about 3.5 against the seed's 4.0 (docs/VALIDATION.md "What sets UCS/sigma_t"), which puts
-// UCS about 6-7 % low and sigma_t about 6-7 % high. Not a tolerance to widen: the issue's 3 % on each
-// is not met, and this says so.
+// E, nu, UCS and sigma_t each within 3 % (means of 5 prisms of 100 x 100 x 200 mm and 10 discs, as the
+// calibration takes them; the prism's size: docs/VALIDATION.md "Specimen size").
 void check_rock(const std::string& suffix, double factor) {
     const LabResult u = lab("ucs" + suffix + ".toml", 5);
     const LabResult b = lab("brazilian" + suffix + ".toml", 10);
     expect_within("Young's modulus", u.young_modulus, factor * 2.4e9, 0.03);
     expect_within("Poisson's ratio", u.poisson_ratio, factor * 0.16, 0.03);
-    expect_within("sqrt(UCS sigma_t)", std::sqrt(u.peak_stress * b.peak_stress), factor * std::sqrt(5.6e6 * 1.4e6),
-                  0.03);
-    expect_within("UCS", u.peak_stress, factor * 5.6e6, 0.15);
-    expect_within("tensile strength", b.peak_stress, factor * 1.4e6, 0.15);
+    expect_within("UCS", u.peak_stress, factor * 5.6e6, 0.03);
+    expect_within("tensile strength", b.peak_stress, factor * 1.4e6, 0.03);
 }
 
 TEST(CalibratedRock, DryCasesMeetTableThree) { check_rock("", 1.0); }
@@ -84,29 +78,23 @@ TEST(CalibratedRock, CalibrationFromTheSeedsTableFourConverges) {
     RunOptions o;
     o.out_dir = (dir / "run").string();
     o.force = true;
-    // Exit 0 only when all four are met; 4 (kExitNotCalibrated) is what the model's UCS/sigma_t gives.
+    // Exit 0: all four met within the calibration's tolerance (3 %).
     const int rc = calibrate_case(c, o);
-    EXPECT_TRUE(rc == 0 || rc == kExitNotCalibrated) << rc;
+    EXPECT_EQ(rc, 0);
     std::ifstream table(dir / "run" / "calibration.csv");
     std::string line;
     std::getline(table, line);  // header
     int rows = 0;
-    double ucs = 0, sigma = 0;
     while (std::getline(table, line)) {
         // macro_parameter,target,obtained,difference_percent,specimens,scatter_percent
         std::stringstream fields(line);
         std::string field;
         for (int i = 0; i < 4; ++i) std::getline(fields, field, ',');
-        const double diff = std::stod(field);
         std::printf("%s\n", line.c_str());
-        if (line.rfind("ucs", 0) == 0) ucs = diff;
-        else if (line.rfind("tensile", 0) == 0) sigma = diff;
-        else EXPECT_LE(std::fabs(diff), 3.0) << line;  // E and nu
+        EXPECT_LE(std::fabs(std::stod(field)), 3.0) << line;
         ++rows;
     }
     EXPECT_EQ(rows, 4);
-    // The strength level: (1 + dUCS)(1 + dsigma) within 3 % of 1.
-    EXPECT_LE(std::fabs(std::sqrt((1 + ucs / 100) * (1 + sigma / 100)) - 1), 0.03);
 }
 
 }  // namespace

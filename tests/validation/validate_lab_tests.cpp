@@ -82,20 +82,24 @@ TEST(LabTests, UcsCracksAreMostlyTensile) {
 }
 
 TEST(LabTests, ModulusScalesWithTheMicroModuli) {
-    // Every stiffness x2 at the same ratios: the quasi-static linear-elastic response doubles E and leaves
-    // nu unchanged (both measured at half the peak, before the cracking that matters). The peak itself is
-    // printed, not asserted: the failure of a 650-ball specimen follows one crack path among many, and a
-    // change of the timestep (stiffer contacts, smaller steps) picks another (measured 0.950; see
-    // docs/VALIDATION.md); the Brazilian test below checks the strength scaling of a test whose failure
-    // is a single tensile split.
+    // Every stiffness x2 at the same ratios: the quasi-static response at a given stress comes at half
+    // the strain, so the secant E doubles and nu does not change (Potyondy & Cundall 2004 section 3).
+    // Both are taken at the same stress, half the reference's peak: at each run's own half peak the nu
+    // secants would span different parts of a lateral curve that is not linear (microcracks open before
+    // half the peak), and the stiffer run's peak differs by its crack path (printed, not asserted; the
+    // Brazilian test below checks the strength scaling of a test whose failure is a single split).
+    // Measured with the 2026-12-14 parameters at the runs' own half peaks: nu x0.977 for a UCS x0.963.
     const Case base = small_ucs();
     const Case stiff = small_ucs({set("contact.emod", 2 * base.contact.emod), set("bonds.emod", 2 * base.bonds.emod)});
-    const LabResult& a = ucs_reference();
-    const LabResult b = run_lab_test(stiff, ucs_packing());
-    std::printf("moduli x2: E ratio %.5f, nu ratio %.5f, UCS ratio %.5f (not asserted)\n",
-                b.young_modulus / a.young_modulus, b.poisson_ratio / a.poisson_ratio, b.peak_stress / a.peak_stress);
-    EXPECT_NEAR(b.young_modulus / a.young_modulus, 2.0, 2.0 * 0.02);
-    EXPECT_NEAR(b.poisson_ratio / a.poisson_ratio, 1.0, 0.02);
+    LabMonitor ma(base.lab, {}), mb(stiff.lab, {});
+    const LabResult a = run_lab_test(base, ucs_packing(), &ma);
+    const LabResult b = run_lab_test(stiff, ucs_packing(), &mb);
+    const double stress = 0.5 * a.peak_stress;
+    const LabMonitor::Secant sa = ma.secant_at(stress), sb = mb.secant_at(stress);
+    std::printf("moduli x2: at %.4g Pa, E ratio %.5f, nu ratio %.5f; UCS ratio %.5f (not asserted)\n", stress,
+                sb.young_modulus / sa.young_modulus, sb.poisson_ratio / sa.poisson_ratio, b.peak_stress / a.peak_stress);
+    EXPECT_NEAR(sb.young_modulus / sa.young_modulus, 2.0, 2.0 * 0.02);
+    EXPECT_NEAR(sb.poisson_ratio / sa.poisson_ratio, 1.0, 0.02);
 }
 
 TEST(LabTests, ModulusDoesNotDependOnTheBondStrengths) {

@@ -203,10 +203,10 @@ int calibrate_case(const Case& c, const RunOptions& options) {
     const Micro start = micro_of(ucs);
     const Macro target{cal.young_modulus, cal.poisson_ratio, cal.ucs, cal.tensile_strength};
     const std::array<double, kPairs> goal = driven(target);
-    // d log(measured) / d log(factor) before two rounds tell: E ~ E*, nu grows with kappa, the strengths ~
-    // the bond strengths.
+    // d log(measured) / d log(factor): exactly 1 for E (E ~ E*) and for the strength level (strengths ~ bond
+    // strengths), so their range is [1, 1]; for nu a secant in [0.1, 3], 1 until two rounds tell (calibrate.h).
     const std::array<double, kPairs> default_slope{1.0, 1.0, 1.0};
-    const std::array<double, kPairs> slope_lo{0.1, 0.1, 0.1}, slope_hi{3.0, 3.0, 3.0};
+    const std::array<double, kPairs> slope_lo{1.0, 0.1, 1.0}, slope_hi{1.0, 3.0, 1.0};
     std::array<double, kPairs> logf{}, prev_logf{}, prev_logm{};
     struct Round {
         Micro micro;

@@ -14,13 +14,17 @@
 // (11 balls across the disc) the Brazilian strength of single discs scatters by 14 % (sample standard
 // deviation, 10 seeds) and the UCS by 4 %, so one pair of specimens gives UCS/sigma_t anywhere from 2.9
 // to 4.4, and calibrating it would fit the packing, not the rock.
-// Then one secant (quasi-Newton) step per pair in log-log space: log f += (log target - log measured) /
-// slope, the slope estimated from the last two rounds (default 1 until two rounds differ; clamped to
-// [0.1, 3]; steps limited to a factor 2). It stops when all four targets are met, or when E, nu and the
-// strength level are within a third of the tolerance. The ratio UCS/sigma_t is then the model's own:
-// no micro parameter moves it much (measured with 4 UCS and 10 Brazilian specimens, paired seeds, against
-// the dry rock's 3.53: docs/VALIDATION.md "What sets UCS/sigma_t"), so with a ratio below the seed's 4.0
-// UCS ends below its target and sigma_t above it, by about the same factor (docs/STATUS.md).
+// Then one step per pair in log-log space: log f += (log target - log measured) / slope. For E and the
+// strength level the slope is 1, exactly: by dimensional analysis of the quasi-static BPM (Potyondy &
+// Cundall 2004 section 3; validate_lab_tests checks it) E is proportional to the moduli and the
+// strengths to the bond strengths when nothing else changes. For nu it is a secant estimated from the last
+// two rounds (default 1 until two rounds differ; clamped to [0.1, 3]). Steps are limited to a factor 2.
+// A secant on E or on the strength level would also take in the effect of the kappa step made in the
+// same round (a higher kappa lowers E and changes the strengths): one such estimate gave a slope of -0.2,
+// clamped to 0.1, and a step that cut the strengths by 40 %. With the exact slope the coupling is
+// corrected in the next round instead. It stops when all four targets are met, or when E, nu and the
+// strength level are within a third of the tolerance. The ratio UCS/sigma_t is the model's own: no
+// factor here moves it (docs/VALIDATION.md "What sets UCS/sigma_t" and "Specimen size").
 // The specimens are packed once (pack_lab_box is geometric and deterministic), so each round differs
 // only by the micro parameters, and a run of the lab case with run.seed = s repeats specimen s exactly.
 #include <string>

@@ -184,24 +184,35 @@ LabResult LabMonitor::result() const {
     const LabSample& last = samples_.back();
     r.peak_passed = last.stress < lab_.stop_fraction * r.peak_stress;
     if (lab_.test == LabTest::brazilian || r.peak_stress <= 0) return r;
-    // Secant modulus from the first sample to the point where the rising curve first reaches half the
-    // peak (linear interpolation between the samples around it); nu over the same interval.
+    const Secant s = secant_at(0.5 * r.peak_stress);  // E secant at 50 % of the peak (PHYSICS.md 10e)
+    r.young_modulus = s.young_modulus;
+    r.poisson_ratio = s.poisson_ratio;
+    return r;
+}
+
+LabMonitor::Secant LabMonitor::secant_at(double stress) const {
+    Secant s;
+    if (samples_.empty()) return s;
+    std::size_t peak = 0;
+    for (std::size_t k = 1; k < samples_.size(); ++k)
+        if (samples_[k].stress > samples_[peak].stress) peak = k;
+    // Secant modulus from the first sample to the point where the rising curve first reaches `stress`
+    // (linear interpolation between the samples around it); nu over the same interval.
     const LabSample& s0 = samples_.front();
-    const double half = 0.5 * r.peak_stress;
     for (std::size_t k = 1; k <= peak; ++k) {
-        if (samples_[k].stress < half) continue;
+        if (samples_[k].stress < stress) continue;
         const LabSample& a = samples_[k - 1];
         const LabSample& b = samples_[k];
-        const double t = b.stress > a.stress ? (half - a.stress) / (b.stress - a.stress) : 1.0;
+        const double t = b.stress > a.stress ? (stress - a.stress) / (b.stress - a.stress) : 1.0;
         const double eps = a.axial_strain + t * (b.axial_strain - a.axial_strain) - s0.axial_strain;
         const double lat = a.lateral_strain + t * (b.lateral_strain - a.lateral_strain) - s0.lateral_strain;
         if (eps > 0) {
-            r.young_modulus = (half - s0.stress) / eps;
-            r.poisson_ratio = lat / eps;
+            s.young_modulus = (stress - s0.stress) / eps;
+            s.poisson_ratio = lat / eps;
         }
         break;
     }
-    return r;
+    return s;
 }
 
 std::string LabMonitor::csv_header() {

@@ -70,6 +70,13 @@ public:
     /// reached max_strain.
     bool finished() const;
     LabResult result() const;
+    /// The secant Young's modulus and Poisson's ratio from the first sample to where the rising curve
+    /// first reaches `stress` (interpolated between the samples around it; not after the peak). result()
+    /// takes them at half the peak. {0, 0} if the curve never gets there.
+    struct Secant {
+        double young_modulus = 0, poisson_ratio = 0;
+    };
+    Secant secant_at(double stress) const;
     const std::vector<LabSample>& samples() const { return samples_; }
 
     static std::string csv_header();
