@@ -159,15 +159,20 @@ const LabSample& LabMonitor::sample(const dem::DemSystem& sys) {
     return samples_.back();
 }
 
+std::size_t LabMonitor::peak_index() const {
+    std::size_t peak = 0;
+    for (std::size_t k = 1; k < samples_.size(); ++k)
+        if (samples_[k].stress > samples_[peak].stress) peak = k;
+    return peak;
+}
+
 bool LabMonitor::finished() const {
     if (samples_.empty()) return false;
     const LabSample& last = samples_.back();
     if (last.axial_strain >= lab_.max_strain) return true;
     // After the peak: the stress has fallen below stop_fraction of it, the specimen has cracked (an
     // elastic wobble near the start does not stop the test), and the drop is not the peak sample itself.
-    std::size_t peak = 0;
-    for (std::size_t k = 1; k < samples_.size(); ++k)
-        if (samples_[k].stress > samples_[peak].stress) peak = k;
+    const std::size_t peak = peak_index();
     const double peak_stress = samples_[peak].stress;
     return peak_stress > 0 && peak + 2 < samples_.size() && last.cracks_tension + last.cracks_shear > 0 &&
            last.stress < lab_.stop_fraction * peak_stress;
@@ -176,9 +181,7 @@ bool LabMonitor::finished() const {
 LabResult LabMonitor::result() const {
     LabResult r;
     if (samples_.empty()) return r;
-    std::size_t peak = 0;
-    for (std::size_t k = 1; k < samples_.size(); ++k)
-        if (samples_[k].stress > samples_[peak].stress) peak = k;
+    const std::size_t peak = peak_index();
     r.peak_stress = samples_[peak].stress;
     r.peak_strain = samples_[peak].axial_strain;
     const LabSample& last = samples_.back();
@@ -193,9 +196,7 @@ LabResult LabMonitor::result() const {
 LabMonitor::Secant LabMonitor::secant_at(double stress) const {
     Secant s;
     if (samples_.empty()) return s;
-    std::size_t peak = 0;
-    for (std::size_t k = 1; k < samples_.size(); ++k)
-        if (samples_[k].stress > samples_[peak].stress) peak = k;
+    const std::size_t peak = peak_index();
     // Secant modulus from the first sample to the point where the rising curve first reaches `stress`
     // (linear interpolation between the samples around it); nu over the same interval.
     const LabSample& s0 = samples_.front();

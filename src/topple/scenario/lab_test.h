@@ -85,6 +85,8 @@ public:
     static std::vector<LabSample> read_csv(const std::string& path, long long last_step);
 
 private:
+    /// The sample with the highest stress (the first of equals; 0 when there are none).
+    std::size_t peak_index() const;
     LabSection lab_;
     LabGeometry geometry_;
     std::vector<LabSample> samples_;
