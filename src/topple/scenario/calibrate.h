@@ -11,9 +11,10 @@
 // Each round runs both tests on every specimen with the current parameters and compares the MEANS with the
 // targets, as a laboratory does (ISRM suggested methods: at least five UCS and ten Brazilian specimens;
 // calibration.ucs_specimens / brazilian_specimens). One specimen is not enough: with these specimens
-// (11 balls across the disc) the Brazilian strength of single discs scatters by 14 % (sample standard
-// deviation, 10 seeds) and the UCS by 4 %, so one pair of specimens gives UCS/sigma_t anywhere from 2.9
-// to 4.4, and calibrating it would fit the packing, not the rock.
+// (11 balls across the disc) the Brazilian strength of single discs scatters by 10-14 % (sample standard
+// deviation, 10 seeds), the UCS of 50 mm prisms by 4 % (1-2 % at 100 mm) and E and nu of 100 mm prisms
+// by 3.5 % and 6-13 %, so one pair of specimens gives UCS/sigma_t anywhere from 2.9 to 4.4, and
+// calibrating it would fit the packing, not the rock.
 // Then one step per pair in log-log space: log f += (log target - log measured) / slope. For E and the
 // strength level the slope is 1, exactly: by dimensional analysis of the quasi-static BPM (Potyondy &
 // Cundall 2004 section 3; validate_lab_tests checks it) E is proportional to the moduli and the
