@@ -290,6 +290,8 @@ void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double s
         in.friction = friction;
         in.dashpot_tension = Tension;
         in.dt = step_dt;
+        // rigid spin of the pair about n (PHYSICS.md 2.1): the mean of the two spins
+        in.spin = 0.5 * ((wax[q] + wbx[q]) * nx + (way[q] + wby[q]) * ny + (waz[q] + wbz[q]) * nz) * step_dt;
         const LinearOutput out = linear_force(in, sx[q], sy[q], sz[q]);
         // Moments about each centre: M_A = (l_A n) x (-F) = l_A c, M_B = (-l_B n) x F = l_B c, c = -(n x F).
         fx[q] = out.fx, fy[q] = out.fy, fz[q] = out.fz;
@@ -461,6 +463,8 @@ DemSystem::Dissipation DemSystem::wall_contact_forces() {
             in.friction = wm.friction;
             in.dashpot_tension = wm.dashpot_tension;
             in.dt = step_dt;
+            // rigid spin about n: the mean of the ball's spin and the wall's (none)
+            in.spin = 0.5 * (B.wx * nx + B.wy * ny + B.wz * nz) * step_dt;
             const LinearOutput out = linear_force(in, wc.sx[k], wc.sy[k], wc.sz[k]);
             wc.fx[k] = out.fx, wc.fy[k] = out.fy, wc.fz[k] = out.fz;
             wc.mx[k] = -l * (ny * out.fz - nz * out.fy);

@@ -59,6 +59,27 @@ inline double dashpot_coefficient(Dashpot mode, double ratio_or_gamma, double m_
     return 0.0;
 }
 
+/// Rotates a stored tangential quantity (a shear force, a rolling or bending moment) into the current
+/// contact frame (PHYSICS.md 2.1): projected onto the plane normal to the new unit normal n, turned about n
+/// by the rigid spin of the pair, `spin` = ((w1 + w2)/2 . n) dt [rad], to first order (t + spin n x t, as
+/// Yade's ScGeom::rotate), then rescaled to its old magnitude, so that neither step changes the load's size.
+/// A vector that lies along n has no direction in the plane and becomes zero. With spin = 0 the bits are
+/// those of the projection alone. Branch-free (every choice is a select), so that contact loops vectorize.
+[[gnu::always_inline]] inline void rotate_tangential(double& x, double& y, double& z, double nx, double ny,
+                                                     double nz, double spin) {
+    const double old2 = x * x + y * y + z * z;
+    const double along = x * nx + y * ny + z * nz;
+    const double px = x - along * nx, py = y - along * ny, pz = z - along * nz;
+    // the rigid spin about n: p + spin (n x p)
+    const double qx = px + spin * (ny * pz - nz * py);
+    const double qy = py + spin * (nz * px - nx * pz);
+    const double qz = pz + spin * (nx * py - ny * px);
+    const double q2 = qx * qx + qy * qy + qz * qz;
+    const double keep_raw = std::sqrt(old2 / (q2 > 0 ? q2 : 1.0));
+    const double keep = q2 > 0 ? keep_raw : 0.0;
+    x = qx * keep, y = qy * keep, z = qz * keep;
+}
+
 /// Input of one evaluation of the linear law at an active contact (overlap > 0).
 struct LinearInput {
     double nx, ny, nz;        ///< unit normal from body 1 to body 2
@@ -69,6 +90,7 @@ struct LinearInput {
     double friction;          ///< [-]
     bool dashpot_tension;
     double dt;                ///< [s]
+    double spin = 0;          ///< rigid spin of the pair about n in this step, ((w1 + w2)/2 . n) dt [rad]
 };
 
 /// Output: the force on body 2 (body 1 gets its negative) and the energy dissipated in this step.
@@ -80,7 +102,7 @@ struct LinearOutput {
 };
 
 /// One step of the linear law. (sx, sy, sz) is the shear force history on body 2 [N], updated in
-/// place: rotated into the new tangent plane (projection, magnitude kept, PHYSICS.md 2.1), then
+/// place: rotated into the new tangent plane (projection and rigid spin, magnitude kept, PHYSICS.md 2.1), then
 /// F_s <- F_s - k_s v_t dt, then limited to mu k_n delta_n (Coulomb, PFC: the linear normal force).
 /// The shear dashpot acts only while the contact sticks (PFC and LIGGGHTS both do so).
 /// Written without branches (every choice is a select), so that the contact loop vectorizes; the
@@ -90,15 +112,10 @@ struct LinearOutput {
     const double vn = in.vx * in.nx + in.vy * in.ny + in.vz * in.nz;  // > 0 when separating
     const double vtx = in.vx - vn * in.nx, vty = in.vy - vn * in.ny, vtz = in.vz - vn * in.nz;
 
-    // Rotate the stored shear force into the current tangent plane, keeping its magnitude.
-    const double old2 = sx * sx + sy * sy + sz * sz;
-    const double sn = sx * in.nx + sy * in.ny + sz * in.nz;
-    const double px = sx - sn * in.nx, py = sy - sn * in.ny, pz = sz - sn * in.nz;
-    const double p2 = px * px + py * py + pz * pz;
-    // Every operand is computed unconditionally, then selected: the loop if-converts and vectorizes.
-    const double keep_raw = std::sqrt(old2 / (p2 > 0 ? p2 : 1.0));
-    const double keep = p2 > 0 ? keep_raw : 0.0;
-    const double rx = px * keep, ry = py * keep, rz = pz * keep;  // rotated old force
+    // Rotate the stored shear force into the current tangent plane with the pair's rigid spin, keeping its
+    // magnitude. Every operand is computed unconditionally, then selected: the loop if-converts and vectorizes.
+    double rx = sx, ry = sy, rz = sz;  // rotated old force
+    rotate_tangential(rx, ry, rz, in.nx, in.ny, in.nz, in.spin);
     double tx = rx - in.ks * vtx * in.dt;
     double ty = ry - in.ks * vty * in.dt;
     double tz = rz - in.ks * vtz * in.dt;
