@@ -125,6 +125,7 @@ void expect_same_case(const Case& a, const Case& b) {
         expect_vec3(p.initial[i].w, q.initial[i].w, "w");
         EXPECT_EQ(p.initial[i].radius, q.initial[i].radius);
         EXPECT_EQ(p.initial[i].density, q.initial[i].density);
+        EXPECT_EQ(p.initial[i].fixed, q.initial[i].fixed);
     }
     const auto &c = a.contact, &d = b.contact;
     EXPECT_EQ(c.model, d.model);
@@ -138,6 +139,17 @@ void expect_same_case(const Case& a, const Case& b) {
     EXPECT_EQ(c.damping_normal, d.damping_normal);
     EXPECT_EQ(c.damping_shear, d.damping_shear);
     EXPECT_EQ(c.dashpot_tension, d.dashpot_tension);
+    EXPECT_EQ(c.rolling_friction, d.rolling_friction);
+    ASSERT_EQ(a.fixed.size(), b.fixed.size());
+    for (std::size_t i = 0; i < a.fixed.size(); ++i) {
+        expect_vec3(a.fixed[i].min, b.fixed[i].min, "fixed min");
+        expect_vec3(a.fixed[i].max, b.fixed[i].max, "fixed max");
+    }
+    EXPECT_EQ(a.repose.enabled, b.repose.enabled);
+    EXPECT_EQ(a.repose.bin_width, b.repose.bin_width);
+    EXPECT_EQ(a.repose.fit_low, b.repose.fit_low);
+    EXPECT_EQ(a.repose.fit_high, b.repose.fit_high);
+    EXPECT_EQ(a.repose.sectors, b.repose.sectors);
     ASSERT_EQ(a.walls.size(), b.walls.size());
     for (std::size_t i = 0; i < a.walls.size(); ++i) {
         const auto &v = a.walls[i], &w = b.walls[i];
@@ -149,6 +161,7 @@ void expect_same_case(const Case& a, const Case& b) {
         expect_vec3(v.max, w.max, "wall max");
         expect_vec3(v.velocity, w.velocity, "wall velocity");
         EXPECT_EQ(v.friction, w.friction);
+        EXPECT_EQ(v.rolling_friction, w.rolling_friction);
     }
     EXPECT_EQ(a.dem.timestep_auto, b.dem.timestep_auto);
     EXPECT_EQ(a.dem.timestep, b.dem.timestep);
@@ -401,6 +414,9 @@ TEST(ConfigLoad, ResolvedTomlRoundTripOfGeneratedCases) {
          {"contact.damping_mode=\"gamma\"", "contact.damping_normal=12.5", "contact.dashpot_tension=false",
           "dem.skin=0.0011", "dem.local_damping=0.7", "dem.gravity=[0.1, -2e-3, -1.0e1]", "run.threads=3",
           "dem.timestep=1.2345678901234567e-5"}},
+        {std::string(minimal_generate_case) +
+             "\n[[fixed]]\nmin = [-1, -1, 0]\nmax = [1, 1, 0.05]\n\n[repose]\nbin_width = 4e-3\nsectors = 6\n",
+         {"contact.rolling_friction=0.15"}},
     };
     for (const auto& [text, sets] : variants) {
         write_text(dir / "gen.toml", text);
@@ -1385,4 +1401,22 @@ TEST(ConfigLoad, FuzzedCasesGiveACaseOrAnInputError) {
     }
     EXPECT_GT(loaded, 20);  // the edits leave some cases valid, so both paths are exercised
     EXPECT_GT(refused, 200);
+}
+
+// Fixed balls and rolling resistance keys (issue 15): the CSV column `fixed` and the values read.
+TEST(ConfigLoad, FixedColumnRollingFrictionAndRepose) {
+    const fs::path dir = fresh_dir("fixed");
+    write_text(dir / "balls.csv", "id,x,y,z,radius,fixed\n0,0.02,0.02,0.02,0.005,1\n1,0.05,0.02,0.02,0.006,0\n");
+    const std::string text =
+        replaced(good_text(), "friction = 0.5\ndamping_mode", "friction = 0.5\nrolling_friction = 0.05\ndamping_mode");
+    write_text(dir / "case.toml", text);
+    const Case c = load_case((dir / "case.toml").string(), {"particles.file=\"balls.csv\""});
+    ASSERT_EQ(c.particles.initial.size(), 2u);
+    EXPECT_TRUE(c.particles.initial[0].fixed);
+    EXPECT_FALSE(c.particles.initial[1].fixed);
+    EXPECT_EQ(c.contact.rolling_friction, 0.05);
+    EXPECT_FALSE(c.repose.enabled);
+    for (const topple::WallSpec& w : c.walls) {
+        EXPECT_EQ(w.rolling_friction, -1.0);  // as [contact]
+    }
 }

@@ -97,3 +97,57 @@ TEST(LinearModel, DeformabilityStiffness) {
 TEST(LinearModel, StrainEnergy) {
     EXPECT_DOUBLE_EQ(linear_strain_energy(10.0, 4.0, 1e5, 5e4), 0.5 * (100.0 / 1e5 + 4.0 / 5e4));
 }
+
+// Rolling resistance, PFC rrlinear (linear.h): hand-computed numbers.
+TEST(RollingResistance, StiffnessAndRadius) {
+    // R_eff = R1 R2/(R1 + R2) = 1 * 2 / 3 mm; on a wall R1. kr = ks R_eff^2.
+    EXPECT_DOUBLE_EQ(rolling_radius(1e-3, 2e-3), 2e-6 / 3e-3);
+    EXPECT_DOUBLE_EQ(rolling_radius(1e-3, 0), 1e-3);
+    EXPECT_DOUBLE_EQ(rolling_stiffness(5e4, 1e-3, 0), 5e4 * 1e-6);
+}
+
+TEST(RollingResistance, SpringIncrementIgnoresTwist) {
+    // n = z; relative spin (3, 4, 7) rad/s: the bend part is (3, 4, 0), the twist 7 about n does not count.
+    double mx = 0, my = 0, mz = 0;
+    const double kr = 0.05, dt = 1e-5, limit = 1.0;
+    const double e = rolling_resistance(mx, my, mz, 0, 0, 1, 0.0, 3, 4, 7, kr, limit, dt);
+    EXPECT_DOUBLE_EQ(mx, -kr * 3 * dt);  // -1.5e-6 N m
+    EXPECT_DOUBLE_EQ(my, -kr * 4 * dt);
+    EXPECT_DOUBLE_EQ(mz, 0);
+    EXPECT_DOUBLE_EQ(e, 0);  // elastic: nothing dissipated
+}
+
+TEST(RollingResistance, LimitAndDissipation) {
+    // Stored moment (-4e-3, 0, 0), increment -kr w dt = -0.05 * 100 * 1e-3 = -5e-3 -> trial -9e-3, capped at
+    // limit 5e-3. Slip rotation: w dt + (M_new - M_old)/kr = 0.1 + (-5e-3 + 4e-3)/0.05 = 0.08 rad;
+    // dissipated -1/2 (M_old + M_new) dtheta_slip = 0.5 * 9e-3 * 0.08 = 3.6e-4 J.
+    double mx = -4e-3, my = 0, mz = 0;
+    const double e = rolling_resistance(mx, my, mz, 0, 0, 1, 0.0, 100, 0, 0, 0.05, 5e-3, 1e-3);
+    EXPECT_NEAR(mx, -5e-3, 1e-15);
+    EXPECT_NEAR(e, 3.6e-4, 1e-15);
+}
+
+TEST(RollingResistance, StoredMomentTurnsWithTheFrameKeepingItsSize) {
+    // The normal tilted by 0.1 rad and a rigid spin of 0.2 rad about it: the stored moment stays in the
+    // contact plane with its magnitude, turned by the spin (no relative rotation, so no increment).
+    const double a = 0.1;
+    const double nx = std::sin(a), nz = std::cos(a);
+    double mx = 2.0, my = 0, mz = 0;
+    rolling_resistance(mx, my, mz, nx, 0, nz, 0.2, 0, 0, 0, 0.05, 10.0, 1e-3);
+    EXPECT_NEAR(mx * nx + mz * nz, 0.0, 1e-12);
+    EXPECT_NEAR(std::sqrt(mx * mx + my * my + mz * mz), 2.0, 1e-12);
+    // first order: the turn about n moves it by atan(0.2) towards n x m (+y here)
+    EXPECT_NEAR(std::atan2(my, std::sqrt(mx * mx + mz * mz)), std::atan(0.2), 1e-12);
+}
+
+TEST(RollingResistance, RigidSpinTurnsTheShearForceKeepingItsSize) {
+    // PHYSICS.md 2.1: a pair spinning together about n by 0.05 rad in a step: the stored shear force turns
+    // by atan(0.05) about n (first order, rescaled) and keeps its magnitude; no increment (no relative motion).
+    LinearInput in = base_input();
+    in.spin = 0.05;
+    double sx = 3.0, sy = 0, sz = 0;
+    linear_force(in, sx, sy, sz);
+    EXPECT_NEAR(std::sqrt(sx * sx + sy * sy), 3.0, 1e-12);
+    EXPECT_NEAR(std::atan2(sy, sx), std::atan(0.05), 1e-12);
+    EXPECT_DOUBLE_EQ(sz, 0);
+}

@@ -89,6 +89,7 @@ dem::Particles awkward_balls(std::size_t n, unsigned seed) {
         Vec3 x{u(rng), u(rng), u(rng)}, v{u(rng) * 1e-7, u(rng), u(rng)}, w{u(rng) * 1e5, u(rng), u(rng)};
         if (k < std::size(specials)) v.y = specials[k], w.z = specials[(k + 3) % std::size(specials)];
         b.add(ids[k], x, v, w, r, 2380.0 + u(rng));
+        if (k % 7 == 3) b.fix(k);  // the fixed column
     }
     return b;
 }
@@ -104,7 +105,7 @@ TEST(ParticlesCsv, RoundTripIsBitExactAndSortedById) {
     ASSERT_EQ(csv.back(), '\n');
     const std::vector<std::string> lines = split(csv, '\n');
     ASSERT_EQ(lines.size(), b.size() + 1);
-    EXPECT_EQ(lines[0], "id,x,y,z,radius,density,vx,vy,vz,wx,wy,wz");
+    EXPECT_EQ(lines[0], "id,x,y,z,radius,density,vx,vy,vz,wx,wy,wz,fixed");
 
     std::map<long long, std::size_t> index_of;
     for (std::size_t k = 0; k < b.size(); ++k) index_of[b.id[k]] = k;
@@ -112,7 +113,7 @@ TEST(ParticlesCsv, RoundTripIsBitExactAndSortedById) {
     long long previous = std::numeric_limits<long long>::min();
     for (std::size_t row = 1; row < lines.size(); ++row) {
         const std::vector<std::string> f = split(lines[row], ',');
-        ASSERT_EQ(f.size(), 12u) << lines[row];
+        ASSERT_EQ(f.size(), 13u) << lines[row];
         const long long id = std::stoll(f[0]);
         EXPECT_GT(id, previous) << "rows not sorted by id";
         previous = id;
@@ -126,11 +127,12 @@ TEST(ParticlesCsv, RoundTripIsBitExactAndSortedById) {
             std::snprintf(printf_text, sizeof printf_text, "%.17g", expect[c]);
             EXPECT_EQ(f[c + 1], printf_text) << "not printf's %.17g";
         }
+        EXPECT_EQ(f[12], b.is_fixed(k) ? "1" : "0");
     }
 }
 
 TEST(ParticlesCsv, EmptyIsHeaderOnly) {
-    EXPECT_EQ(io::particles_csv(dem::Particles{}), "id,x,y,z,radius,density,vx,vy,vz,wx,wy,wz\n");
+    EXPECT_EQ(io::particles_csv(dem::Particles{}), "id,x,y,z,radius,density,vx,vy,vz,wx,wy,wz,fixed\n");
 }
 
 TEST(ParticlesCsv, TwentyFiveThousandRowsWrittenAtomically) {

@@ -17,6 +17,7 @@ struct ParticleInit {
     Vec3 x, v, w;
     double radius = 0;
     double density = 0;
+    bool fixed = false;         ///< does not move (CSV column `fixed`, or inside a [[fixed]] box)
 };
 
 enum class DampingMode { none, critical, gamma };  // dashpot given as ratio of critical, or gamma*m_eff
@@ -64,6 +65,7 @@ struct ContactSection {
     double damping_normal = 0;        ///< critical: ratio beta_n [-]; gamma: gamma_n [1/s]
     double damping_shear = 0;         ///< critical: ratio beta_s [-]; gamma: gamma_s [1/s]
     bool dashpot_tension = true;      ///< may the normal dashpot pull (PFC dp_mode 0) or is F_n >= 0
+    double rolling_friction = 0;      ///< rolling resistance mu_r (PFC rrlinear rr_fric) [-], [0, 1]; 0 = none
 };
 
 struct WallSpec {
@@ -73,6 +75,7 @@ struct WallSpec {
     Vec3 min, max;                    ///< box: the six inner faces of this box
     Vec3 velocity;                    ///< prescribed translation velocity [m/s]
     double friction = -1;             ///< Coulomb coefficient; < 0 means "as [contact].friction"
+    double rolling_friction = -1;     ///< rolling resistance mu_r; < 0 means "as [contact].rolling_friction"
 };
 
 struct DemSection {
@@ -159,6 +162,20 @@ struct CalibrationSection {
     int brazilian_specimens = 10;
 };
 
+/// A box of fixed balls: the balls whose centres lie in it at step 0, after any packing, do not move
+/// (zero velocity and spin, no integration; their contact forces are still computed and reported).
+struct FixedRegion {
+    Vec3 min, max;                    ///< [m]
+};
+
+/// The angle of repose of a heap, fitted to its free surface at the end of the run (scenario/heap.h).
+struct ReposeSection {
+    bool enabled = false;             ///< true when the case has a [repose] table
+    double bin_width = 0;             ///< radial bin width [m]; 0 = twice the mean ball diameter
+    double fit_low = 0.2, fit_high = 0.8;  ///< the fitted band of the surface, fractions of the heap height
+    int sectors = 8;                  ///< azimuthal sectors, fitted one by one for the spread
+};
+
 /// A case after parsing, defaults and validation: everything a run needs, nothing of TOML.
 struct Case {
     std::string file;                 ///< the case file as given
@@ -169,6 +186,8 @@ struct Case {
     ParticlesSection particles;
     ContactSection contact;
     std::vector<WallSpec> walls;
+    std::vector<FixedRegion> fixed;
+    ReposeSection repose;
     BondsSection bonds;
     std::vector<JointSetSpec> joints;
     DemSection dem;

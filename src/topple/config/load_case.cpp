@@ -408,7 +408,7 @@ ParticlesSection read_particles(const TableReader& t, const std::vector<Material
 ContactSection read_contact(const TableReader& t) {
     const std::vector<std::string> known = {
         "model",          "kn", "ks", "emod", "kratio", "friction", "damping_mode", "damping_normal", "damping_shear",
-        "dashpot_tension"};
+        "dashpot_tension", "rolling_friction"};
     t.refuse_unknown(known);
     ContactSection c;
     c.model = t.choice("model", {"linear"}, "linear");
@@ -460,6 +460,10 @@ ContactSection read_contact(const TableReader& t) {
         c.damping_shear = t.real("damping_shear", non_negative("1/s"), 0.0);
     }
     c.dashpot_tension = t.boolean("dashpot_tension", true);
+    // PFC rrlinear rr_fric: the rolling moment is capped at mu_r R_eff F_n. Published DEM values for
+    // sands and glass beads are 0.01-0.3 (Ai et al. 2011); 1 is far beyond any grain.
+    c.rolling_friction =
+        t.real("rolling_friction", Range{0.0, 1.0, false, false, "", "0 = no rolling resistance"}, 0.0);
     return c;
 }
 
@@ -481,7 +485,7 @@ std::vector<WallSpec> read_walls(const Source& source, const TableReader& root) 
     std::map<std::string, std::size_t> index_of_name;
     for (std::size_t i = 0; i < list->as_array().size(); ++i) {
         const TableReader t = as_table(source, list->as_array()[i], fmt::format("walls[{}]", i));
-        t.refuse_unknown({"name", "type", "point", "normal", "min", "max", "velocity", "friction"});
+        t.refuse_unknown({"name", "type", "point", "normal", "min", "max", "velocity", "friction", "rolling_friction"});
         WallSpec w;
         w.name = t.string("name");
         if (w.name.empty()) t.fail("name", "the name is empty");
@@ -493,21 +497,62 @@ std::vector<WallSpec> read_walls(const Source& source, const TableReader& root) 
         const std::string type = t.choice("type", {"plane", "box"});
         if (type == "plane") {
             w.type = WallType::plane;
-            t.refuse_unused({"name", "type", "point", "normal", "velocity", "friction"}, "with type = \"plane\"");
+            t.refuse_unused({"name", "type", "point", "normal", "velocity", "friction", "rolling_friction"},
+                            "with type = \"plane\"");
             w.point = t.vec3("point");
             w.normal = unit_normal(t, "normal", t.vec3("normal"));
         } else {
             w.type = WallType::box;
-            t.refuse_unused({"name", "type", "min", "max", "velocity", "friction"}, "with type = \"box\"");
+            t.refuse_unused({"name", "type", "min", "max", "velocity", "friction", "rolling_friction"},
+                            "with type = \"box\"");
             w.min = t.vec3("min");
             w.max = t.vec3("max");
             require_increasing(t, "max", w.min, w.max);
         }
         w.velocity = t.vec3("velocity", Vec3{});
         w.friction = t.real("friction", non_negative("", "0 makes the wall smooth"), -1.0);
+        w.rolling_friction =
+            t.real("rolling_friction", Range{0.0, 1.0, false, false, "", "0 = no rolling resistance"}, -1.0);
         walls.push_back(w);
     }
     return walls;
+}
+
+/// [[fixed]] boxes: the balls whose centres lie in one at step 0 (after any packing) do not move.
+std::vector<FixedRegion> read_fixed(const Source& source, const TableReader& root, const DomainSection& domain) {
+    const TomlValue* list = root.find("fixed");
+    if (list == nullptr) return {};
+    if (!list->is_array()) root.fail("fixed", "expected an array of tables [[fixed]], found " + describe_value(*list));
+    std::vector<FixedRegion> regions;
+    for (std::size_t i = 0; i < list->as_array().size(); ++i) {
+        const TableReader t = as_table(source, list->as_array()[i], fmt::format("fixed[{}]", i));
+        t.refuse_unknown({"min", "max"});
+        FixedRegion r;
+        r.min = t.vec3("min");
+        r.max = t.vec3("max");
+        require_increasing(t, "max", r.min, r.max);
+        if (r.max.x < domain.min.x || r.max.y < domain.min.y || r.max.z < domain.min.z || r.min.x > domain.max.x ||
+            r.min.y > domain.max.y || r.min.z > domain.max.z) {
+            t.fail("min", "the box " + format_vec3(r.min) + " to " + format_vec3(r.max) +
+                              " does not meet the domain (min " + format_vec3(domain.min) + ", max " +
+                              format_vec3(domain.max) + "): it would fix no ball");
+        }
+        regions.push_back(r);
+    }
+    return regions;
+}
+
+/// [repose]: fit the angle of repose to the free surface of the heap at the end of the run
+/// (scenario/heap.h).
+ReposeSection read_repose(const TableReader& t) {
+    t.refuse_unknown({"bin_width", "fit_low", "fit_high", "sectors"});
+    ReposeSection r;
+    r.enabled = true;
+    r.bin_width = t.real("bin_width", Range{0.0, 1e30, false, true, "m", "0 = twice the mean ball diameter"}, 0.0);
+    r.fit_low = t.real("fit_low", Range{0.0, 1.0, false, true, "", "fraction of the heap height"}, 0.2);
+    r.fit_high = t.real("fit_high", Range{r.fit_low, 1.0, true, false, "", "fraction of the heap height, > fit_low"}, 0.8);
+    r.sectors = static_cast<int>(t.integer("sectors", IntRange{1, 64}, 8));
+    return r;
 }
 
 DemSection read_dem(const TableReader& t) {
@@ -859,7 +904,8 @@ void resolve_includes(TomlValue& tree, const std::string& name, IncludeState& st
 
 /// The sections a case file may have; which of them apply depends on the kind of case.
 const std::vector<std::string> root_keys = {"run",   "domain", "materials", "particles", "contact", "walls",
-                                            "bonds", "joints", "dem",       "output",    "lab",     "calibration"};
+                                            "bonds", "joints", "dem",       "output",    "lab",     "calibration",
+                                            "fixed", "repose"};
 
 Case load_calibration_case(Case c, const TableReader& root, const fs::path& case_dir) {
     root.refuse_other_keys({"run", "calibration"},
@@ -897,7 +943,7 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
     std::optional<TableReader> lab_table;
     std::optional<LabBox> lab_box;
     if (lab) {
-        for (const char* k : {"domain", "walls"}) {
+        for (const char* k : {"domain", "walls", "fixed"}) {
             if (root.has(k)) root.fail(k, set_by_lab);
         }
         lab_table.emplace(root.table("lab"));
@@ -918,6 +964,8 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
     c.particles = read_particles(particles, c.materials, c.domain, case_dir, lab_box ? &*lab_box : nullptr);
     c.contact = read_contact(root.table("contact"));
     if (!lab) c.walls = read_walls(source, root);
+    if (!lab) c.fixed = read_fixed(source, root, c.domain);
+    if (const auto repose = root.optional_table("repose")) c.repose = read_repose(*repose);
     if (const auto bonds = root.optional_table("bonds")) {
         c.bonds = read_bonds(*bonds);
     } else if (lab) {

@@ -21,11 +21,11 @@ using config_detail::format_number;
 using config_detail::format_vec3;
 using config_detail::join;
 
-enum Column { id, x, y, z, radius, density, vx, vy, vz, wx, wy, wz, column_count };
+enum Column { id, x, y, z, radius, density, vx, vy, vz, wx, wy, wz, fixed, column_count };
 
 const std::vector<std::string>& column_names() {
     static const std::vector<std::string> names = {"id", "x",  "y",  "z",  "radius", "density",
-                                                   "vx", "vy", "vz", "wx", "wy",     "wz"};
+                                                   "vx", "vy", "vz", "wx", "wy",     "wz", "fixed"};
     return names;
 }
 
@@ -208,6 +208,15 @@ std::vector<ParticleInit> load_particle_csv(const std::string& path, double mate
                     break;
                 case wz:
                     b.w.z = value;
+                    break;
+                case fixed:
+                    // 1: the ball is not integrated (a support, a rough base): it keeps the velocity and spin of
+                    // its row, zero by default, for the whole run.
+                    if (value != 0 && value != 1)
+                        reader.fail(fmt::format("column 'fixed' (particle id {}): value {} is not allowed: give 0 "
+                                                "(free) or 1 (fixed)",
+                                                b.id, fields[i]));
+                    b.fixed = value == 1;
                     break;
                 default:
                     break;

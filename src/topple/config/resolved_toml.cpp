@@ -158,6 +158,7 @@ std::string resolved_toml(const Case& c) {
         w.real("damping_shear", k.damping_shear);
     }
     w.boolean("dashpot_tension", k.dashpot_tension);
+    w.real("rolling_friction", k.rolling_friction);
 
     for (const WallSpec& wall : c.walls) {
         w.section("[[walls]]");
@@ -177,6 +178,24 @@ std::string resolved_toml(const Case& c) {
         } else {
             w.comment("friction: as [contact] friction (" + toml_float(k.friction) + ")");
         }
+        if (wall.rolling_friction >= 0) {
+            w.real("rolling_friction", wall.rolling_friction);
+        } else {
+            w.comment("rolling_friction: as [contact] rolling_friction (" + toml_float(k.rolling_friction) + ")");
+        }
+    }
+
+    for (const FixedRegion& f : c.fixed) {
+        w.section("[[fixed]]");
+        w.vec3("min", f.min);
+        w.vec3("max", f.max);
+    }
+    if (c.repose.enabled) {
+        w.section("[repose]");
+        w.real("bin_width", c.repose.bin_width);
+        w.real("fit_low", c.repose.fit_low);
+        w.real("fit_high", c.repose.fit_high);
+        w.integer("sectors", c.repose.sectors);
     }
 
     if (c.bonds.enabled) {

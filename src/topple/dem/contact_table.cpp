@@ -30,6 +30,7 @@ void merge_sorted(const std::vector<uint32_t>& old_a, const std::vector<uint32_t
 
 void ContactTable::resize(std::size_t n) {
     resize_all(n, i, j, sx, sy, sz, normal_force);
+    if (rolling) resize_all(n, mrx, mry, mrz);
     second_force.assign(n, SideForce{});
 }
 
@@ -71,6 +72,7 @@ template <typename Table, auto A, auto B>
 void merge_table(Table& table, const std::vector<uint32_t>& new_a, const std::vector<uint32_t>& new_b,
                  std::size_t balls) {
     Table next;
+    next.rolling = table.rolling;
     next.resize(new_a.size());
     next.*A = new_a;
     next.*B = new_b;
@@ -78,6 +80,7 @@ void merge_table(Table& table, const std::vector<uint32_t>& new_a, const std::ve
         next.sx[k] = table.sx[o];
         next.sy[k] = table.sy[o];
         next.sz[k] = table.sz[o];
+        if (table.rolling) next.mrx[k] = table.mrx[o], next.mry[k] = table.mry[o], next.mrz[k] = table.mrz[o];
     });
     table = std::move(next);
     table.build_gather_index(balls);
@@ -92,6 +95,7 @@ void merge_pairs(ContactTable& table, const std::vector<uint32_t>& new_i, const 
 
 void WallContactTable::resize(std::size_t n) {
     resize_all(n, ball, wall, sx, sy, sz, fx, fy, fz, mx, my, mz, normal_force);
+    if (rolling) resize_all(n, mrx, mry, mrz);
 }
 
 void merge_wall_pairs(WallContactTable& table, const std::vector<uint32_t>& new_ball,

@@ -31,6 +31,10 @@ struct ContactTable {
     std::vector<uint32_t> i, j;
     // history (carried across rebuilds)
     std::vector<double> sx, sy, sz;         ///< shear force on j [N]
+    /// Rolling moment on j [N m] (linear.h rolling_resistance), present only when `rolling` is set: a
+    /// table without rolling resistance carries no columns for it.
+    bool rolling = false;
+    std::vector<double> mrx, mry, mrz;
     // output of the last force evaluation
     std::vector<double> normal_force;       ///< spring normal force k_n delta_n, 0 when apart [N]
     /// The force and moment of each row on its ball j, stored in the j-sorted order of the gather index
@@ -65,6 +69,8 @@ void merge_pairs(ContactTable& table, const std::vector<uint32_t>& new_i, const 
 struct WallContactTable {
     std::vector<uint32_t> ball, wall;
     std::vector<double> sx, sy, sz;         ///< shear force on the ball [N]
+    bool rolling = false;                   ///< as ContactTable: the rolling moment columns exist
+    std::vector<double> mrx, mry, mrz;      ///< rolling moment on the ball [N m]
     std::vector<double> fx, fy, fz;         ///< force on the ball [N]
     std::vector<double> mx, my, mz;         ///< moment on the ball [N m]
     std::vector<double> normal_force;

@@ -36,6 +36,11 @@ void DemSystem::initialize(bool restored) {
     max_radius_ = radius_bound;
     for (double r : balls.radius) max_radius_ = std::max(max_radius_, r);
     grid_.configure(settings.domain_min, settings.domain_max, max_radius_, settings.skin, balls.size());
+    // The rolling-moment columns exist only where a law has rolling resistance (a checkpoint restores
+    // them with the same settings).
+    contacts.rolling = settings.contact.rolling_friction > 0;
+    wall_contacts.rolling = false;
+    for (const Wall& w : walls) wall_contacts.rolling = wall_contacts.rolling || w.contact.rolling_friction > 0;
     if (!restored) {
         sort_spatially();
         rebuild_neighbors();
@@ -196,6 +201,7 @@ void DemSystem::compute_forces(bool kick) {
         energy_ledger.dashpot += ball.dashpot + wall.dashpot;
         energy_ledger.breakage += ball.breakage;
         energy_ledger.dilation += ball.dilation;
+        energy_ledger.rolling += ball.rolling + wall.rolling;
     }
     if (ball.bond_broke) bonds.remove_rows(bond_keep_, balls.size());
     gather_and_kick(kick);
@@ -223,16 +229,18 @@ struct ContactStaging {
     double sx[kChunk], sy[kChunk], sz[kChunk];        // shear force history in, then out
     double fx[kChunk], fy[kChunk], fz[kChunk], cx[kChunk], cy[kChunk], cz[kChunk], la[kChunk], lb[kChunk];
     double fn[kChunk], slip[kChunk], dashpot[kChunk];
+    double mrx[kChunk], mry[kChunk], mrz[kChunk], rolling[kChunk];  // rolling moment in, then out; its dissipation
     bool overlap_fault = false;                      // an overlap beyond the limit in this piece
 };
 
 /// The linear law on the staged rows of a chunk. The model's choices are template parameters, resolved
 /// once per call (DESIGN.md: no model switch inside the hot loop), so the loop vectorizes.
-template <bool Deform, Dashpot Mode, bool Tension>
+template <bool Deform, Dashpot Mode, bool Tension, bool Rolling>
 void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double step_dt, double overlap_limit) {
     const std::size_t count = st.count;  // a local bound: the stores below cannot change it
     const double kn_direct = model.kn, ks_direct = model.ks, emod = model.emod, kratio = model.kratio;
     const double beta_n = model.damping_normal, beta_s = model.damping_shear, friction = model.friction;
+    const double rolling_friction = model.rolling_friction;
     // restrict: the staging arrays do not overlap
     const double* __restrict ex = st.ex;
     const double* __restrict ey = st.ey;
@@ -263,6 +271,10 @@ void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double s
     double* __restrict fn = st.fn;
     double* __restrict slip = st.slip;
     double* __restrict dashpot = st.dashpot;
+    double* __restrict mrx = st.mrx;
+    double* __restrict mry = st.mry;
+    double* __restrict mrz = st.mrz;
+    double* __restrict rolling = st.rolling;
     int overlap_fault = 0;
 #pragma omp simd reduction(| : overlap_fault)
     for (std::size_t q = 0; q < count; ++q) {
@@ -293,6 +305,13 @@ void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double s
         // rigid spin of the pair about n (PHYSICS.md 2.1): the mean of the two spins
         in.spin = 0.5 * ((wax[q] + wbx[q]) * nx + (way[q] + wby[q]) * ny + (waz[q] + wbz[q]) * nz) * step_dt;
         const LinearOutput out = linear_force(in, sx[q], sy[q], sz[q]);
+        if constexpr (Rolling) {
+            // The rolling moment on B (linear.h), capped at mu_r R_eff k_n delta_n.
+            const double kr = rolling_stiffness(s.ks, ra, rb);
+            const double limit = rolling_friction * rolling_radius(ra, rb) * out.normal_force;
+            rolling[q] = rolling_resistance(mrx[q], mry[q], mrz[q], nx, ny, nz, in.spin, wbx[q] - wax[q],
+                                            wby[q] - way[q], wbz[q] - waz[q], kr, limit, step_dt);
+        }
         // Moments about each centre: M_A = (l_A n) x (-F) = l_A c, M_B = (-l_B n) x F = l_B c, c = -(n x F).
         fx[q] = out.fx, fy[q] = out.fy, fz[q] = out.fz;
         cx[q] = nz * out.fy - ny * out.fz;
@@ -306,12 +325,20 @@ void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double s
     st.overlap_fault = overlap_fault != 0;
 }
 
+template <bool Deform, Dashpot Mode, bool Tension>
+void evaluate_staged_rolling(ContactStaging& st, const LinearModel& m, double dt, double limit) {
+    if (m.rolling_friction > 0)
+        evaluate_staged_rows<Deform, Mode, Tension, true>(st, m, dt, limit);
+    else
+        evaluate_staged_rows<Deform, Mode, Tension, false>(st, m, dt, limit);
+}
+
 template <bool Deform, Dashpot Mode>
 void evaluate_staged_tension(ContactStaging& st, const LinearModel& m, double dt, double limit) {
     if (m.dashpot_tension)
-        evaluate_staged_rows<Deform, Mode, true>(st, m, dt, limit);
+        evaluate_staged_rolling<Deform, Mode, true>(st, m, dt, limit);
     else
-        evaluate_staged_rows<Deform, Mode, false>(st, m, dt, limit);
+        evaluate_staged_rolling<Deform, Mode, false>(st, m, dt, limit);
 }
 
 template <bool Deform>
@@ -339,6 +366,7 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
     const double overlap_limit = settings.max_overlap;
     ContactTable& c = contacts;
     const std::size_t n = balls.size();
+    const bool rolling = c.rolling;
     first_side.resize(n);
     SideForce* first = first_side.data();
     const bool bonded = bonds.size() > 0, jointed = joints.size() > 0;
@@ -379,9 +407,11 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
                     st.wax[m] = A.wx, st.way[m] = A.wy, st.waz[m] = A.wz;
                     st.wbx[m] = B.wx, st.wby[m] = B.wy, st.wbz[m] = B.wz;
                     st.sx[m] = c.sx[k], st.sy[m] = c.sy[k], st.sz[m] = c.sz[k];
+                    if (rolling) st.mrx[m] = c.mrx[k], st.mry[m] = c.mry[k], st.mrz[m] = c.mrz[k];
                     m += touching ? 1 : 0;
                     if (!touching & (c.normal_force[k] != 0)) {
                         c.sx[k] = c.sy[k] = c.sz[k] = 0;
+                        if (rolling) c.mrx[k] = c.mry[k] = c.mrz[k] = 0;
                         c.normal_force[k] = 0;
                         c.second_force[c.second_slot[k]] = {};
                     }
@@ -399,12 +429,21 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
                     const double fx = st.fx[q], fy = st.fy[q], fz = st.fz[q];
                     const double cx = st.cx[q], cy = st.cy[q], cz = st.cz[q];
                     const double la = st.la[q], lb = st.lb[q];
-                    c.second_force[c.second_slot[k]] = {fx, fy, fz, lb * cx, lb * cy, lb * cz};
+                    SideForce& second = c.second_force[c.second_slot[k]];
+                    second = {fx, fy, fz, lb * cx, lb * cy, lb * cz};
                     SideForce& a = first[c.i[k]];
                     a.fx -= fx, a.fy -= fy, a.fz -= fz;
                     a.mx += la * cx, a.my += la * cy, a.mz += la * cz;
                     sum.slip += st.slip[q];
                     sum.dashpot += st.dashpot[q];
+                    if (rolling) {
+                        // The rolling moment: M_r on j, -M_r on i.
+                        const double mx = st.mrx[q], my = st.mry[q], mz = st.mrz[q];
+                        c.mrx[k] = mx, c.mry[k] = my, c.mrz[k] = mz;
+                        second.mx += mx, second.my += my, second.mz += mz;
+                        a.mx -= mx, a.my -= my, a.mz -= mz;
+                        sum.rolling += st.rolling[q];
+                    }
                 }
             }
             // 4. The chunk's bonds and joint rows (dem_bonds.cpp), after its linear rows.
@@ -441,6 +480,7 @@ DemSystem::Dissipation DemSystem::wall_contact_forces() {
             const double overlap = B.r - dist;
             if (overlap <= 0) {
                 wc.sx[k] = wc.sy[k] = wc.sz[k] = 0;
+                if (wc.rolling) wc.mrx[k] = wc.mry[k] = wc.mrz[k] = 0;
                 wc.fx[k] = wc.fy[k] = wc.fz[k] = 0;
                 wc.mx[k] = wc.my[k] = wc.mz[k] = 0;
                 wc.normal_force[k] = 0;
@@ -473,6 +513,14 @@ DemSystem::Dissipation DemSystem::wall_contact_forces() {
             wc.normal_force[k] = out.normal_force;
             sum.slip += out.slip_energy;
             sum.dashpot += out.dashpot_energy;
+            if (wm.rolling_friction > 0) {
+                // Rolling resistance against the wall (R_eff = R, the wall does not rotate), on the ball.
+                const double kr = rolling_stiffness(s.ks, B.r, 0.0);
+                const double limit = wm.rolling_friction * rolling_radius(B.r, 0.0) * out.normal_force;
+                sum.rolling += rolling_resistance(wc.mrx[k], wc.mry[k], wc.mrz[k], nx, ny, nz, in.spin, B.wx, B.wy,
+                                                  B.wz, kr, limit, step_dt);
+                wc.mx[k] += wc.mrx[k], wc.my[k] += wc.mry[k], wc.mz[k] += wc.mrz[k];
+            }
         }
         partial[blk] = sum;
     }
@@ -644,6 +692,7 @@ double DemSystem::estimate_timestep() const {
             const Stiffness s = linear_stiffness(lm, rb, r_other);
             k_tran += s.kn + s.ks;
             k_rot += s.ks * rb * rb;
+            if (lm.rolling_friction > 0) k_rot += rolling_stiffness(s.ks, rb, r_other);  // the rolling spring
         };
         for (uint32_t k = c.first[b]; k < c.first[b + 1]; ++k) add_pair(model, p.radius[c.j[k]]);
         for (uint32_t q = c.second_offset[b]; q < c.second_offset[b + 1]; ++q)
@@ -704,16 +753,24 @@ EnergyReport DemSystem::energy() const {
     const LinearModel& model = settings.contact;
     double strain = deterministic_sum<double>(c.size(), [&](std::size_t k) {
         if (c.normal_force[k] <= 0) return 0.0;
-        const Stiffness s = linear_stiffness(model, p.radius[c.i[k]], p.radius[c.j[k]]);
-        return linear_strain_energy(c.normal_force[k], c.sx[k] * c.sx[k] + c.sy[k] * c.sy[k] + c.sz[k] * c.sz[k],
-                                    s.kn, s.ks);
+        const double ra = p.radius[c.i[k]], rb = p.radius[c.j[k]];
+        const Stiffness s = linear_stiffness(model, ra, rb);
+        const double e = linear_strain_energy(c.normal_force[k],
+                                              c.sx[k] * c.sx[k] + c.sy[k] * c.sy[k] + c.sz[k] * c.sz[k], s.kn, s.ks);
+        if (!c.rolling) return e;
+        return e + rolling_strain_energy(c.mrx[k] * c.mrx[k] + c.mry[k] * c.mry[k] + c.mrz[k] * c.mrz[k],
+                                         rolling_stiffness(s.ks, ra, rb));
     });
     const WallContactTable& wc = wall_contacts;
     strain += deterministic_sum<double>(wc.size(), [&](std::size_t k) {
         if (wc.normal_force[k] <= 0) return 0.0;
-        const Stiffness s = linear_stiffness(walls[wc.wall[k]].contact, p.radius[wc.ball[k]], 0.0);
-        return linear_strain_energy(wc.normal_force[k],
-                                    wc.sx[k] * wc.sx[k] + wc.sy[k] * wc.sy[k] + wc.sz[k] * wc.sz[k], s.kn, s.ks);
+        const double r = p.radius[wc.ball[k]];
+        const Stiffness s = linear_stiffness(walls[wc.wall[k]].contact, r, 0.0);
+        const double e = linear_strain_energy(wc.normal_force[k],
+                                              wc.sx[k] * wc.sx[k] + wc.sy[k] * wc.sy[k] + wc.sz[k] * wc.sz[k], s.kn, s.ks);
+        if (!wc.rolling) return e;
+        return e + rolling_strain_energy(wc.mrx[k] * wc.mrx[k] + wc.mry[k] * wc.mry[k] + wc.mrz[k] * wc.mrz[k],
+                                         rolling_stiffness(s.ks, r, 0.0));
     });
     const BondTable& bt = bonds;
     const double bond_strain = deterministic_sum<double>(bt.size(), [&](std::size_t k) {
@@ -735,10 +792,10 @@ EnergyReport DemSystem::energy() const {
     const EnergyLedger& l = energy_ledger;
     e.body_work = l.body_work, e.wall_work = l.wall_work;
     e.local_damping = l.local_damping, e.slip = l.slip, e.dashpot = l.dashpot;
-    e.breakage = l.breakage, e.dilation = l.dilation;
+    e.breakage = l.breakage, e.dilation = l.dilation, e.rolling = l.rolling;
     // PHYSICS.md 5: stored + dissipated = initial + work in (body, boundary, dilation).
     e.residual = (e.kinetic_translation + e.kinetic_rotation + e.strain + e.bond_strain + e.joint_strain +
-                  l.local_damping + l.slip + l.dashpot + l.breakage) -
+                  l.local_damping + l.slip + l.dashpot + l.breakage + l.rolling) -
                  (l.initial + l.body_work + l.wall_work + l.dilation);
     return e;
 }
@@ -797,9 +854,10 @@ std::size_t DemSystem::memory_bytes() const {
     for (const std::vector<double>* column : bonds.load_columns()) bond_loads += bytes_of(*column);
     return bond_loads + bytes_of(p.id, p.x, p.y, p.z, p.vx, p.vy, p.vz, p.wx, p.wy, p.wz, p.fx, p.fy, p.fz, p.tx, p.ty, p.tz,
                     p.radius, p.density, p.mass, p.inv_mass, p.inv_inertia, p.x0, p.y0, p.z0) +
-           bytes_of(c.i, c.j, c.sx, c.sy, c.sz, c.normal_force, c.second_force, c.first, c.second_offset,
-                    c.second_row, c.second_slot) +
-           bytes_of(w.ball, w.wall, w.sx, w.sy, w.sz, w.fx, w.fy, w.fz, w.mx, w.my, w.mz, w.normal_force, w.first) +
+           bytes_of(c.i, c.j, c.sx, c.sy, c.sz, c.mrx, c.mry, c.mrz, c.normal_force, c.second_force, c.first,
+                    c.second_offset, c.second_row, c.second_slot) +
+           bytes_of(w.ball, w.wall, w.sx, w.sy, w.sz, w.mrx, w.mry, w.mrz, w.fx, w.fy, w.fz, w.mx, w.my, w.mz,
+                    w.normal_force, w.first) +
            bytes_of(bonds.i, bonds.j, bonds.tensile_strength, bonds.cohesion, bonds.second_force,
                     bonds.first, bonds.second_offset, bonds.second_row, bonds.second_slot) +
            bytes_of(joints.i, joints.j, joints.set, joints.active, joints.state, joints.njx, joints.njy, joints.njz,

@@ -45,14 +45,16 @@ struct EnergyLedger {
     double dashpot = 0;                 ///< dissipated by dashpots
     double breakage = 0;                ///< strain energy released by bond and joint breakages (>= 0)
     double dilation = 0;                ///< work of joint normal forces over dilation openings (a source)
+    double rolling = 0;                 ///< dissipated at the rolling-resistance limit (>= 0)
     double initial = 0;                 ///< kinetic + strain energy at step 0
 };
 
 struct EnergyReport {
     double kinetic_translation = 0, kinetic_rotation = 0;
-    double strain = 0;                  ///< linear springs (ball-ball and ball-wall)
+    double strain = 0;                  ///< linear springs (ball-ball and ball-wall), rolling springs included
     double bond_strain = 0, joint_strain = 0;
     double body_work = 0, wall_work = 0, local_damping = 0, slip = 0, dashpot = 0, breakage = 0, dilation = 0;
+    double rolling = 0;                 ///< dissipated by rolling resistance
     /// stored + dissipated - (initial + work in): 0 for an exact balance [J]
     double residual = 0;
 };
@@ -152,11 +154,12 @@ private:
     // The phases of a force evaluation, in this order (each a plain loop over rows or balls).
     void compute_forces(bool kick);
     struct Dissipation {
-        double slip = 0, dashpot = 0, breakage = 0, dilation = 0;  ///< [J]
+        double slip = 0, dashpot = 0, breakage = 0, dilation = 0, rolling = 0;  ///< [J]
         bool overlap_fault = false;
         bool bond_broke = false;
         Dissipation& operator+=(const Dissipation& o) {
             slip += o.slip, dashpot += o.dashpot, breakage += o.breakage, dilation += o.dilation;
+            rolling += o.rolling;
             overlap_fault = overlap_fault || o.overlap_fault;
             bond_broke = bond_broke || o.bond_broke;
             return *this;

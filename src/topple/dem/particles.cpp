@@ -21,6 +21,13 @@ void Particles::add(long long pid, Vec3 pos, Vec3 vel, Vec3 omega, double r, dou
     x0.push_back(pos.x), y0.push_back(pos.y), z0.push_back(pos.z);
 }
 
+void Particles::fix(std::size_t k) {
+    vx[k] = vy[k] = vz[k] = 0;
+    wx[k] = wy[k] = wz[k] = 0;
+    inv_mass[k] = 0;
+    inv_inertia[k] = 0;
+}
+
 namespace {
 template <typename T>
 void apply_order(std::vector<T>& v, const std::vector<uint32_t>& order) {

@@ -33,6 +33,11 @@ struct Particles {
     void permute(const std::vector<uint32_t>& order);
     /// Appends one ball; derives mass and inertia from radius and density.
     void add(long long pid, Vec3 pos, Vec3 vel, Vec3 omega, double r, double density);
+    /// Fixes ball k where it is: zero velocity and spin, and inv_mass = inv_inertia = 0, so that the kicks
+    /// never move it. Its mass stays (it still enters a contact's effective mass, and its weight the
+    /// reported forces); forces on it are still computed.
+    void fix(std::size_t k);
+    bool is_fixed(std::size_t k) const { return inv_mass[k] == 0; }
     Vec3 position(std::size_t k) const { return {x[k], y[k], z[k]}; }
     Vec3 velocity(std::size_t k) const { return {vx[k], vy[k], vz[k]}; }
     Vec3 angular_velocity(std::size_t k) const { return {wx[k], wy[k], wz[k]}; }

@@ -100,6 +100,9 @@ void particle_columns(Io&& io, Sys& s) {
     io(s.joints.njx), io(s.joints.njy), io(s.joints.njz), io(s.joints.area), io(s.joints.reach2);
     io(s.joints.second_force);
     io(s.cracks);
+    // Rolling moments (empty columns without rolling resistance).
+    io(s.contacts.mrx), io(s.contacts.mry), io(s.contacts.mrz);
+    io(s.wall_contacts.mrx), io(s.wall_contacts.mry), io(s.wall_contacts.mrz);
 }
 
 }  // namespace

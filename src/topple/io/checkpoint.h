@@ -11,7 +11,7 @@
 
 namespace topple::io {
 
-inline constexpr uint32_t kCheckpointVersion = 3;  // 2: bonds, joint rows, cracks, ledger terms; 3: bond loads as columns
+inline constexpr uint32_t kCheckpointVersion = 4;  // 2: bonds, joint rows, cracks, ledger terms; 3: bond loads as columns; 4: rolling moments and their ledger term
 
 /// What a scenario keeps besides the DEM state.
 struct RunCounters {

@@ -24,9 +24,9 @@ std::string particles_csv(const dem::Particles& b) {
     fmt::format_to(it, "{}\n", particles_csv_header);
     // {:.17g} is printf's %.17g: 17 significant digits are enough for every double to read back exactly
     for (const std::size_t k : order) {
-        fmt::format_to(it, "{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g}\n",
+        fmt::format_to(it, "{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{}\n",
                        b.id[k], b.x[k], b.y[k], b.z[k], b.radius[k], b.density[k], b.vx[k], b.vy[k], b.vz[k],
-                       b.wx[k], b.wy[k], b.wz[k]);
+                       b.wx[k], b.wy[k], b.wz[k], b.is_fixed(k) ? 1 : 0);
     }
     return fmt::to_string(out);
 }

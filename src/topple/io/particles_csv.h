@@ -9,7 +9,7 @@
 namespace topple::io {
 
 /// The header line of the particles CSV (without the newline).
-inline constexpr const char* particles_csv_header = "id,x,y,z,radius,density,vx,vy,vz,wx,wy,wz";
+inline constexpr const char* particles_csv_header = "id,x,y,z,radius,density,vx,vy,vz,wx,wy,wz,fixed";
 
 /// The whole CSV text: header, then one row per ball sorted by id.
 std::string particles_csv(const dem::Particles& balls);

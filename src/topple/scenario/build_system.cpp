@@ -18,6 +18,7 @@ dem::LinearModel make_contact_model(const ContactSection& s) {
     m.damping_normal = s.damping_normal;
     m.damping_shear = s.damping_shear;
     m.dashpot_tension = s.dashpot_tension;
+    m.rolling_friction = s.rolling_friction;
     return m;
 }
 
@@ -105,6 +106,7 @@ std::vector<dem::Wall> make_walls(const Case& c) {
     for (const WallSpec& w : c.walls) {
         dem::LinearModel m = ball_model;
         if (w.friction >= 0) m.friction = w.friction;
+        if (w.rolling_friction >= 0) m.rolling_friction = w.rolling_friction;
         if (w.type == WallType::plane) {
             walls.push_back({w.name, w.point, normalized(w.normal), w.velocity, m, {}, 0});
         } else {
@@ -122,7 +124,15 @@ dem::DemSystem build_system(const Case& c, PackingReport& packing, long long rel
     const ParticlesSection& ps = c.particles;
     const double density = material_density(c);
     if (ps.source == ParticleSource::csv) {
-        for (const ParticleInit& p : ps.initial) sys.balls.add(p.id, p.x, p.v, p.w, p.radius, p.density);
+        for (const ParticleInit& p : ps.initial) {
+            sys.balls.add(p.id, p.x, p.v, p.w, p.radius, p.density);
+            if (!p.fixed) continue;
+            // Not integrated; it keeps the velocity and spin of its row (a prescribed motion, zero by default).
+            const std::size_t k = sys.balls.size() - 1;
+            sys.balls.fix(k);
+            sys.balls.vx[k] = p.v.x, sys.balls.vy[k] = p.v.y, sys.balls.vz[k] = p.v.z;
+            sys.balls.wx[k] = p.w.x, sys.balls.wy[k] = p.w.y, sys.balls.wz[k] = p.w.z;
+        }
     } else if (ps.method == PackingMethod::deposition) {
         for (const ParticleInit& p : place_without_overlap(c.file, ps.region_min, ps.region_max, ps.count,
                                                            ps.radius_min, ps.radius_max, density, c.run.seed))
@@ -142,6 +152,13 @@ dem::DemSystem build_system(const Case& c, PackingReport& packing, long long rel
         packing.coordination = e.coordination;
         packing.steps = e.steps;
     }
+    // [[fixed]] boxes, after packing: the balls there now stay where they are.
+    for (const FixedRegion& f : c.fixed)
+        for (std::size_t b = 0; b < sys.balls.size(); ++b) {
+            const Vec3 x = sys.balls.position(b);
+            if (x.x >= f.min.x && x.x <= f.max.x && x.y >= f.min.y && x.y <= f.max.y && x.z >= f.min.z && x.z <= f.max.z)
+                sys.balls.fix(b);
+        }
     sys.initialize();
     return sys;
 }

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +22,7 @@
 #include "topple/io/particles_csv.h"
 #include "topple/io/vtk.h"
 #include "topple/scenario/build_system.h"
+#include "topple/scenario/heap.h"
 #include "topple/scenario/lab_test.h"
 
 #ifndef TOPPLE_SOURCE_DIR
@@ -73,7 +75,7 @@ std::string series_header(const dem::DemSystem& s) {
         "step,time,dt,gravity_x,gravity_y,gravity_z,e_kinetic,e_kinetic_rotation,e_strain,e_body_work,e_wall_work,"
         "e_local_damping,e_slip,e_dashpot,e_residual,unbalanced_ratio,contacts,contacts_per_particle,wall_contacts,"
         "rebuilds,e_bond_strain,e_joint_strain,e_breakage,e_dilation,bonds,joint_contacts,cracks_tension,cracks_shear,"
-        "cracks_matrix,cracks_joint";
+        "cracks_matrix,cracks_joint,e_rolling";
     for (const dem::Wall& w : s.walls) h += fmt::format(",wall.{0}.fx,wall.{0}.fy,wall.{0}.fz", w.name);
     return h + "\n";
 }
@@ -90,8 +92,9 @@ std::string series_row(const dem::DemSystem& s) {
     r += fmt::format(",{:.12g},{},{:.12g},{},{}", s.unbalanced_force_ratio(), contacts, 2.0 * contacts / n,
                      s.active_wall_contacts(), s.rebuilds);
     const CrackCounts k = count_cracks(s.cracks);
-    r += fmt::format(",{:.12g},{:.12g},{:.12g},{:.12g},{},{},{},{},{},{}", e.bond_strain, e.joint_strain, e.breakage,
-                     e.dilation, s.bonds.size(), s.active_joints(), k.tension, k.shear, k.matrix, k.joint);
+    r += fmt::format(",{:.12g},{:.12g},{:.12g},{:.12g},{},{},{},{},{},{},{:.12g}", e.bond_strain, e.joint_strain,
+                     e.breakage, e.dilation, s.bonds.size(), s.active_joints(), k.tension, k.shear, k.matrix, k.joint,
+                     e.rolling);
     for (const dem::Wall& w : s.walls) r += fmt::format(",{:.12g},{:.12g},{:.12g}", w.force.x, w.force.y, w.force.z);
     return r + "\n";
 }
@@ -209,8 +212,38 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
                    {"wall_work", e.wall_work}, {"local_damping", e.local_damping},
                    {"slip", e.slip},         {"dashpot", e.dashpot},
                    {"breakage", e.breakage}, {"dilation", e.dilation},
+                   {"rolling", e.rolling},
                    {"residual", e.residual},
                    {"residual_relative", std::fabs(stored_in) > 0 ? e.residual / std::fabs(stored_in) : 0.0}};
+    if (r.c.repose.enabled) {
+        // The angle of repose of the heap as it is now (scenario/heap.h), and its surface profile beside it.
+        HeapFitSettings hs;
+        hs.bin_width = r.c.repose.bin_width, hs.fit_low = r.c.repose.fit_low, hs.fit_high = r.c.repose.fit_high;
+        hs.sectors = r.c.repose.sectors;
+        const HeapFit h = fit_heap_surface(s.balls, hs);
+        auto number = [](double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(); };
+        j["repose_angle_deg"] = h.ok ? number(h.angle_deg) : nlohmann::ordered_json();
+        nlohmann::ordered_json sectors = nlohmann::ordered_json::array();
+        for (double a : h.sector_angle_deg) sectors.push_back(number(a));
+        j["repose"] = {{"ok", h.ok},
+                       {"reason", h.reason},
+                       {"angle_deg", number(h.angle_deg)},
+                       {"robust_angle_deg", number(h.robust_angle_deg)},
+                       {"sector_sd_deg", number(h.angle_sd_deg)},
+                       {"r_squared", number(h.r_squared)},
+                       {"height", h.height},
+                       {"base_z", h.base_z},
+                       {"centre", {h.centre_x, h.centre_y}},
+                       {"toe_radius", number(h.toe_radius)},
+                       {"bin_width", h.bin_width},
+                       {"bins_used", h.bins_used},
+                       {"balls_on_heap", h.balls_on_heap},
+                       {"fit_band", {r.c.repose.fit_low, r.c.repose.fit_high}},
+                       {"sector_angle_deg", sectors}};
+        std::string profile = "rho,surface_height\n";
+        for (const auto& [rho, height] : h.profile) profile += fmt::format("{:.9g},{:.9g}\n", rho, height);
+        io::write_file_atomic(r.dir + "/heap_profile.csv", profile);
+    }
     if (r.counters.packing_porosity >= 0) {
         j["packing_porosity"] = r.counters.packing_porosity;
         j["packing_coordination"] = r.counters.packing_coordination;

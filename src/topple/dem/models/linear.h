@@ -19,6 +19,7 @@ struct LinearModel {
     double damping_normal = 0;    ///< ratio of critical [-] or gamma [1/s]
     double damping_shear = 0;
     bool dashpot_tension = true;  ///< PFC dp_mode 0: the normal dashpot may pull
+    double rolling_friction = 0;  ///< mu_r of the rolling resistance (PFC rrlinear rr_fric) [-]; 0 = none
 };
 
 struct Stiffness {
@@ -154,5 +155,52 @@ struct LinearOutput {
 inline double linear_strain_energy(double fn_spring, double s2, double kn, double ks) {
     return 0.5 * (fn_spring * fn_spring / kn + s2 / ks);
 }
+
+// Rolling resistance, PFC "rrlinear" (PFC 5/6 docs; Iwashita & Oda 1998, Am. Soc. Civ. Eng. J. Eng. Mech.
+// 124(3):285; Ai, Chen, Rotter & Ooi 2011, Powder Technol. 206:269, their "type C" elastic-plastic model
+// without the viscous part). A rolling spring between the two bodies resists their relative bending
+// rotation, and a limit caps its moment:
+//   kr = ks R_eff^2,   R_eff = R1 R2/(R1 + R2) (ball-ball) or R1 (ball-wall)
+//   dtheta_b = (w2 - w1 - ((w2 - w1).n) n) dt       the relative rotation in the contact plane (no twist)
+//   M_r <- M_r - kr dtheta_b,   |M_r| <= mu_r R_eff F_n   (F_n the linear normal force k_n delta_n)
+// M_r acts on body 2 and -M_r on body 1. Like the shear force, the stored M_r is turned with the contact
+// frame each step (rotate_tangential). mu_r = 0 is the plain linear model.
+
+/// R_eff of the rolling resistance: R1 R2/(R1 + R2) for a ball pair (r2 > 0), R1 on a wall (r2 = 0).
+inline double rolling_radius(double r1, double r2) { return r2 > 0 ? r1 * r2 / (r1 + r2) : r1; }
+
+/// Rolling stiffness kr = ks R_eff^2 [N m/rad].
+inline double rolling_stiffness(double ks, double r1, double r2) {
+    const double r = rolling_radius(r1, r2);
+    return ks * r * r;
+}
+
+/// One step of the rolling resistance. (mx, my, mz) is the rolling moment on body 2 [N m], updated in
+/// place: rotated into the current contact plane with the pair's rigid spin (as the shear force), then
+/// M_r <- M_r - kr (w_rel in the plane) dt, then capped at `limit` = mu_r R_eff F_n. (wx, wy, wz) is the
+/// angular velocity of body 2 minus body 1 [rad/s]. Returns the energy the cap dissipated in this step
+/// [J], >= 0: -1/2 (M_old + M_new) . dtheta_slip with dtheta_slip = dtheta_b + (M_new - M_old)/kr (the
+/// shear slip's form, PHYSICS.md 5). Branch-free, for the vectorized contact loop.
+[[gnu::always_inline]] inline double rolling_resistance(double& mx, double& my, double& mz, double nx, double ny,
+                                                        double nz, double spin, double wx, double wy, double wz,
+                                                        double kr, double limit, double dt) {
+    double rx = mx, ry = my, rz = mz;  // rotated old moment
+    rotate_tangential(rx, ry, rz, nx, ny, nz, spin);
+    const double wn = wx * nx + wy * ny + wz * nz;
+    const double bx = (wx - wn * nx) * dt, by = (wy - wn * ny) * dt, bz = (wz - wn * nz) * dt;  // dtheta_b
+    double tx = rx - kr * bx, ty = ry - kr * by, tz = rz - kr * bz;
+    const double t2 = tx * tx + ty * ty + tz * tz;
+    const bool slip = t2 > limit * limit;
+    const double scale_raw = limit / std::sqrt(t2 > 0 ? t2 : 1.0);
+    const double scale = slip ? scale_raw : 1.0;
+    tx *= scale, ty *= scale, tz *= scale;
+    const double ux = bx + (tx - rx) / kr, uy = by + (ty - ry) / kr, uz = bz + (tz - rz) / kr;
+    const double dissipated = -0.5 * ((rx + tx) * ux + (ry + ty) * uy + (rz + tz) * uz);
+    mx = tx, my = ty, mz = tz;
+    return slip ? dissipated : 0.0;
+}
+
+/// Strain energy of the rolling spring, |M_r|^2/(2 kr) [J].
+inline double rolling_strain_energy(double m2, double kr) { return 0.5 * m2 / kr; }
 
 }  // namespace topple::dem
