@@ -63,6 +63,27 @@ TEST(LinearModel, ShearForceRotatesIntoNewTangentPlaneKeepingMagnitude) {
     EXPECT_NEAR(std::sqrt(sx * sx + sy * sy + sz * sz), 2.0, 1e-12);  // magnitude kept
 }
 
+// PHYSICS.md 2.1: two touching balls spinning together about their normal (a rigid turn of the pair, no
+// relative velocity at the contact) carry the stored shear force round with them. n = z, spin = ((w1 + w2)/2
+// . n) dt = 1e-3 rad a step for 1,000 steps: F_s = 2 N (below mu F_n = 5 N) turns by 1000 atan(1e-3) about z
+// (the first-order turn, rescaled to the old magnitude) and keeps its magnitude; nothing slips.
+TEST(LinearModel, ShearForceTurnsWithTheRigidSpinOfThePair) {
+    LinearInput in = base_input();
+    in.spin = 1e-3;
+    double sx = 2.0, sy = 0, sz = 0;
+    for (int i = 0; i < 1000; ++i) {
+        const LinearOutput out = linear_force(in, sx, sy, sz);
+        ASSERT_EQ(out.slip_energy, 0.0);
+        ASSERT_NEAR(out.fz, 10.0, 1e-12);
+    }
+    const double turn = 1000 * std::atan(1e-3);
+    EXPECT_NEAR(sx, 2 * std::cos(turn), 1e-12);
+    EXPECT_NEAR(sy, 2 * std::sin(turn), 1e-12);
+    EXPECT_EQ(sz, 0.0);
+    EXPECT_NEAR(std::sqrt(sx * sx + sy * sy), 2.0, 1e-12);
+    EXPECT_NEAR(turn, 1.0, 1e-6);  // W t = 1 rad, less (W dt)^2/3 of it
+}
+
 TEST(LinearModel, DashpotCriticalAndGamma) {
     // 2 beta sqrt(m k) and gamma m
     EXPECT_DOUBLE_EQ(dashpot_coefficient(Dashpot::critical, 0.1, 2.0, 8.0), 2 * 0.1 * 4.0);

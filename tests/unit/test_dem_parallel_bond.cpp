@@ -298,6 +298,30 @@ TEST(ParallelBond, StateRotatesWithTheNormal) {
     EXPECT_NEAR(norm(s.mtx, s.mty, s.mtz), std::fabs(mt_along), 1e-16);  // along n only
 }
 
+// PHYSICS.md 2.1 and 3.3: a pair spinning as a rigid body about its normal (spin = ((w1 + w2)/2 . n) dt per
+// step, no relative motion) carries its bond loads round with it. n = z, 1,000 steps of spin 1e-3 rad:
+// F_s and M_b turn by 1000 atan(1e-3) about z (the first-order turn, rescaled to the old magnitude) and keep
+// their magnitudes; F_n and M_t stay as they are.
+TEST(ParallelBond, LoadsTurnWithTheRigidSpinOfThePair) {
+    const ParallelBondModel m = base_model();
+    const BondGeometry g = bond_geometry(m, r1, r2);
+    const BondStiffness k = parallel_bond_stiffness(m, r1, r2);
+    BondState s{};
+    s.fn = 1.0, s.fsx = 2.0, s.mby = 3e-4, s.mtz = 4e-4;
+    const double spin = 1e-3;
+    for (int i = 0; i < 1000; ++i)
+        ASSERT_EQ(parallel_bond_update(s, m, g, k.kn, k.ks, 0, 0, 1, 0, 0, 0, 0, 0, 0, dt, spin), BondBreak::none);
+    const double turn = 1000 * std::atan(spin);
+    EXPECT_NEAR(s.fsx, 2 * std::cos(turn), 1e-12);
+    EXPECT_NEAR(s.fsy, 2 * std::sin(turn), 1e-12);
+    EXPECT_EQ(s.fsz, 0.0);
+    EXPECT_NEAR(s.mbx, -3e-4 * std::sin(turn), 1e-16);
+    EXPECT_NEAR(s.mby, 3e-4 * std::cos(turn), 1e-16);
+    EXPECT_EQ(s.fn, 1.0);
+    EXPECT_EQ(s.mtz, 4e-4);
+    EXPECT_NEAR(turn, 1.0, 1e-6);  // W t = 1 rad, less (W dt)^2/3 of it
+}
+
 // PHYSICS.md 5 (PFC epbstrain): the strain energy equals the work done on the bond by the increments
 // (trapezoid of force against displacement, exact for a linear spring). Monotonic pure tension,
 // 2000 steps (F_n = -20.9 N, below the 31.4 N strength), then all four modes together.

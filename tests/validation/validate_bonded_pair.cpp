@@ -219,6 +219,65 @@ TEST(BondedPair, TwistStiffness) {
     EXPECT_LE(worst, 1e-9);
 }
 
+// Rigid spin about the contact normal (PHYSICS.md 2.1 and 3.3: the bond's loads are rotated with the contact
+// frame, rigid spin included). The bond is loaded first (200 steps: opening, shear from a common spin about
+// z, bending and twist from opposite spins about y and x), then both balls spin at the same rate W about the
+// normal x for 1,000 steps: the pair turns as a rigid body, nothing deforms, so F_n and M_t must stay as they
+// are and F_s and M_b turn with the balls about x, keeping their magnitudes. Each step turns them by
+// atan(W dt) (rotate_tangential's first-order turn, rescaled), 1 - (W dt)^2/3 of W dt. The staged bond pass
+// must also give the bits of the scalar law (parallel_bond_update) fed the same kinematics.
+TEST(BondedPair, LoadsTurnWithARigidSpinAboutTheNormal) {
+    const ParallelBondModel model = bond_model();
+    Pair p = bonded_pair(model, 1e12, 1e12, true, kDt);
+    set_motion(p, {1e-3, 0, 0}, {-20, -30, 50}, {20, 30, 50});
+    for (int k = 0; k < 200; ++k) p.sys.step();
+    BondState before = p.sys.bonds.state(0);
+    ASSERT_NE(before.fn, 0);
+    ASSERT_GT(std::hypot(before.fsy, before.fsz), 0);
+    ASSERT_GT(std::hypot(before.mby, before.mbz), 0);
+    ASSERT_NE(before.mtx, 0);
+    const double w = 1e4;  // W dt = 1e-3
+    const int steps = 1000;
+    set_motion(p, {}, {w, 0, 0}, {w, 0, 0});
+    const BondGeometry g = bond_geometry(model, kR, kR);
+    const BondStiffness ks = parallel_bond_stiffness(model, kR, kR);
+    BondState scalar = before;
+    bool same_bits = true;
+    for (int k = 0; k < steps; ++k) {
+        p.sys.step();
+        parallel_bond_update(scalar, model, g, ks.kn, ks.ks, 1, 0, 0, 0, 0, 0, 0, 0, 0, kDt, 0.5 * (2 * w) * kDt);
+        const BondState e = p.sys.bonds.state(0);
+        same_bits = same_bits && e.fn == scalar.fn && e.fsx == scalar.fsx && e.fsy == scalar.fsy &&
+                    e.fsz == scalar.fsz && e.mtx == scalar.mtx && e.mty == scalar.mty && e.mtz == scalar.mtz &&
+                    e.mbx == scalar.mbx && e.mby == scalar.mby && e.mbz == scalar.mbz;
+    }
+    const BondState after = p.sys.bonds.state(0);
+    // The angle each in-plane load turned about +x.
+    auto turned = [](double y0, double z0, double y1, double z1) {
+        return std::atan2(y0 * z1 - z0 * y1, y0 * y1 + z0 * z1);
+    };
+    const double turn_fs = turned(before.fsy, before.fsz, after.fsy, after.fsz);
+    const double turn_mb = turned(before.mby, before.mbz, after.mby, after.mbz);
+    const double expected = steps * std::atan(w * kDt), rigid = w * kDt * steps;
+    const double fs_change = std::hypot(after.fsy, after.fsz) / std::hypot(before.fsy, before.fsz) - 1;
+    const double mb_change = std::hypot(after.mby, after.mbz) / std::hypot(before.mby, before.mbz) - 1;
+    std::printf("rigid spin about n, %d steps of W dt = %.0e: F_s turned %.9f rad, M_b %.9f rad (N atan(W dt) = "
+                "%.9f, W t = %.9f); |F_s| and |M_b| changed by %.1e and %.1e; F_n, M_t kept: %s; staged pass = scalar "
+                "law bitwise: %s\n",
+                steps, w * kDt, turn_fs, turn_mb, expected, rigid, fs_change, mb_change,
+                after.fn == before.fn && after.mtx == before.mtx ? "yes" : "no", same_bits ? "yes" : "no");
+    EXPECT_TRUE(same_bits);
+    EXPECT_NEAR(turn_fs, expected, 1e-9);
+    EXPECT_NEAR(turn_mb, expected, 1e-9);
+    EXPECT_NEAR(turn_fs, rigid, rigid * (w * kDt) * (w * kDt));
+    EXPECT_LE(std::fabs(fs_change), 1e-12);
+    EXPECT_LE(std::fabs(mb_change), 1e-12);
+    EXPECT_EQ(after.fn, before.fn);
+    EXPECT_EQ(after.mtx, before.mtx);
+    EXPECT_EQ(after.fsx, 0.0);
+    EXPECT_EQ(after.mbx, 0.0);
+}
+
 // 2. Strength. `load` measures the bond's governing load from the state (after a step); the pair is driven
 // until the first crack, and the breaking load is compared with the analytic strength.
 

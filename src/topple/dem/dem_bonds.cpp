@@ -120,8 +120,11 @@ void evaluate_staged_bonds(BondStaging& st, BondTable& t, std::size_t begin, std
         const double kn = emod / (ra + rb);
         const double ks = kn / kratio;
         BondState s{fn[q], fsx[q], fsy[q], fsz[q], mtx[q], mty[q], mtz[q], mbx[q], mby[q], mbz[q]};
+        // rigid spin of the pair about n (PHYSICS.md 2.1, 3.3): the mean of the two spins, as the linear law
+        const double spin = 0.5 * ((st.wax[q] + st.wbx[q]) * nx + (st.way[q] + st.wby[q]) * ny +
+                                   (st.waz[q] + st.wbz[q]) * nz) * step_dt;
         parallel_bond_increment(s, g, kn, ks, nx, ny, nz, vx, vy, vz, st.wbx[q] - st.wax[q], st.wby[q] - st.way[q],
-                                st.wbz[q] - st.waz[q], step_dt);
+                                st.wbz[q] - st.waz[q], step_dt, spin);
         const BondStress stress = parallel_bond_stress(s, model, g);
         // parallel_bond_check, branch-free
         const double ten = ten_[q];

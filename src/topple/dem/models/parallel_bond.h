@@ -11,6 +11,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "topple/dem/models/linear.h"  // rotate_tangential: the bond's loads turn with the frame as F_s does
+
 namespace topple::dem {
 
 /// The parameters of the parallel bond assigned to a class of contacts (PFC names in brackets).
@@ -63,21 +65,6 @@ struct BondState {
 
 enum class BondBreak { none, tension, shear };
 
-namespace detail {
-/// Project (x, y, z) onto the plane normal to the unit vector n and rescale it to its old magnitude
-/// (the rotation of a stored tangential quantity into the new contact frame, as linear.h does for
-/// the linear shear force, PHYSICS.md 2.1). A vector that lies along n has no direction in the plane
-/// and is set to zero.
-inline void rotate_into_plane(double& x, double& y, double& z, double nx, double ny, double nz) {
-    const double old2 = x * x + y * y + z * z;
-    const double along = x * nx + y * ny + z * nz;
-    const double px = x - along * nx, py = y - along * ny, pz = z - along * nz;
-    const double p2 = px * px + py * py + pz * pz;
-    const double keep = p2 > 0 ? std::sqrt(old2 / p2) : 0.0;
-    x = px * keep, y = py * keep, z = pz * keep;
-}
-}  // namespace detail
-
 /// Maximum stresses in the bond (PHYSICS.md 3.4; Potyondy & Cundall 2004 Eq. 7 with beta-bar,
 /// PFC linearpbond pb_mcf), tension positive.
 struct BondStress {
@@ -114,9 +101,11 @@ inline BondBreak parallel_bond_check(const BondStress& st, const ParallelBondMod
 /// One step of the parallel bond (PHYSICS.md 3.3; Potyondy & Cundall 2004 Eqs 5-6; PFC linearpbond).
 /// (nx, ny, nz): current unit normal from ball 1 to ball 2; (vx, vy, vz): velocity of ball 2 relative
 /// to ball 1 at the contact point [m/s]; (wx, wy, wz): angular velocity of ball 2 minus ball 1
-/// [rad/s]; kn_bar, ks_bar [Pa/m]; dt [s].
-///  1. Rotate the stored loads into the new frame: F_s and M_b are projected onto the plane normal to
-///     n keeping their magnitudes; M_t keeps its signed component along the new n.
+/// [rad/s]; kn_bar, ks_bar [Pa/m]; dt [s]; spin: the rigid spin of the pair about n in this step,
+/// ((w1 + w2)/2 . n) dt [rad], from the absolute angular velocities of both balls.
+///  1. Rotate the stored loads into the new frame (PHYSICS.md 2.1, 3.3: like F_s of the linear contact):
+///     F_s and M_b are projected onto the plane normal to n, turned about n by the spin, and keep their
+///     magnitudes (rotate_tangential); M_t keeps its signed component along the new n.
 ///  2. Increments: d_n = -(v.n) dt (closing positive), F_n += kn A d_n; F_s -= ks A v_t dt;
 ///     dtheta = w dt = dtheta_t + dtheta_b (twist along n, bend normal to n);
 ///     M_t -= ks J dtheta_t, M_b -= kn I dtheta_b.
@@ -126,10 +115,10 @@ inline BondBreak parallel_bond_check(const BondStress& st, const ParallelBondMod
 /// Steps 1 and 2 of parallel_bond_update: the loads of the bond after this step's rotation and increments.
 inline void parallel_bond_increment(BondState& s, const BondGeometry& g, double kn_bar, double ks_bar, double nx,
                                     double ny, double nz, double vx, double vy, double vz, double wx, double wy,
-                                    double wz, double dt) {
-    // 1. Rotation into the current contact frame.
-    detail::rotate_into_plane(s.fsx, s.fsy, s.fsz, nx, ny, nz);
-    detail::rotate_into_plane(s.mbx, s.mby, s.mbz, nx, ny, nz);
+                                    double wz, double dt, double spin = 0) {
+    // 1. Rotation into the current contact frame, with the pair's rigid spin.
+    rotate_tangential(s.fsx, s.fsy, s.fsz, nx, ny, nz, spin);
+    rotate_tangential(s.mbx, s.mby, s.mbz, nx, ny, nz, spin);
     const double mt_along = s.mtx * nx + s.mty * ny + s.mtz * nz;
     s.mtx = mt_along * nx, s.mty = mt_along * ny, s.mtz = mt_along * nz;
 
@@ -155,8 +144,8 @@ inline void parallel_bond_increment(BondState& s, const BondGeometry& g, double 
 inline BondBreak parallel_bond_update(BondState& s, const ParallelBondModel& m, const BondGeometry& g,
                                       double kn_bar, double ks_bar, double nx, double ny, double nz,
                                       double vx, double vy, double vz, double wx, double wy, double wz,
-                                      double dt) {
-    parallel_bond_increment(s, g, kn_bar, ks_bar, nx, ny, nz, vx, vy, vz, wx, wy, wz, dt);
+                                      double dt, double spin = 0) {
+    parallel_bond_increment(s, g, kn_bar, ks_bar, nx, ny, nz, vx, vy, vz, wx, wy, wz, dt, spin);
     // 3. Strength.
     return parallel_bond_check(parallel_bond_stress(s, m, g), m);
 }
