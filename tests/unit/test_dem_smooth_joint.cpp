@@ -87,16 +87,18 @@ TEST(SmoothJointGeometry, PlaneIndicesAndJointContacts) {
     EXPECT_EQ(joint_plane_index(set, at(0.0125, -1.0, 5.0)), 1);
     EXPECT_EQ(joint_plane_index(set, at(-0.0185, 0, 0)), -3);
 
-    // Either side of the plane n.x = 2 mm: a joint contact.
-    EXPECT_TRUE(crosses_joint(set, at(0.0015, 0, 0), at(0.0025, 0.001, 0)));
+    // A joint contact when the slabs differ. Either side of the plane n.x = 2 mm: a joint contact.
+    auto crosses = [&](Vec3 x1, Vec3 x2) { return joint_plane_index(set, x1) != joint_plane_index(set, x2); };
+    EXPECT_TRUE(crosses(at(0.0015, 0, 0), at(0.0025, 0.001, 0)));
     // Same slab, even 9 mm apart normal to the joints and far apart along them: not a joint contact.
-    EXPECT_FALSE(crosses_joint(set, at(0.0025, 0, 0), at(0.0115, 0.5, 0.5)));
+    EXPECT_FALSE(crosses(at(0.0025, 0, 0), at(0.0115, 0.5, 0.5)));
     // Either side of the plane n.x = 12 mm.
-    EXPECT_TRUE(crosses_joint(set, at(0.0125, 0, 0), at(0.0115, 0, 0)));
+    EXPECT_TRUE(crosses(at(0.0125, 0, 0), at(0.0115, 0, 0)));
 
-    // n_j oriented from ball 1's side to ball 2's side (PHYSICS.md 4.3).
-    const Vec3 o12 = orient_joint_normal(n, at(0.0015, 0, 0), at(0.0025, 0, 0));
-    const Vec3 o21 = orient_joint_normal(n, at(0.0025, 0, 0), at(0.0015, 0, 0));
+    // n_j oriented from ball 1's side to ball 2's side (PHYSICS.md 4.3), by the slab indices: slab -1 to
+    // slab 0 is along +n_j, slab 0 to slab -1 along -n_j.
+    const Vec3 o12 = orient_joint_normal(n, -1, 0);
+    const Vec3 o21 = orient_joint_normal(n, 0, -1);
     EXPECT_DOUBLE_EQ(o12.x, n.x);
     EXPECT_DOUBLE_EQ(o21.x, -n.x);
     EXPECT_DOUBLE_EQ(o21.z, -n.z);
@@ -236,9 +238,10 @@ TEST(SmoothJointUnbonded, NoInterlockingWhenBallNormalDiffersFromJointNormal) {
     const Vec3 x1{0, 0, 0};
     Vec3 x2{1.4e-3, 0, 1.4e-3};
     const JointSet set{0, 0, 1.0, 0.7e-3};  // horizontal plane z = 0.7 mm between the balls
-    ASSERT_TRUE(crosses_joint(set, x1, x2));
+    ASSERT_EQ(joint_plane_index(set, x1), -1);
+    ASSERT_EQ(joint_plane_index(set, x2), 0);
     Joint j(seed_joint(false));
-    j.nj = orient_joint_normal(joint_normal(set), x1, x2);
+    j.nj = orient_joint_normal(joint_normal(set), joint_plane_index(set, x1), joint_plane_index(set, x2));
     EXPECT_DOUBLE_EQ(j.nj.z, 1.0);
     const double dclose = -10.0 / (j.m.kn * kArea);
     j.move(dclose * j.nj);

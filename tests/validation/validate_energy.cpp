@@ -164,3 +164,56 @@ TEST(Energy, LedgerClosesWithDissipation) {
     EXPECT_GT(e.local_damping, 0);
     EXPECT_GT(e.wall_work, 0);  // the piston pushed the balls
 }
+
+// Gravity changed mid-run through DemSystem::set_gravity (PHYSICS.md 5: the ledger must close across it). A
+// bed of the 64 balls with friction 0.5, settled by relax() under local damping 0.7 (unbalanced ratio < 1e-3)
+// and made step 0 at rest by restart_at_rest() (the ledger's residual is then exactly 0); then local damping
+// 0.3. Gravity is doubled after 2,000 steps at rest and the bed settles again (20,000 steps). Reference: the
+// same settled bed restarted at rest under double gravity (the same event, with no change of g inside the
+// run). The ledger closes as well across the change as in the reference (measured: 2.141e-4 and 2.139e-4 of
+// the input, the bed's own oscillation). For comparison, the same change made by assigning settings.gravity
+// directly (the next half kick then still uses m g_old) is printed: 2.157e-4.
+TEST(Energy, LedgerClosesAcrossAGravityChange) {
+    LinearModel model = validation::linear_model(kKn, 0.5 * kKn, 0.5);
+    const double dt = min_contact_time() / 200.0;
+    DemSystem bed = gas(model, {0, 0, -9.81}, dt, 0.0, 4242);
+    bed.settings.local_damping = 0.7;  // to settle
+    const long long relax_steps = bed.relax(1e-3, 400000);
+    ASSERT_LT(bed.unbalanced_force_ratio(), 1e-3);
+    bed.settings.local_damping = 0.3;
+    bed.restart_at_rest();
+    ASSERT_EQ(bed.step_index, 0);
+    ASSERT_EQ(bed.energy().residual, 0.0);
+    ASSERT_EQ(bed.balls.vz[0], 0.0);
+    const Vec3 g2{0, 0, -19.62};
+
+    DemSystem reference = bed;
+    reference.set_gravity(g2);
+    reference.restart_at_rest();
+    DemSystem changed = bed, edited = bed;
+    for (int k = 0; k < 2000; ++k) changed.step(), edited.step();
+    changed.set_gravity(g2);
+    edited.settings.gravity = g2;
+
+    auto worst_residual = [](DemSystem& s, long long steps) {
+        double worst = 0;
+        for (long long k = 1; k <= steps; ++k) {
+            s.step();
+            if (k % 100 != 0) continue;
+            const EnergyReport e = s.energy();
+            const double put_in = s.energy_ledger.initial + e.body_work + e.wall_work;
+            worst = std::max(worst, std::fabs(e.residual) / put_in);
+        }
+        return worst;
+    };
+    const double w_reference = worst_residual(reference, 20000);
+    const double w_changed = worst_residual(changed, 20000);
+    const double w_edited = worst_residual(edited, 20000);
+    const EnergyReport e = changed.energy();
+    std::printf("settled in %lld steps; after doubling g: body work %.4e J, local damping %.4e J, slip %.4e J; worst "
+                "|residual|/input: %.3e (set_gravity), %.3e (reference: restarted under 2 g), %.3e (settings.gravity "
+                "assigned)\n",
+                relax_steps, e.body_work, e.local_damping, e.slip, w_changed, w_reference, w_edited);
+    EXPECT_GT(e.body_work, 0);
+    EXPECT_LE(w_changed, 1.1 * w_reference + 1e-9);
+}

@@ -4,7 +4,9 @@
 // gather slots, so the sums are the same for any thread count.
 #include <algorithm>
 #include <cmath>
+#include <string>
 
+#include "topple/core/error.h"
 #include "topple/core/rng.h"
 #include "topple/dem/dem_system.h"
 
@@ -241,8 +243,10 @@ void DemSystem::joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, s
             SmoothJointState fresh = smooth_joint_state(law);
             fresh.bonded = false;
             t.state[k] = fresh;
-            const Vec3 nj = orient_joint_normal(joint_normal(settings.joints[t.set[k]].planes), {A.x, A.y, A.z},
-                                                {B.x, B.y, B.z});
+            // i's side to j's side by the balls' slabs, not by where their centres are now (PHYSICS.md 4.3-4.4).
+            const std::size_t set = t.set[k];
+            const Vec3 nj =
+                orient_joint_normal(joint_normal(settings.joints[set].planes), balls.slab(set, a), balls.slab(set, b));
             t.njx[k] = nj.x, t.njy[k] = nj.y, t.njz[k] = nj.z;
             t.area[k] = smooth_joint_area(law, A.r, B.r);
             t.reach2[k] = rsum * rsum;
@@ -280,9 +284,33 @@ void DemSystem::joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, s
     }
 }
 
+void DemSystem::assign_joint_slabs() {
+    // The slab of each set that holds each centre now (PHYSICS.md 4.4), kept for the rest of the run.
+    Particles& p = balls;
+    const std::size_t n = p.size(), sets = settings.joints.size();
+    p.joint_slab.resize(sets * n);
+    for (std::size_t s = 0; s < sets; ++s)
+        for (std::size_t b = 0; b < n; ++b)
+            p.joint_slab[s * n + b] = joint_plane_index(settings.joints[s].planes, p.position(b));
+}
+
+int DemSystem::joint_set_between(uint32_t a, uint32_t b) const {
+    for (std::size_t s = 0; s < settings.joints.size(); ++s)
+        if (balls.slab(s, a) != balls.slab(s, b)) return static_cast<int>(s);
+    return -1;
+}
+
 void DemSystem::merge_with_joints(const std::vector<uint32_t>& pi, const std::vector<uint32_t>& pj) {
-    // A pair keeps the table it is in; a pair new to both goes to the joint table when a plane of a set
-    // passes between the centres (the first such set, in the case's order), else to the linear table.
+    // A pair keeps the table it is in; a pair new to both goes to the joint table when its balls lie in
+    // different slabs of a set (the first such set, in the case's order), else to the linear table. The slabs
+    // are the balls' own (assigned at installation), so the classification follows the rock as it moves.
+    // Joint sets that are in the settings from initialize() on get their slabs at this first rebuild.
+    if (balls.joint_slab.empty()) assign_joint_slabs();
+    if (balls.joint_slab.size() != settings.joints.size() * balls.size())
+        throw RunError(step_index, -1,
+                       "the balls have joint slab indices for " +
+                           std::to_string(balls.size() ? balls.joint_slab.size() / balls.size() : 0) +
+                           " joint sets, the settings have " + std::to_string(settings.joints.size()));
     std::vector<uint32_t> ci, cj, ji, jj;
     std::vector<uint16_t> jset;
     ci.reserve(pi.size()), cj.reserve(pi.size());
@@ -297,15 +325,10 @@ void DemSystem::merge_with_joints(const std::vector<uint32_t>& pi, const std::ve
         const bool in_contacts = oc < c.size() && c.i[oc] == a && c.j[oc] == b;
         const bool in_joints = oj < t.size() && t.i[oj] == a && t.j[oj] == b;
         int set = -1;
-        if (in_joints) {
+        if (in_joints)
             set = t.set[oj];
-        } else if (!in_contacts) {
-            for (std::size_t s = 0; s < settings.joints.size(); ++s)
-                if (crosses_joint(settings.joints[s].planes, balls.position(a), balls.position(b))) {
-                    set = static_cast<int>(s);
-                    break;
-                }
-        }
+        else if (!in_contacts)
+            set = joint_set_between(a, b);
         if (set < 0) {
             ci.push_back(a), cj.push_back(b);
         } else {
@@ -323,24 +346,22 @@ std::size_t DemSystem::install_bonds(const BondInstallation& spec) {
     search.configure(settings.domain_min, settings.domain_max, max_radius_, search_skin, balls.size());
     std::vector<uint32_t> pi, pj;
     search.find_pairs(balls, search_skin, pi, pj);
+    // The joints are installed now: each ball's slab of each set is fixed from its present centre.
+    assign_joint_slabs();
     const Particles& p = balls;
-    auto crossing_set = [&](uint32_t a, uint32_t b) {
-        for (std::size_t s = 0; s < settings.joints.size(); ++s)
-            if (crosses_joint(settings.joints[s].planes, p.position(a), p.position(b))) return static_cast<int>(s);
-        return -1;
-    };
     BondTable next;
     JointTable joint_rows;
     for (std::size_t k = 0; k < pi.size(); ++k) {
         const uint32_t a = pi[k], b = pj[k];
         const double gap = norm(p.position(b) - p.position(a)) - p.radius[a] - p.radius[b];
         if (gap >= spec.gap_ratio * std::fmin(p.radius[a], p.radius[b])) continue;
-        const int set = crossing_set(a, b);
+        const int set = joint_set_between(a, b);
         if (set >= 0) {
             // A joint contact within the gap starts now, bonded as its set says, with zero force at the
             // present gap (its equilibrium gap, PHYSICS.md 4.3). No parallel bond crosses a joint.
             const JointSetModel& js = settings.joints[static_cast<std::size_t>(set)];
-            const Vec3 nj = orient_joint_normal(joint_normal(js.planes), p.position(a), p.position(b));
+            const Vec3 nj = orient_joint_normal(joint_normal(js.planes), p.slab(static_cast<std::size_t>(set), a),
+                                                p.slab(static_cast<std::size_t>(set), b));
             joint_rows.i.push_back(a), joint_rows.j.push_back(b);
             joint_rows.set.push_back(static_cast<uint16_t>(set));
             joint_rows.active.push_back(1);
@@ -379,7 +400,8 @@ std::size_t DemSystem::install_bonds(const BondInstallation& spec) {
     if (!settings.joints.empty()) {
         std::vector<uint32_t> ki, kj;
         for (std::size_t k = 0; k < contacts.size(); ++k)
-            if (crossing_set(contacts.i[k], contacts.j[k]) < 0) ki.push_back(contacts.i[k]), kj.push_back(contacts.j[k]);
+            if (joint_set_between(contacts.i[k], contacts.j[k]) < 0)
+                ki.push_back(contacts.i[k]), kj.push_back(contacts.j[k]);
         merge_pairs(contacts, ki, kj, balls.size());
     }
     rebuild_neighbors();
@@ -388,9 +410,7 @@ std::size_t DemSystem::install_bonds(const BondInstallation& spec) {
     if (step_index == 0) {
         // Bonding before step 0 is part of the set-up: the ledger starts from the bonded state (the linear
         // rows that became joint rows took their strain energy with them).
-        const EnergyReport e = energy();
-        energy_ledger = {};
-        energy_ledger.initial = e.kinetic_translation + e.kinetic_rotation + e.strain + e.bond_strain + e.joint_strain;
+        restart_energy_ledger();
     }
     return bonds.size();
 }

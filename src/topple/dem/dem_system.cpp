@@ -663,12 +663,14 @@ double DemSystem::estimate_timestep() const {
             for (uint32_t q = bonds.second_offset[b]; q < bonds.second_offset[b + 1]; ++q)
                 add_bond(p.radius[bonds.i[bonds.second_row[q]]]);
         }
-        // Joint rows replace the linear spring: (kn + ks) A, and the shear spring's lever arm.
+        // Joint rows replace the linear spring: (kn + ks) A. Both springs have the lever arm r to the contact
+        // point (PHYSICS.md 1.4): the joint normal is not along the centre line, so the normal spring's force,
+        // not only the shear spring's, has a moment about the centre.
         auto add_joint = [&](uint32_t row, double r_other) {
             const SmoothJointModel& law = settings.joints[joints.set[row]].law;
             const double area = smooth_joint_area(law, rb, r_other);
             k_tran += (law.kn + law.ks) * area;
-            k_rot += law.ks * area * rb * rb;
+            k_rot += (law.kn + law.ks) * area * rb * rb;
         };
         if (!joints.first.empty()) {
             for (uint32_t k = joints.first[b]; k < joints.first[b + 1]; ++k) add_joint(k, p.radius[joints.j[k]]);
@@ -685,6 +687,50 @@ double DemSystem::estimate_timestep() const {
         dt_min = std::min(dt_min, dt_b);
     }
     return settings.safety_factor * dt_min;
+}
+
+void DemSystem::set_gravity(Vec3 g) {
+    settings.gravity = g;
+    // Before initialize() there are no forces yet: it evaluates them with this g.
+    if (first_side.size() != balls.size()) return;
+    // The rows' outputs of the last evaluation are those of the present positions and velocities; only the
+    // sum per ball depends on g: m g, and the local damping -alpha |F_i| sign(v_i) of the new total
+    // (PHYSICS.md 1.3). Summing them again is that re-evaluation without increments. (compute_forces(false)
+    // would also give every ball-wall row a shear increment, which nothing books.)
+    gather_and_kick(false);
+}
+
+void DemSystem::restart_at_rest() {
+    Particles& p = balls;
+    for (std::size_t b = 0; b < p.size(); ++b) {
+        p.vx[b] = p.vy[b] = p.vz[b] = p.wx[b] = p.wy[b] = p.wz[b] = 0;
+        p.x0[b] = p.x[b], p.y0[b] = p.y[b], p.z0[b] = p.z[b];
+    }
+    cracks.clear();
+    step_index = 0;
+    time = 0;
+    phase_times = {};
+    for (Wall& w : walls) w.work = 0;
+    // The stored forces held the damping and dashpot forces of the old velocities: the forces at rest are
+    // evaluated again (no increment), and the ledger starts from the strain they hold (PHYSICS.md 5).
+    compute_forces(false);
+    restart_energy_ledger();
+}
+
+void DemSystem::restart_energy_ledger() {
+    const EnergyReport e = energy();
+    energy_ledger = {};
+    energy_ledger.initial = e.kinetic_translation + e.kinetic_rotation + e.strain + e.bond_strain + e.joint_strain;
+}
+
+long long DemSystem::relax(double unbalanced_ratio_target, long long max_steps, long long check_every) {
+    long long steps = 0;
+    while (steps < max_steps) {
+        for (long long q = 0; q < check_every; ++q) step();
+        steps += check_every;
+        if (unbalanced_force_ratio() < unbalanced_ratio_target) break;
+    }
+    return steps;
 }
 
 EnergyReport DemSystem::energy() const {

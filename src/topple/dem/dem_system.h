@@ -147,6 +147,20 @@ struct DemSystem {
     std::size_t active_joints() const;
     /// Reorders the balls along a space-filling curve (only while there is no contact table).
     void sort_spatially();
+    /// Changes gravity from the next step on (a centrifuge's g ramp, PHYSICS.md 1.1). The stored total
+    /// forces that the next half kick uses hold m g and the local damping of that total (PHYSICS.md 1.2-1.3):
+    /// they are summed again from the last evaluation's rows with the new g, so that the kick and the body
+    /// work of the drift use the same g and the ledger stays closed (PHYSICS.md 5).
+    void set_gravity(Vec3 g);
+    /// Makes the present state step 0 at rest: velocities and spins zero, x0 = x, the clock, the step index,
+    /// the cracks, each wall's work and the energy ledger reset, and the forces re-evaluated without
+    /// motion (the ledger's initial energy is then the strain of the present state). The contact tables
+    /// and their history stay; the walls keep their velocities.
+    void restart_at_rest();
+    /// Steps, checking the unbalanced-force ratio every `check_every` steps, until it is below
+    /// `unbalanced_ratio_target` or `max_steps` have been taken (rounded up to whole checks). Returns the
+    /// number of steps taken.
+    long long relax(double unbalanced_ratio_target, long long max_steps, long long check_every = 100);
 
 private:
     // The phases of a force evaluation, in this order (each a plain loop over rows or balls).
@@ -171,6 +185,13 @@ private:
     void joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, std::vector<Crack>& out);
     /// Classifies the Verlet pairs into linear and joint rows and merges both tables.
     void merge_with_joints(const std::vector<uint32_t>& pi, const std::vector<uint32_t>& pj);
+    /// Stores every ball's slab of every joint set from the present centres (Particles::joint_slab).
+    void assign_joint_slabs();
+    /// The first joint set (in the case's order) whose slab differs between balls a and b, or -1.
+    int joint_set_between(uint32_t a, uint32_t b) const;
+    /// The ledger starts afresh from the present state: its initial energy is the kinetic and strain
+    /// energy now (PHYSICS.md 5).
+    void restart_energy_ledger();
     void gather_and_kick(bool kick);  ///< per ball: sum rows, gravity, local damping, second half kick
     bool needs_rebuild() const;
     void check_faults();

@@ -35,6 +35,12 @@ void Particles::permute(const std::vector<uint32_t>& order) {
     for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius, &density, &mass,
                     &inv_mass, &inv_inertia, &x0, &y0, &z0})
         apply_order(*v, order);
+    // The slab indices, one block of size() per joint set, follow their balls.
+    const std::size_t n = order.size();
+    std::vector<long long> slabs(joint_slab.size());
+    for (std::size_t s = 0; n > 0 && s < joint_slab.size() / n; ++s)
+        for (std::size_t k = 0; k < n; ++k) slabs[s * n + k] = joint_slab[s * n + order[k]];
+    joint_slab = std::move(slabs);
 }
 
 }  // namespace topple::dem

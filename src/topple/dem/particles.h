@@ -26,6 +26,10 @@ struct Particles {
     std::vector<double> inv_mass;       ///< 1/m, 0 for a fixed ball [1/kg]
     std::vector<double> inv_inertia;    ///< 1/I, I = 2/5 m R^2 for a solid sphere [1/(kg m2)]
     std::vector<double> x0, y0, z0;     ///< position at step 0, for the displacement output [m]
+    /// joint_slab[s size() + b]: the slab of joint set s (joint_plane_index) that held ball b's centre when
+    /// the joints were installed (PHYSICS.md 4.4). The ball keeps it however far the rock moves, so a new
+    /// pair gets the law of the rock it belongs to, not that of the fixed planes. Empty without joint sets.
+    std::vector<long long> joint_slab;
 
     std::size_t size() const { return id.size(); }
 
@@ -33,6 +37,7 @@ struct Particles {
     void permute(const std::vector<uint32_t>& order);
     /// Appends one ball; derives mass and inertia from radius and density.
     void add(long long pid, Vec3 pos, Vec3 vel, Vec3 omega, double r, double density);
+    long long slab(std::size_t set, std::size_t k) const { return joint_slab[set * size() + k]; }
     Vec3 position(std::size_t k) const { return {x[k], y[k], z[k]}; }
     Vec3 velocity(std::size_t k) const { return {vx[k], vy[k], vz[k]}; }
     Vec3 angular_velocity(std::size_t k) const { return {wx[k], wy[k], wz[k]}; }

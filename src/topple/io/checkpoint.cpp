@@ -82,6 +82,7 @@ void particle_columns(Io&& io, Sys& s) {
     io(p.id), io(p.x), io(p.y), io(p.z), io(p.vx), io(p.vy), io(p.vz), io(p.wx), io(p.wy), io(p.wz);
     io(p.fx), io(p.fy), io(p.fz), io(p.tx), io(p.ty), io(p.tz), io(p.radius), io(p.density), io(p.mass), io(p.inv_mass);
     io(p.inv_inertia), io(p.x0), io(p.y0), io(p.z0);
+    io(p.joint_slab);  // the balls' slabs of the joint sets: which law a new pair gets (PHYSICS.md 4.4)
     io(s.contacts.i), io(s.contacts.j), io(s.contacts.sx), io(s.contacts.sy), io(s.contacts.sz);
     io(s.wall_contacts.ball), io(s.wall_contacts.wall), io(s.wall_contacts.sx), io(s.wall_contacts.sy);
     io(s.wall_contacts.sz);
@@ -170,6 +171,8 @@ Checkpoint read_checkpoint(const std::string& path) {
     const std::size_t n = s.balls.id.size();
     for (const auto* v : {&s.balls.x, &s.balls.vz, &s.balls.radius, &s.balls.inv_inertia, &s.ref_z})
         if (v->size() != n) r.fail("ball arrays of different lengths");
+    if (n == 0 ? !s.balls.joint_slab.empty() : s.balls.joint_slab.size() % n != 0)
+        r.fail("joint slab indices that are not a whole number per ball");
     for (uint32_t k : s.contacts.i)
         if (k >= n) r.fail("contact index out of range");
     for (uint32_t k : s.contacts.j)

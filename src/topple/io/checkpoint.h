@@ -11,7 +11,8 @@
 
 namespace topple::io {
 
-inline constexpr uint32_t kCheckpointVersion = 3;  // 2: bonds, joint rows, cracks, ledger terms; 3: bond loads as columns
+// 2: bonds, joint rows, cracks, ledger terms; 3: bond loads as columns; 4: the balls' joint slab indices
+inline constexpr uint32_t kCheckpointVersion = 4;
 
 /// What a scenario keeps besides the DEM state.
 struct RunCounters {

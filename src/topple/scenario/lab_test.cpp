@@ -13,23 +13,6 @@
 
 
 namespace topple::scenario {
-namespace {
-
-/// Relaxes the bonded specimen with the platens at rest, under local damping 0.7 (PFC's default for
-/// lab tests), until the unbalanced-force ratio is below 1e-3 (checked every 100 steps, at most 20,000).
-long long relax(dem::DemSystem& s) {
-    const double alpha = s.settings.local_damping;
-    s.settings.local_damping = std::max(alpha, 0.7);
-    long long steps = 0;
-    for (; steps < 20000; steps += 100) {
-        for (int q = 0; q < 100; ++q) s.step();
-        if (s.unbalanced_force_ratio() < 1e-3) break;
-    }
-    s.settings.local_damping = alpha;
-    return steps;
-}
-
-}  // namespace
 
 std::vector<dem::Wall> lab_platens(const Case& c, Vec3 bottom_point, Vec3 top_point) {
     Case platens = c;
@@ -97,27 +80,21 @@ dem::DemSystem build_lab_specimen(const Case& c, const dem::DemSystem& packed, L
     s.walls = lab_platens(c, {mid.x, mid.y, zmin}, {mid.x, mid.y, zmax});
     s.initialize();
 
-    // 4. Bonds, then relaxation at rest (the packing's locked-in forces find their balance with the bonds).
+    // 4. Bonds, then relaxation with the platens at rest (the packing's locked-in forces find their balance
+    //    with the bonds), under local damping 0.7 (PFC's default for lab tests), until the unbalanced-force
+    //    ratio is below 1e-3 (checked every 100 steps, at most 20,000).
     bonds = install_bonds(c, s);
-    g.relax_steps = relax(s);
+    const double alpha = s.settings.local_damping;
+    s.settings.local_damping = std::max(alpha, 0.7);
+    g.relax_steps = s.relax(1e-3, 20000);
+    s.settings.local_damping = alpha;
     g.cracks_before_loading = static_cast<long long>(s.cracks.size());
 
-    // 5. Step 0 of the test: at rest, the clock and the ledger reset, the platens set moving.
-    dem::Particles& q = s.balls;
-    for (std::size_t b = 0; b < q.size(); ++b) {
-        q.vx[b] = q.vy[b] = q.vz[b] = q.wx[b] = q.wy[b] = q.wz[b] = 0;
-        q.x0[b] = q.x[b], q.y0[b] = q.y[b], q.z0[b] = q.z[b];
-    }
-    s.cracks.clear();
-    s.step_index = 0;
-    s.time = 0;
-    s.phase_times = {};
-    for (dem::Wall& w : s.walls) w.work = 0;
+    // 5. Step 0 of the test: at rest (the cracks of the relaxation dropped, the clock and the ledger reset),
+    //    then the platens set moving.
+    s.restart_at_rest();
     s.walls[0].velocity = {0, 0, lab.platen_velocity};
     s.walls[1].velocity = {0, 0, -lab.platen_velocity};
-    const dem::EnergyReport e = s.energy();
-    s.energy_ledger = {};
-    s.energy_ledger.initial = e.kinetic_translation + e.kinetic_rotation + e.strain + e.bond_strain + e.joint_strain;
 
     g.platen_gap = s.walls[1].point.z - s.walls[0].point.z;
     if (lab.test == LabTest::brazilian) {

@@ -15,18 +15,20 @@ namespace {
 constexpr uint64_t kStreamRadius = 1, kStreamPosition = 2;
 
 /// The packing's physics for the time it runs: no friction (balls and walls), local damping 0.7, no
-/// gravity; the case's settings and wall laws come back when it goes out of scope.
+/// gravity; the case's settings and wall laws come back when it goes out of scope. Gravity changes through
+/// set_gravity: on a system whose forces are evaluated, the next half kick must not keep the old m g.
 class PackingPhysics {
 public:
     explicit PackingPhysics(dem::DemSystem& sys) : sys_(sys), settings_(sys.settings) {
         for (auto& w : sys.walls) walls_.push_back(w.contact), w.contact.friction = 0;
         sys.settings.contact.friction = 0;
         sys.settings.local_damping = 0.7;
-        sys.settings.gravity = {};
+        sys.set_gravity({});
     }
     ~PackingPhysics() {
         sys_.settings = settings_;
         for (std::size_t w = 0; w < sys_.walls.size(); ++w) sys_.walls[w].contact = walls_[w];
+        sys_.set_gravity(settings_.gravity);
     }
     PackingPhysics(const PackingPhysics&) = delete;
     PackingPhysics& operator=(const PackingPhysics&) = delete;
@@ -148,24 +150,16 @@ ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start
         for (int s = 0; s < steps_per_stage; ++s, ++steps) sys.step();
     }
     // Relax to equilibrium: unbalanced-force ratio below 1e-3, checked every 100 steps.
-    for (long long s = 0; s < relax_cap; s += 100) {
-        for (int q = 0; q < 100; ++q, ++steps) sys.step();
-        if (sys.unbalanced_force_ratio() < 1e-3) break;
-    }
+    steps += sys.relax(1e-3, relax_cap);
     const double coordination = 2.0 * static_cast<double>(sys.active_contacts()) / static_cast<double>(n);
 
-    // Back to the case's physics, at rest, at step 0.
-    physics.reset();  // back to the case's physics
-    for (std::size_t b = 0; b < n; ++b) {
-        p.vx[b] = p.vy[b] = p.vz[b] = p.wx[b] = p.wy[b] = p.wz[b] = 0;
-        p.x0[b] = p.x[b], p.y0[b] = p.y[b], p.z0[b] = p.z[b];
-    }
+    // Back to the case's physics, at rest, at step 0. The packing's frictionless contact history is dropped:
+    // initialize() builds the tables of the case's run afresh.
+    physics.reset();
+    sys.restart_at_rest();
     sys.contacts = {};
     sys.wall_contacts = {};
-    sys.step_index = 0;
-    sys.time = 0;
     sys.rebuilds = 0;
-    sys.phase_times = {};
     return {target, coordination, steps};
 }
 

@@ -52,15 +52,15 @@ inline long long joint_plane_index(const JointSet& set, Vec3 x) {
     return static_cast<long long>(std::floor(d / set.spacing));
 }
 
-/// A contact is a joint contact when its two balls lie in different slabs, i.e. at least one plane of
-/// the set passes between their centres (PHYSICS.md 4.4, fully persistent joints).
-inline bool crosses_joint(const JointSet& set, Vec3 x1, Vec3 x2) {
-    return joint_plane_index(set, x1) != joint_plane_index(set, x2);
-}
+// A contact is a joint contact when its two balls lie in different slabs of a set, i.e. at least one
+// plane of the set passes between them (PHYSICS.md 4.4, fully persistent joints). The slab is a property
+// of the ball, taken from its centre when the joints are installed (Particles::joint_slab): a rock that
+// moves carries its joints with it, while the planes n_j . x = c_k stay where they were.
 
-/// n_j oriented from ball 1's side to ball 2's side: sign((x2 - x1) . n_j) n_j (PHYSICS.md 4.3).
-/// Fix it once, when the joint contact is created: it must not flip while the contact lives.
-inline Vec3 orient_joint_normal(Vec3 nj, Vec3 x1, Vec3 x2) { return dot(x2 - x1, nj) < 0 ? -nj : nj; }
+/// n_j oriented from ball 1's side to ball 2's side (PHYSICS.md 4.3), by their slab indices: the index
+/// grows along n_j, so n_j when ball 2's slab is above ball 1's, else -n_j. Fix it once, when the joint
+/// contact is activated: it must not flip while the contact lives.
+inline Vec3 orient_joint_normal(Vec3 nj, long long slab1, long long slab2) { return slab2 < slab1 ? -nj : nj; }
 
 /// Parameters of the smooth joints of one joint set (PFC sj_* names in brackets).
 struct SmoothJointModel {
