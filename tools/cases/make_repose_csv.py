@@ -1,16 +1,18 @@
 #!/usr/bin/env python3
-"""Writes the particle file of cases/repose.toml (the angle of repose of a poured heap, issue 15):
+"""Writes the particle file of cases/repose.toml (the angle of repose of a collapsed column, issue 15):
 make_repose_csv.py [--seed N] [--out PATH]
 
 Geometry (lengths in metres in the file, in mm below):
   base  fixed balls (fixed = 1) of radius 2.0 on a hexagonal layer with 0.2 gaps (centre spacing 4.2),
         centres at z = 2.0 (its top at z = 4.0), every centre within a disc of radius 110 about (0, 0): the
         rough base the heap stands on;
-  pour  2,500 free balls (fixed = 0), radii uniform in [1.8, 2.2], on a jittered simple-cubic lattice of
-        spacing 4.6: a square column 10 x 10 per layer (46 x 46) centred on the axis, 25 layers, its
-        bottom layer at z = 40. The jitter is uniform in +-(4.6 - 2 x 2.2)/2 = +-0.1 per axis, the most
-        that keeps two lattice neighbours of the largest radius from overlapping (at +-0.2 two balls of
-        2.2 could come within 4.2 of each other); the script checks that no two balls overlap.
+  column 2,500 free balls (fixed = 0), radii uniform in [1.8, 2.2], on a jittered simple-cubic lattice
+        of spacing 4.6 inside a cylinder of radius 40 about the axis (the lattice points within 37.8 of
+        it: 213 per layer), filled layer by layer from the bottom until 2,500 balls (11 full layers and
+        part of a 12th). The bottom layer is at z = 6.5, 0.3 above the base's top for the largest ball:
+        the column stands on the base and is released at once (height/radius about 1.4). The jitter is
+        uniform in +-(4.6 - 2 x 2.2)/2 = +-0.1 per axis, the most that keeps two lattice neighbours of
+        the largest radius from overlapping; the script checks that no two balls overlap.
 Ids from 0, base first. Columns id,x,y,z,radius,fixed; floats written with repr (they read back exactly).
 Deterministic: the same seed (default 1) gives the same file, byte for byte.
 Needs only numpy (Debian's python3-numpy; run with /usr/bin/python3 elsewhere).
@@ -27,8 +29,9 @@ BASE_GAP = 0.2 * MM
 BASE_DISC = 110.0 * MM
 RADIUS_MIN, RADIUS_MAX = 1.8 * MM, 2.2 * MM
 SPACING = 4.6 * MM
-PER_SIDE, LAYERS = 10, 25
-BOTTOM_Z = 40.0 * MM
+COLUMN_RADIUS = 40.0 * MM
+COLUMN_BALLS = 2500
+BOTTOM_Z = 6.5 * MM
 JITTER = 0.5 * (SPACING - 2 * RADIUS_MAX)
 
 
@@ -48,9 +51,17 @@ def base_layer():
 
 def pour_column(rng):
     """Centres and radii of the free balls, layer by layer from the bottom, then y, then x."""
-    offsets = (np.arange(PER_SIDE) - 0.5 * (PER_SIDE - 1)) * SPACING
-    z, y, x = np.meshgrid(BOTTOM_Z + np.arange(LAYERS) * SPACING, offsets, offsets, indexing="ij")
-    centres = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1)
+    reach = int(COLUMN_RADIUS / SPACING) + 1
+    offsets = np.arange(-reach, reach + 1) * SPACING
+    layer = [(x, y) for y in offsets for x in offsets if np.hypot(x, y) <= COLUMN_RADIUS - RADIUS_MAX]
+    points = []
+    k = 0
+    while len(points) < COLUMN_BALLS:
+        for x, y in layer:
+            if len(points) < COLUMN_BALLS:
+                points.append((x, y, BOTTOM_Z + k * SPACING))
+        k += 1
+    centres = np.array(points)
     centres += rng.uniform(-JITTER, JITTER, size=centres.shape)
     radii = rng.uniform(RADIUS_MIN, RADIUS_MAX, size=len(centres))
     return centres, radii

@@ -11,7 +11,9 @@
 
 namespace topple::io {
 
-inline constexpr uint32_t kCheckpointVersion = 4;  // 2: bonds, joint rows, cracks, ledger terms; 3: bond loads as columns; 4: rolling moments and their ledger term
+// 2: bonds, joint rows, cracks, ledger terms; 3: bond loads as columns; 4: the balls' joint slab indices,
+// rolling moments and their ledger term
+inline constexpr uint32_t kCheckpointVersion = 4;
 
 /// What a scenario keeps besides the DEM state.
 struct RunCounters {
