@@ -14,6 +14,8 @@ writes into RUN_DIR/plots/:
                    from RUN_DIR/summary.json
   specimen.png     runs with RUN_DIR/cracks.csv: two side views (x-z, y-z) of the final balls with the
                    cracks drawn as segments (red tension, blue shear)
+  heap.png         runs with [repose]: the heap's surface profile (RUN_DIR/heap_profile.csv), the fitted
+                   line and the angle of repose from RUN_DIR/summary.json, over a side view of the heap
 
 A plot whose file or columns are missing is skipped without a word; a plot that fails is reported on stderr and
 the others are still made: the exit status is 0 unless the command line is wrong.
@@ -33,7 +35,7 @@ DISSIPATED = [("e_local_damping", "local damping"), ("e_slip", "friction slip"),
 # Bonded-particle and smooth-joint terms: drawn only when the column is there and not all zero.
 STORED_BONDED = [("e_bond_strain", "bond strain"), ("e_joint_strain", "joint strain")]
 WORK_BONDED = [("e_dilation", "joint dilation work")]
-DISSIPATED_BONDED = [("e_breakage", "bond/joint breakage")]
+DISSIPATED_BONDED = [("e_breakage", "bond/joint breakage"), ("e_rolling", "rolling resistance")]
 WALL_COLUMN = re.compile(r"^wall\.(.+)\.(fx|fy|fz)$")
 
 
@@ -642,6 +644,46 @@ def plot_specimen(run, out, summary, case):
     return True
 
 
+def plot_heap(run, out, summary, case):
+    """The heap's surface profile (rho, height above the base) with the fitted line over the fit band, and
+    the balls of the heap seen from the side (radial distance from the axis against height)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    profile = read_csv(os.path.join(run, "heap_profile.csv"))
+    if not profile or len(profile.get("rho", [])) == 0:
+        return False
+    fit = summary.get("repose") if isinstance(summary.get("repose"), dict) else {}
+    base = number(fit, "base_z") or 0.0
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    balls = read_csv(os.path.join(run, "particles.csv"))
+    if balls and "fixed" in balls:
+        centre = fit.get("centre") or [0.0, 0.0]
+        free = (balls["fixed"] == 0) & (balls["z"] > base)
+        rho = np.hypot(balls["x"][free] - centre[0], balls["y"][free] - centre[1])
+        ax.scatter(1e3 * rho, 1e3 * (balls["z"][free] - base), s=2, c="0.75", label="heap balls (centres)")
+    ax.plot(1e3 * profile["rho"], 1e3 * profile["surface_height"], "o-", color="tab:blue", ms=3,
+            label="surface profile (top of each radial bin)")
+    angle, toe, height = number(fit, "angle_deg"), number(fit, "toe_radius"), number(fit, "height")
+    band = fit.get("fit_band") or [0.2, 0.8]
+    if angle is not None and toe is not None and height is not None:
+        lo, hi = band[0] * height, band[1] * height
+        slope = np.tan(np.radians(angle))
+        r_lo, r_hi = toe - hi / slope, toe - lo / slope
+        ax.plot(1e3 * np.array([r_lo, r_hi]), 1e3 * np.array([hi, lo]), "-", color="tab:red", lw=2,
+                label=f"fit over {band[0]:.0%}-{band[1]:.0%} of the height: {angle:.2f} deg")
+    ax.set_xlabel("radial distance from the heap axis [mm]")
+    ax.set_ylabel("height above the base [mm]")
+    ax.set_aspect("equal", adjustable="datalim")
+    robust, sd = number(fit, "robust_angle_deg"), number(fit, "sector_sd_deg")
+    extra = f" (Theil-Sen {robust:.2f}, sectors sd {sd:.2f})" if robust is not None and sd is not None else ""
+    ax.set_title(f"{case}: angle of repose{extra}")
+    ax.legend(loc="upper right", fontsize=8)
+    save(fig, os.path.join(out, "heap.png"))
+    return True
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description="Plots of one Topple run directory.")
     parser.add_argument("run_dir", help="the run directory (holds series.csv, particles.csv)")
@@ -716,6 +758,12 @@ def main(argv=None):
                 written.append("specimen")
         except Exception as e:
             warn(f"specimen.png failed: {type(e).__name__}: {e}")
+    if os.path.exists(os.path.join(run, "heap_profile.csv")):
+        try:
+            if plot_heap(run, out, summary, case):
+                written.append("heap")
+        except Exception as e:
+            warn(f"heap.png failed: {type(e).__name__}: {e}")
     if written:
         print(f"plots written to {out}: " + ", ".join(f"{w}.png" for w in written))
     return 0
