@@ -943,8 +943,11 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
     std::optional<TableReader> lab_table;
     std::optional<LabBox> lab_box;
     if (lab) {
-        for (const char* k : {"domain", "walls", "fixed"}) {
+        for (const char* k : {"domain", "walls"}) {
             if (root.has(k)) root.fail(k, set_by_lab);
+        }
+        for (const char* k : {"fixed", "repose"}) {
+            if (root.has(k)) root.fail(k, "not applicable in a lab test: its specimen has no fixed balls and no heap");
         }
         lab_table.emplace(root.table("lab"));
         c.lab = read_lab(*lab_table);

@@ -544,7 +544,7 @@ void DemSystem::gather_and_kick(bool kick) {
     // rows), add gravity and local damping, then the second half kick. Energy sums go per fixed block of
     // balls.
     const Vec3 g = settings.gravity;
-    const double alpha = settings.local_damping;
+    const double alpha_free = settings.local_damping;
     const double h = 0.5 * step_dt;
     int not_finite = 0;
     const std::size_t nblocks = (n + kReductionBlock - 1) / kReductionBlock;
@@ -581,7 +581,9 @@ void DemSystem::gather_and_kick(bool kick) {
             }
             if (!std::isfinite(fx + fy + fz + tx + ty + tz)) not_finite = 1;
             // Local damping (PHYSICS.md 1.3): -alpha |F_i| sign(v_i) per degree of freedom, with the
-            // half-step velocity, as PFC's central-difference form.
+            // half-step velocity, as PFC's central-difference form. None on a fixed ball: it would never
+            // act (the kicks do not move it) but would be booked as dissipated if it has a prescribed velocity.
+            const double alpha = p.inv_mass[b] > 0 ? alpha_free : 0.0;
             const double dfx = -alpha * std::fabs(fx) * sign(p.vx[b]), dfy = -alpha * std::fabs(fy) * sign(p.vy[b]),
                          dfz = -alpha * std::fabs(fz) * sign(p.vz[b]);
             const double dtx = -alpha * std::fabs(tx) * sign(p.wx[b]), dty = -alpha * std::fabs(ty) * sign(p.wy[b]),
@@ -744,8 +746,8 @@ void DemSystem::set_gravity(Vec3 g) {
     if (first_side.size() != balls.size()) return;
     // The rows' outputs of the last evaluation are those of the present positions and velocities; only the
     // sum per ball depends on g: m g, and the local damping -alpha |F_i| sign(v_i) of the new total
-    // (PHYSICS.md 1.3). Summing them again is that re-evaluation without increments. (compute_forces(false)
-    // would also give every ball-wall row a shear increment, which nothing books.)
+    // (PHYSICS.md 1.3). Summing them again is that re-evaluation without increments. The damping's sign is
+    // taken from the velocities as they are now (a re-evaluation between steps would do the same).
     gather_and_kick(false);
 }
 
@@ -848,12 +850,19 @@ EnergyReport DemSystem::energy() const {
 
 double DemSystem::unbalanced_force_ratio() const {
     // Unbalanced force: the resultant before local damping, i.e. f - f_damp. With damping in the
-    // stored force we recompute the resultant from the contacts: the ratio is a diagnostic only.
+    // stored force we recompute the resultant from the contacts: the ratio is a diagnostic only. Fixed
+    // balls are left out: a support carries loads that never become motion.
     const Particles& p = balls;
     const Vec3 g = settings.gravity;
     const ContactTable& c = contacts;
     const WallContactTable& wc = wall_contacts;
-    const double unbalanced = deterministic_sum<double>(p.size(), [&](std::size_t b) {
+    struct Sum {
+        double f = 0;
+        double count = 0;
+        Sum& operator+=(const Sum& o) { f += o.f, count += o.count; return *this; }
+    };
+    const Sum unbalanced = deterministic_sum<Sum>(p.size(), [&](std::size_t b) {
+        if (p.is_fixed(b)) return Sum{};
         const double m = p.mass[b];
         const SideForce& a = first_side[b];
         double fx = m * g.x + a.fx, fy = m * g.y + a.fy, fz = m * g.z + a.fz;
@@ -865,13 +874,8 @@ double DemSystem::unbalanced_force_ratio() const {
         add_j_sides(bonds.second_offset, bonds.second_force);
         add_j_sides(joints.second_offset, joints.second_force);
         for (uint32_t k = wc.first[b]; k < wc.first[b + 1]; ++k) fx += wc.fx[k], fy += wc.fy[k], fz += wc.fz[k];
-        return std::sqrt(fx * fx + fy * fy + fz * fz);
+        return Sum{std::sqrt(fx * fx + fy * fy + fz * fz), 1.0};
     });
-    struct Sum {
-        double f = 0;
-        double count = 0;
-        Sum& operator+=(const Sum& o) { f += o.f, count += o.count; return *this; }
-    };
     Sum contact = deterministic_sum<Sum>(c.size(), [&](std::size_t k) {
         if (c.normal_force[k] <= 0) return Sum{};
         const SideForce& f = c.second_force[c.second_slot[k]];
@@ -881,8 +885,8 @@ double DemSystem::unbalanced_force_ratio() const {
         if (wc.normal_force[k] <= 0) return Sum{};
         return Sum{std::sqrt(wc.fx[k] * wc.fx[k] + wc.fy[k] * wc.fy[k] + wc.fz[k] * wc.fz[k]), 1.0};
     });
-    if (contact.count == 0 || p.size() == 0) return 1.0;
-    return (unbalanced / static_cast<double>(p.size())) / (contact.f / contact.count);
+    if (contact.count == 0 || unbalanced.count == 0) return 1.0;
+    return (unbalanced.f / unbalanced.count) / (contact.f / contact.count);
 }
 
 namespace {

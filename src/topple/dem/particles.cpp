@@ -1,10 +1,13 @@
 #include "topple/dem/particles.h"
 
 #include <numbers>
+#include <stdexcept>
 
 namespace topple::dem {
 
 void Particles::add(long long pid, Vec3 pos, Vec3 vel, Vec3 omega, double r, double density) {
+    // The slab indices are laid out per set over size() balls: a ball added after them has none.
+    if (!joint_slab.empty()) throw std::logic_error("Particles::add after the joint slabs were assigned");
     const double m = density * 4.0 / 3.0 * std::numbers::pi * r * r * r;
     const double inertia = 0.4 * m * r * r;  // solid sphere
     id.push_back(pid);

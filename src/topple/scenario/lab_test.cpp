@@ -20,6 +20,7 @@ std::vector<dem::Wall> lab_platens(const Case& c, Vec3 bottom_point, Vec3 top_po
     bottom.name = "platen.bottom", bottom.point = bottom_point, bottom.normal = {0, 0, 1};
     top.name = "platen.top", top.point = top_point, top.normal = {0, 0, -1};
     bottom.friction = top.friction = 0;
+    bottom.rolling_friction = top.rolling_friction = 0;  // frictionless platens resist no rolling either
     platens.walls = {bottom, top};
     return make_walls(platens);
 }
