@@ -74,8 +74,12 @@ TEST(FixedBalls, BoxFixesTheBallsInsideAndAPrescribedVelocityIsKept) {
     dem::DemSystem s = scenario::build_system(c, packing);
     for (int k = 0; k < 100; ++k) s.step();
     for (std::size_t b = 0; b < s.balls.size(); ++b) {
-        if (s.balls.id[b] == 0) EXPECT_EQ(s.balls.z[b], -0.05);                // in the box: fixed
-        if (s.balls.id[b] == 1) EXPECT_LT(s.balls.z[b], 0.05);                 // free: falls
-        if (s.balls.id[b] == 2) EXPECT_NEAR(s.balls.x[b], 0.05 + 0.1 * 100 * 1e-5, 1e-15);  // prescribed
+        if (s.balls.id[b] == 0) {
+            EXPECT_EQ(s.balls.z[b], -0.05);  // in the box: fixed
+        } else if (s.balls.id[b] == 1) {
+            EXPECT_LT(s.balls.z[b], 0.05);  // free: falls
+        } else {
+            EXPECT_NEAR(s.balls.x[b], 0.05 + 0.1 * 100 * 1e-5, 1e-15);  // fixed in the CSV, prescribed velocity
+        }
     }
 }
