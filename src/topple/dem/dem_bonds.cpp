@@ -122,9 +122,9 @@ void evaluate_staged_bonds(BondStaging& st, BondTable& t, std::size_t begin, std
         const double kn = emod / (ra + rb);
         const double ks = kn / kratio;
         BondState s{fn[q], fsx[q], fsy[q], fsz[q], mtx[q], mty[q], mtz[q], mbx[q], mby[q], mbz[q]};
-        // rigid spin of the pair about n (PHYSICS.md 2.1, 3.3): the mean of the two spins, as the linear law
-        const double spin = 0.5 * ((st.wax[q] + st.wbx[q]) * nx + (st.way[q] + st.wby[q]) * ny +
-                                   (st.waz[q] + st.wbz[q]) * nz) * step_dt;
+        // rigid spin of the pair about n (PHYSICS.md 2.1, 3.3), as the linear law
+        const double spin = pair_spin(st.wax[q], st.way[q], st.waz[q], st.wbx[q], st.wby[q], st.wbz[q], nx, ny, nz,
+                                      step_dt);
         parallel_bond_increment(s, g, kn, ks, nx, ny, nz, vx, vy, vz, st.wbx[q] - st.wax[q], st.wby[q] - st.way[q],
                                 st.wbz[q] - st.waz[q], step_dt, spin);
         const BondStress stress = parallel_bond_stress(s, model, g);

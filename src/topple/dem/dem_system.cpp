@@ -302,8 +302,7 @@ void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double s
         in.friction = friction;
         in.dashpot_tension = Tension;
         in.dt = step_dt;
-        // rigid spin of the pair about n (PHYSICS.md 2.1): the mean of the two spins
-        in.spin = 0.5 * ((wax[q] + wbx[q]) * nx + (way[q] + wby[q]) * ny + (waz[q] + wbz[q]) * nz) * step_dt;
+        in.spin = pair_spin(wax[q], way[q], waz[q], wbx[q], wby[q], wbz[q], nx, ny, nz, step_dt);
         const LinearOutput out = linear_force(in, sx[q], sy[q], sz[q]);
         if constexpr (Rolling) {
             // The rolling moment on B (linear.h), capped at mu_r R_eff k_n delta_n.
@@ -503,8 +502,7 @@ DemSystem::Dissipation DemSystem::wall_contact_forces() {
             in.friction = wm.friction;
             in.dashpot_tension = wm.dashpot_tension;
             in.dt = step_dt;
-            // rigid spin about n: the mean of the ball's spin and the wall's (none)
-            in.spin = 0.5 * (B.wx * nx + B.wy * ny + B.wz * nz) * step_dt;
+            in.spin = pair_spin(0, 0, 0, B.wx, B.wy, B.wz, nx, ny, nz, step_dt);  // the wall does not rotate
             const LinearOutput out = linear_force(in, wc.sx[k], wc.sy[k], wc.sz[k]);
             wc.fx[k] = out.fx, wc.fy[k] = out.fy, wc.fz[k] = out.fz;
             wc.mx[k] = -l * (ny * out.fz - nz * out.fy);

@@ -81,6 +81,36 @@ inline double dashpot_coefficient(Dashpot mode, double ratio_or_gamma, double m_
     x = qx * keep, y = qy * keep, z = qz * keep;
 }
 
+/// The slider of an incremental spring (the shear spring's Coulomb limit, the rolling spring's moment limit):
+/// the trial load (tx, ty, tz) = old - k d is held at |t| <= limit, in place. The part of the increment d that
+/// is not elastic, d_slip = d + (new - old)/k, dissipates -1/2 (old + new) . d_slip (PHYSICS.md 5); `old` is
+/// (rx, ry, rz), the stored load after rotate_tangential. Branch-free (selects), for the contact loops.
+struct SpringCap {
+    bool slipped;       ///< the trial exceeded the limit
+    double dissipated;  ///< [J], 0 when it did not slip
+};
+
+[[gnu::always_inline]] inline SpringCap cap_spring(double& tx, double& ty, double& tz, double rx, double ry, double rz,
+                                                   double dx, double dy, double dz, double k, double limit) {
+    const double t2 = tx * tx + ty * ty + tz * tz;
+    const bool slip = t2 > limit * limit;
+    const double scale_raw = limit / std::sqrt(t2 > 0 ? t2 : 1.0);
+    const double scale = slip ? scale_raw : 1.0;
+    tx *= scale, ty *= scale, tz *= scale;
+    const double ux = dx + (tx - rx) / k;
+    const double uy = dy + (ty - ry) / k;
+    const double uz = dz + (tz - rz) / k;
+    const double dissipated = -0.5 * ((rx + tx) * ux + (ry + ty) * uy + (rz + tz) * uz);
+    return {slip, slip ? dissipated : 0.0};
+}
+
+/// The rigid spin of a pair about its contact normal in one step, ((w1 + w2)/2 . n) dt [rad] (PHYSICS.md 2.1:
+/// the mean of the two bodies' spins; a wall does not rotate, w1 = 0): the angle rotate_tangential turns by.
+[[gnu::always_inline]] inline double pair_spin(double w1x, double w1y, double w1z, double w2x, double w2y, double w2z,
+                                               double nx, double ny, double nz, double dt) {
+    return 0.5 * ((w1x + w2x) * nx + (w1y + w2y) * ny + (w1z + w2z) * nz) * dt;
+}
+
 /// Input of one evaluation of the linear law at an active contact (overlap > 0).
 struct LinearInput {
     double nx, ny, nz;        ///< unit normal from body 1 to body 2
@@ -126,21 +156,13 @@ struct LinearOutput {
     const double fn = (in.dashpot_tension || fn_total > 0) ? fn_total : 0.0;
     const double fn_dashpot = fn - fn_spring;
 
-    // Coulomb: the spring is held at the limit when the trial force exceeds it. The slip displacement
-    // is the part of the increment that is not elastic: d_slip = v_t dt + (F_new - F_old)/k_s
-    // (PHYSICS.md 5); the shear dashpot is off while slipping.
-    const double limit = in.friction * fn_spring;
-    const double t2 = tx * tx + ty * ty + tz * tz;
-    const bool slip = t2 > limit * limit;
-    const double scale_raw = limit / std::sqrt(t2 > 0 ? t2 : 1.0);
-    const double scale = slip ? scale_raw : 1.0;
-    tx *= scale, ty *= scale, tz *= scale;
-    const double ux = vtx * in.dt + (tx - rx) / in.ks;
-    const double uy = vty * in.dt + (ty - ry) / in.ks;
-    const double uz = vtz * in.dt + (tz - rz) / in.ks;
-    const double slip_energy = -0.5 * ((rx + tx) * ux + (ry + ty) * uy + (rz + tz) * uz);
-    out.slip_energy = slip ? slip_energy : 0.0;
-    const double cs = slip ? 0.0 : in.cs;
+    // Coulomb: the spring is held at the limit when the trial force exceeds it; the slip displacement
+    // is the part of the increment v_t dt that is not elastic (cap_spring); the shear dashpot is off while
+    // slipping.
+    const SpringCap cap = cap_spring(tx, ty, tz, rx, ry, rz, vtx * in.dt, vty * in.dt, vtz * in.dt, in.ks,
+                                     in.friction * fn_spring);
+    out.slip_energy = cap.dissipated;
+    const double cs = cap.slipped ? 0.0 : in.cs;
     const double dx = -cs * vtx, dy = -cs * vty, dz = -cs * vtz;
     sx = tx, sy = ty, sz = tz;
     out.fx = fn * in.nx + tx + dx;
@@ -189,15 +211,9 @@ inline double rolling_stiffness(double ks, double r1, double r2) {
     const double wn = wx * nx + wy * ny + wz * nz;
     const double bx = (wx - wn * nx) * dt, by = (wy - wn * ny) * dt, bz = (wz - wn * nz) * dt;  // dtheta_b
     double tx = rx - kr * bx, ty = ry - kr * by, tz = rz - kr * bz;
-    const double t2 = tx * tx + ty * ty + tz * tz;
-    const bool slip = t2 > limit * limit;
-    const double scale_raw = limit / std::sqrt(t2 > 0 ? t2 : 1.0);
-    const double scale = slip ? scale_raw : 1.0;
-    tx *= scale, ty *= scale, tz *= scale;
-    const double ux = bx + (tx - rx) / kr, uy = by + (ty - ry) / kr, uz = bz + (tz - rz) / kr;
-    const double dissipated = -0.5 * ((rx + tx) * ux + (ry + ty) * uy + (rz + tz) * uz);
+    const SpringCap cap = cap_spring(tx, ty, tz, rx, ry, rz, bx, by, bz, kr, limit);
     mx = tx, my = ty, mz = tz;
-    return slip ? dissipated : 0.0;
+    return cap.dissipated;
 }
 
 /// Strain energy of the rolling spring, |M_r|^2/(2 kr) [J].
