@@ -132,12 +132,7 @@ long long parse_id(const CsvReader& reader, const std::string& field) {
     return value;
 }
 
-bool inside(const Vec3& p, const DomainSection& d) {
-    for (int k = 0; k < 3; ++k) {
-        if (!(p[k] >= d.min[k] && p[k] <= d.max[k])) return false;
-    }
-    return true;
-}
+bool inside(const Vec3& p, const DomainSection& d) { return inside_box(p, d.min, d.max); }
 
 }  // namespace
 

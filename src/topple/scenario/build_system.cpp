@@ -154,11 +154,8 @@ dem::DemSystem build_system(const Case& c, PackingReport& packing, long long rel
     }
     // [[fixed]] boxes, after packing: the balls there now stay where they are.
     for (const FixedRegion& f : c.fixed)
-        for (std::size_t b = 0; b < sys.balls.size(); ++b) {
-            const Vec3 x = sys.balls.position(b);
-            if (x.x >= f.min.x && x.x <= f.max.x && x.y >= f.min.y && x.y <= f.max.y && x.z >= f.min.z && x.z <= f.max.z)
-                sys.balls.fix(b);
-        }
+        for (std::size_t b = 0; b < sys.balls.size(); ++b)
+            if (inside_box(sys.balls.position(b), f.min, f.max)) sys.balls.fix(b);
     sys.initialize();
     return sys;
 }
