@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "fmt/format.h"
+#include "topple/scenario/line_fit.h"
 
 namespace topple::scenario {
 
@@ -20,12 +21,6 @@ struct SurfacePoint {
     long long id = 0;   ///< its id (ties go to the lower id)
     std::size_t bin = 0;
 };
-
-struct LineFit {
-    double intercept = 0, slope = 0, r_squared = 0;
-};
-
-double degrees_of_descent(double slope) { return std::atan(-slope) * 180.0 / std::numbers::pi; }
 
 /// The surface profile of the heap balls `members` (indices into `balls`): one point per non-empty
 /// bin of width w, rho ascending.
@@ -60,42 +55,12 @@ std::vector<SurfacePoint> in_band(const std::vector<SurfacePoint>& profile, doub
     return band;
 }
 
-/// Ordinary least squares height = intercept + slope rho (needs two distinct rho).
-LineFit least_squares(const std::vector<SurfacePoint>& points) {
-    const double n = static_cast<double>(points.size());
-    double mean_rho = 0, mean_h = 0;
-    for (const SurfacePoint& p : points) mean_rho += p.rho, mean_h += p.height;
-    mean_rho /= n, mean_h /= n;
-    double s_rr = 0, s_rh = 0, s_hh = 0;  // centred sums: no cancellation for a heap far from the origin
-    for (const SurfacePoint& p : points) {
-        s_rr += (p.rho - mean_rho) * (p.rho - mean_rho);
-        s_rh += (p.rho - mean_rho) * (p.height - mean_h);
-        s_hh += (p.height - mean_h) * (p.height - mean_h);
-    }
-    LineFit fit;
-    fit.slope = s_rr > 0 ? s_rh / s_rr : 0;
-    fit.intercept = mean_h - fit.slope * mean_rho;
-    // R^2 = 1 - SS_res / SS_tot, with SS_res = s_hh - slope s_rh for the least-squares line
-    fit.r_squared = s_hh > 0 ? 1.0 - (s_hh - fit.slope * s_rh) / s_hh : 1.0;
-    return fit;
-}
-
-double median(std::vector<double> v) {
-    const std::size_t half = v.size() / 2;
-    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(half), v.end());
-    const double upper = v[half];
-    if (v.size() % 2 == 1) return upper;
-    return 0.5 * (upper + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(half)));
-}
-
-/// Theil-Sen estimator (Sen 1968): the median of the slopes of all pairs of points with distinct rho.
-double theil_sen_slope(const std::vector<SurfacePoint>& points) {
-    std::vector<double> slopes;
-    for (std::size_t i = 0; i < points.size(); ++i)
-        for (std::size_t j = i + 1; j < points.size(); ++j)
-            if (points[j].rho != points[i].rho)
-                slopes.push_back((points[j].height - points[i].height) / (points[j].rho - points[i].rho));
-    return slopes.empty() ? 0.0 : median(std::move(slopes));
+/// The profile points as (rho, height) for the line fits.
+std::vector<line_fit::Point> as_points(const std::vector<SurfacePoint>& points) {
+    std::vector<line_fit::Point> xy;
+    xy.reserve(points.size());
+    for (const SurfacePoint& p : points) xy.push_back({p.rho, p.height});
+    return xy;
 }
 
 std::string invalid_settings(const HeapFitSettings& s) {
@@ -171,10 +136,11 @@ HeapFit fit_heap_surface(const dem::Particles& balls, const HeapFitSettings& set
             fit.bins_used, fit.bin_width, settings.fit_low, settings.fit_high, fit.height, kMinBins);
         return fit;
     }
-    const LineFit line = least_squares(band);
-    fit.angle_deg = degrees_of_descent(line.slope);
+    const std::vector<line_fit::Point> band_points = as_points(band);
+    const line_fit::Line line = line_fit::least_squares(band_points);
+    fit.angle_deg = line_fit::degrees_of_descent(line.slope);
     fit.r_squared = line.r_squared;
-    fit.robust_angle_deg = degrees_of_descent(theil_sen_slope(band));
+    fit.robust_angle_deg = line_fit::degrees_of_descent(line_fit::theil_sen_slope(band_points));
     fit.toe_radius = line.slope < 0 ? -line.intercept / line.slope : std::numeric_limits<double>::quiet_NaN();
 
     // Sectors: the same bins and band, one azimuthal slice of the heap at a time.
@@ -193,7 +159,8 @@ HeapFit fit_heap_surface(const dem::Particles& balls, const HeapFitSettings& set
             fit.sector_angle_deg.push_back(std::numeric_limits<double>::quiet_NaN());
             continue;
         }
-        fit.sector_angle_deg.push_back(degrees_of_descent(least_squares(sector_band).slope));
+        fit.sector_angle_deg.push_back(
+            line_fit::degrees_of_descent(line_fit::least_squares(as_points(sector_band)).slope));
         fitted.push_back(fit.sector_angle_deg.back());
     }
     if (fitted.size() >= 2) {
