@@ -208,3 +208,160 @@ TEST(FailureSurface, EndsOnTheCrestWhenThePlaneReachesTheTop) {
     EXPECT_EQ(fit.ends_on, "crest");
     EXPECT_LT(fit.columns_toppled, fit.columns_total - 5);
 }
+
+TEST(FailureSurface, ShortRigidBlocksAreBlockToppling) {
+    // Reference: Goodman & Bray (1976), block toppling: columns cut by cross joints into blocks one to a few
+    // widths long, each rotating as a whole. Here blocks 2t long, each rotated about its own corner.
+    Slope slope = build_slope(-0.400);
+    topple_on_plane(slope, 12.95, Motion::blocks);
+    const scenario::FailureSurface fit = measure(slope);
+    print_fit("blocks", fit);
+    ASSERT_TRUE(fit.ok) << fit.reason;
+    EXPECT_EQ(fit.mode, scenario::FailureMode::block);
+    EXPECT_GE(3 * fit.columns_block, 2 * fit.columns_toppled);
+    EXPECT_NEAR(fit.angle_deg, 12.95, 0.5);  // the basal break is that of the lowest block
+    // The columns cut off by the back boundary have no fixed balls: their root is their lowest block,
+    // which moved, so the break above it gives no basal point (with it the least-squares angle is 15.3).
+    int rootless = 0;
+    for (const scenario::ColumnFailure& c : fit.columns) {
+        if (!c.toppled) continue;
+        if (c.root_displacement > fit.toppled_displacement) {
+            EXPECT_EQ(c.basal_sites, 0) << "slab " << c.slab;
+            ++rootless;
+        }
+        EXPECT_LE(c.max_length_ratio, 2.5);  // 2t, and the top and bottom blocks cut shorter
+        EXPECT_LT(c.max_residual_ratio, 1e-9);
+        if (c.basal_sites > 0 && c.basal_x < slope.geometry.x_crest) {
+            EXPECT_GE(c.segments_above_root, 2) << "slab " << c.slab;  // a column behind the crest is many blocks
+        }
+    }
+    EXPECT_EQ(rootless, 2);
+    EXPECT_EQ(fit.columns_used, fit.columns_toppled - rootless);
+}
+
+TEST(FailureSurface, LongBentColumnsAreFlexuralToppling) {
+    // Reference: Goodman & Bray (1976), flexural toppling: continuous columns bend forward and break in
+    // flexure at their base. Here one segment above the basal plane, displaced toward the face by
+    // 0.4 h^2 / m (h along the column): a column 300 mm long moves 36 mm at its top.
+    Slope slope = build_slope(-0.400);
+    topple_on_plane(slope, 12.95, Motion::bent, 0.4);
+    const scenario::FailureSurface fit = measure(slope);
+    print_fit("bent", fit);
+    ASSERT_TRUE(fit.ok) << fit.reason;
+    EXPECT_EQ(fit.mode, scenario::FailureMode::flexural);
+    EXPECT_GE(3 * fit.columns_flexural, 2 * fit.columns_toppled);
+    EXPECT_NEAR(fit.angle_deg, 12.95, 0.5);  // the basal points are in 1 g coordinates: the bend moves none
+    int bent = 0;
+    for (const scenario::ColumnFailure& c : fit.columns) {
+        if (!c.toppled) continue;
+        EXPECT_EQ(c.segments_above_root, 1);
+        // A parabola whose tip moves f L off the chord leaves an RMS residual of about 0.075 f L after the
+        // best rigid motion: here f = 0.4 L, so columns longer than 170 mm are bent past the block limit.
+        if (c.basal_length_ratio > 17) {
+            EXPECT_GT(c.basal_residual_ratio, 0.005) << "slab " << c.slab;
+            ++bent;
+        }
+    }
+    EXPECT_GE(bent, 5);
+}
+
+TEST(FailureSurface, TooFewToppledColumnsIsNoFit) {
+    Slope slope = build_slope(-0.400);
+    const long long first = slope.balls.slab(0, 0);  // the back columns
+    topple_on_plane(slope, 12.95, Motion::rigid, 0, [&](long long slab) { return slab == first || slab == first + 1; });
+    const scenario::FailureSurface fit = measure(slope);
+    print_fit("two columns", fit);
+    EXPECT_FALSE(fit.ok);
+    EXPECT_NE(fit.reason.find("only 2"), std::string::npos) << fit.reason;
+    EXPECT_EQ(fit.columns_toppled, 2);
+    EXPECT_EQ(fit.columns_used, 2);
+
+    const scenario::FailureSurface untouched = measure(build_slope(-0.400));
+    EXPECT_FALSE(untouched.ok);
+    EXPECT_EQ(untouched.columns_toppled, 0);
+    EXPECT_EQ(untouched.mode, scenario::FailureMode::none);
+}
+
+TEST(FailureSurface, RefusesInputItCannotMeasure) {
+    Slope slope = build_slope(-0.400);
+    topple_on_plane(slope, 12.95, Motion::rigid);
+    scenario::SlopeGeometry tilted = slope.geometry;
+    tilted.dip_deg = 95;
+    EXPECT_FALSE(scenario::measure_failure_surface({slope.balls, slope.bonds, tilted}, {}).ok);
+    dem::Particles unjointed = slope.balls;
+    unjointed.joint_slab.clear();
+    const scenario::FailureSurface fit = scenario::measure_failure_surface({unjointed, slope.bonds, slope.geometry}, {});
+    EXPECT_FALSE(fit.ok);
+    EXPECT_NE(fit.reason.find("joint slabs"), std::string::npos) << fit.reason;
+}
+
+TEST(FailureSurface, TheOrderOfTheArraysDoesNotMatter) {
+    Slope slope = build_slope(-0.400);
+    topple_on_plane(slope, 12.95, Motion::blocks);
+    const scenario::FailureSurface before = measure(slope);
+    ASSERT_TRUE(before.ok) << before.reason;
+
+    std::mt19937_64 rng(11);
+    std::vector<uint32_t> order(slope.balls.size());
+    std::iota(order.begin(), order.end(), 0u);
+    std::shuffle(order.begin(), order.end(), rng);
+    std::vector<uint32_t> new_index(order.size());
+    for (uint32_t k = 0; k < order.size(); ++k) new_index[order[k]] = k;
+    slope.balls.permute(order);
+    for (auto& [i, j] : slope.bonds) {
+        i = new_index[i], j = new_index[j];
+        if (rng() & 1) std::swap(i, j);
+    }
+    std::shuffle(slope.bonds.begin(), slope.bonds.end(), rng);
+    const scenario::FailureSurface after = measure(slope);
+    expect_same(before, after);
+    ASSERT_EQ(before.columns.size(), after.columns.size());
+    for (std::size_t c = 0; c < before.columns.size(); ++c) {
+        const scenario::ColumnFailure &a = before.columns[c], &b = after.columns[c];
+        EXPECT_EQ(a.slab, b.slab);
+        EXPECT_EQ(a.basal_x, b.basal_x);
+        EXPECT_EQ(a.basal_z, b.basal_z);
+        EXPECT_EQ(a.mean_displacement, b.mean_displacement);
+        EXPECT_EQ(a.basal_rotation_deg, b.basal_rotation_deg);
+        EXPECT_EQ(a.basal_length_ratio, b.basal_length_ratio);
+        EXPECT_EQ(a.segments_above_root, b.segments_above_root);
+        EXPECT_EQ(a.mode, b.mode);
+    }
+}
+
+TEST(FailureSurface, DebrisIsLeftOut) {
+    // The crest slope: the columns more than 20 mm behind where the plane reaches the top stand. Balls of
+    // their top row come loose, alone or in pairs, and fly 30 mm toward the face; so do single balls off the
+    // top of toppled columns behind the crest. Pieces smaller than min_segment_balls (4) are debris: the
+    // fit is exactly as before. Counted as segments, they would topple the standing columns.
+    Slope slope = build_slope(-0.650);
+    topple_on_plane(slope, 20.0, Motion::rigid);
+    const scenario::FailureSurface before = measure(slope);
+    ASSERT_TRUE(before.ok) << before.reason;
+    int debris_before = 0;  // pieces of a ball or two above the plane where it meets the face or the top
+    for (const scenario::ColumnFailure& c : before.columns) debris_before += c.debris_balls;
+    dem::Particles& b = slope.balls;
+    const double top_row = kBaseZ + kHeight - kPitch;
+    auto loose = [&](std::size_t k) {
+        return b.z0[k] > top_row && (b.x0[k] < -0.592 || (b.x0[k] > -0.40 && b.x0[k] < -0.20));
+    };
+    auto alone = [&](std::size_t k) { return b.x0[k] < -0.620 || b.x0[k] > -0.40; };  // else in y pairs
+    std::erase_if(slope.bonds, [&](const std::pair<uint32_t, uint32_t>& p) {
+        const bool a = loose(p.first), c = loose(p.second);
+        if (a != c) return true;
+        return a && (alone(p.first) || b.x0[p.first] != b.x0[p.second]);
+    });
+    int moved = 0;
+    for (std::size_t k = 0; k < b.size(); ++k)
+        if (loose(k)) b.x[k] += 0.030, ++moved;
+    const scenario::FailureSurface after = measure(slope);
+    print_fit("debris", after);
+    expect_same(before, after);
+    int debris = 0;
+    for (const scenario::ColumnFailure& c : after.columns) debris += c.debris_balls;
+    EXPECT_EQ(debris - debris_before, moved);
+
+    scenario::FailureSurfaceSettings keep_all;
+    keep_all.min_segment_balls = 1;
+    EXPECT_GT(measure(slope, keep_all).columns_toppled, after.columns_toppled);
+}

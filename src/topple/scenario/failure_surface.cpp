@@ -247,6 +247,9 @@ FailureSurface measure_failure_surface(const FailureSurfaceInput& input, const F
             result.columns.push_back(column);
             continue;
         }
+        for (std::size_t b : segments[root]) column.root_displacement += std::abs(balls.x[b] - balls.x0[b]);
+        column.root_displacement /= static_cast<double>(segments[root].size());
+        const bool stable_root = column.root_displacement <= result.toppled_displacement;
 
         // The basal break: pairs (root ball, ball above) that touched at 1 g, by a sweep in z0.
         struct Candidate {
@@ -302,6 +305,7 @@ FailureSurface measure_failure_surface(const FailureSurfaceInput& input, const F
         column.basal_residual_ratio = above[on_break].residual_ratio;
         column.basal_rotation_deg = above[on_break].rotation_deg;
         column.mode = column_mode(above, settings);
+        if (!stable_root) column.basal_sites = 0;  // a break above a root that moved is not on the surface
         if (column.basal_sites > 0) {
             column.basal_x = sum_x / column.basal_sites, column.basal_z = sum_z / column.basal_sites;
             basal_points.push_back({column.basal_x, column.basal_z});

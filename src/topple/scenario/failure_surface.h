@@ -36,7 +36,9 @@
 //   basal point is the mean of their contact points p0_a + r_a/(r_a + r_b)(p0_b - p0_a), in 1 g
 //   coordinates (x0, z0): where the break lies in the rock as it was, which is what the centrifuge papers'
 //   figures draw, and not moved with the toppled columns. A toppled column with no such pair (its
-//   segments above do not touch the root) gives no basal point.
+//   segments above do not touch the root) gives no basal point, nor does one whose root moved (its mean
+//   |x - x0| exceeds toppled_displacement): without fixed balls, e.g. a column cut off by the back
+//   boundary, the root is only its lowest piece, and a break above a moving root is not on the surface.
 // - The fit. Least squares z = a + b x through the basal points of the toppled columns, and Theil-Sen
 //   (line_fit.h). rise = atan(-b), measured going into the slope from the toe; the failure-surface angle
 //   is rise - (90 - dip): the angle between the basal surface and the joints' normal (0 when the surface
@@ -65,9 +67,11 @@
 //   and 6 leave a band between them that is neither. A parabolic bend whose tip moves a fraction f of L
 //   off the chord gives a residual ratio of about 0.075 f, and elastic strain in a bonded block is below
 //   1e-3: 0.005 calls a piece bent when its bend is about 7 % of its length.
-// Precision (tests/unit/test_failure_surface.cpp): on synthetic 330 mm slopes of 2.5 mm balls, 10 mm joint
-// spacing and dip 80, with the columns above a known plane through the toe rotated rigidly by 5 degrees,
-// the angle comes back within 0.5 degrees for 0, 12.95 and 20 degrees (see the test for the errors).
+// Precision (tests/unit/test_failure_surface.cpp): on synthetic 330 mm slopes of balls 2.5 mm across
+// (four across a column), 10 mm joint spacing and dip 80, cut on a known plane through the toe with the
+// parts above it rotated by 5 degrees, the angle comes back within 0.04 degrees (least squares and
+// Theil-Sen alike) for 0, 12.95 and 20 degrees, also when the parts are cut into rigid blocks 2t long
+// (classified "block") or bent instead of rotated ("flexural").
 // ok is false, with the reason, when the geometry or the settings are invalid, the balls have no joint
 // slabs, or fewer than 3 toppled columns have a basal point; the other fields then hold what was computed
 // (the columns, the counts and the mode). Deterministic and independent of the order of the arrays: every
@@ -119,6 +123,7 @@ struct ColumnFailure {
     int debris_balls = 0;          ///< balls in segments of fewer than min_segment_balls
     double mean_displacement = 0;  ///< mean x - x0 of the balls of the segments above the root [m]
     bool toppled = false;
+    double root_displacement = 0;  ///< mean |x - x0| of the root's balls (toppled columns only) [m]
     int basal_sites = 0;           ///< pairs that touched at 1 g across the basal break (0: no basal point)
     double basal_x = 0, basal_z = 0;  ///< the basal point, in 1 g coordinates [m]
     // The segment on the basal break (the one with the most basal sites; ties to the lower least id).
