@@ -97,8 +97,9 @@ enum class Motion { rigid, blocks, bent };
 /// rotated by kRotationDeg about its own downslope basal corner before the column's rotation; bent, a
 /// displacement toward +x of `bend` h^2, h the height along the column above that corner. Only the columns
 /// for which `topples` holds are cut and moved.
-void topple_on_plane(Slope& slope, double theta_deg, Motion motion, double bend = 0,
-                     const std::function<bool(long long)>& topples = [](long long) { return true; }) {
+void topple_on_plane(
+    Slope& slope, double theta_deg, Motion motion, double bend = 0,
+    const std::function<bool(long long)>& topples = [](long long) { return true; }) {
     dem::Particles& b = slope.balls;
     const double tan_rise = std::tan(rad(90 - kDipDeg + theta_deg));
     const double ax = std::cos(rad(kDipDeg)), az = std::sin(rad(kDipDeg));  // up the column
@@ -290,7 +291,8 @@ TEST(FailureSurface, RefusesInputItCannotMeasure) {
     EXPECT_FALSE(scenario::measure_failure_surface({slope.balls, slope.bonds, tilted}, {}).ok);
     dem::Particles unjointed = slope.balls;
     unjointed.joint_slab.clear();
-    const scenario::FailureSurface fit = scenario::measure_failure_surface({unjointed, slope.bonds, slope.geometry}, {});
+    const scenario::FailureSurface fit =
+        scenario::measure_failure_surface({unjointed, slope.bonds, slope.geometry}, {});
     EXPECT_FALSE(fit.ok);
     EXPECT_NE(fit.reason.find("joint slabs"), std::string::npos) << fit.reason;
 }

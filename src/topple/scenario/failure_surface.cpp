@@ -22,7 +22,7 @@ double degrees(double rad) { return rad * 180.0 / std::numbers::pi; }
 /// Union-find with path halving; only the partition is used (segments are named by their least id), so
 /// which element ends up the representative does not matter.
 class DisjointSets {
-public:
+  public:
     explicit DisjointSets(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), std::size_t{0}); }
     std::size_t find(std::size_t a) {
         while (parent_[a] != a) a = parent_[a] = parent_[parent_[a]];
@@ -33,7 +33,7 @@ public:
         if (a != b) parent_[std::max(a, b)] = std::min(a, b);
     }
 
-private:
+  private:
     std::vector<std::size_t> parent_;
 };
 
@@ -100,8 +100,9 @@ std::string invalid_settings(const FailureSurfaceSettings& s) {
         return fmt::format("contact_gap = {} must be >= 0", s.contact_gap);
     if (!(s.block_max_length_ratio > 0 && s.block_max_length_ratio < s.flexural_min_length_ratio) ||
         !std::isfinite(s.flexural_min_length_ratio))
-        return fmt::format("the length ratios must satisfy 0 < block_max_length_ratio = {} < flexural_min_length_ratio = {}",
-                           s.block_max_length_ratio, s.flexural_min_length_ratio);
+        return fmt::format(
+            "the length ratios must satisfy 0 < block_max_length_ratio = {} < flexural_min_length_ratio = {}",
+            s.block_max_length_ratio, s.flexural_min_length_ratio);
     if (!(s.rigid_max_residual_ratio >= 0) || !std::isfinite(s.rigid_max_residual_ratio))
         return fmt::format("rigid_max_residual_ratio = {} must be >= 0", s.rigid_max_residual_ratio);
     // Above one half, at most one mode can hold the majority.
@@ -115,9 +116,10 @@ std::string invalid_input(const FailureSurfaceInput& in) {
     const std::size_t n = balls.size();
     if (n == 0) return "there are no balls";
     if (balls.joint_slab.size() < n || balls.joint_slab.size() % n != 0)
-        return fmt::format("the balls have no joint slabs ({} slab indices for {} balls): the columns are the slabs "
-                           "of joint set 0",
-                           balls.joint_slab.size(), n);
+        return fmt::format(
+            "the balls have no joint slabs ({} slab indices for {} balls): the columns are the slabs "
+            "of joint set 0",
+            balls.joint_slab.size(), n);
     for (const auto& [i, j] : in.intact_bonds)
         if (i >= n || j >= n) return fmt::format("bond ({}, {}) names a ball beyond the {} balls", i, j, n);
     return {};
@@ -148,10 +150,14 @@ FailureMode column_mode(const std::vector<Segment>& above, const FailureSurfaceS
 
 const char* failure_mode_name(FailureMode mode) {
     switch (mode) {
-        case FailureMode::flexural: return "flexural";
-        case FailureMode::block: return "block";
-        case FailureMode::block_flexure: return "block-flexure";
-        case FailureMode::none: break;
+        case FailureMode::flexural:
+            return "flexural";
+        case FailureMode::block:
+            return "block";
+        case FailureMode::block_flexure:
+            return "block-flexure";
+        case FailureMode::none:
+            break;
     }
     return "none";
 }
@@ -184,7 +190,8 @@ FailureSurface measure_failure_surface(const FailureSurfaceInput& input, const F
         radii += balls.radius[b];
         if (!balls.is_fixed(b)) free_radii += balls.radius[b], ++free_count;
     }
-    const double mean_radius = free_count > 0 ? free_radii / static_cast<double>(free_count) : radii / static_cast<double>(n);
+    const double mean_radius =
+        free_count > 0 ? free_radii / static_cast<double>(free_count) : radii / static_cast<double>(n);
     result.toppled_displacement = settings.toppled_displacement > 0 ? settings.toppled_displacement : 0.5 * mean_radius;
 
     // Segments: intact bonds inside a column, and each column's fixed balls as one piece (the stable base).
@@ -258,10 +265,12 @@ FailureSurface measure_failure_surface(const FailureSurfaceInput& input, const F
         };
         std::vector<Candidate> candidates;
         double max_radius = 0;
-        for (std::size_t b : segments[root]) candidates.push_back({b, -1}), max_radius = std::max(max_radius, balls.radius[b]);
+        for (std::size_t b : segments[root])
+            candidates.push_back({b, -1}), max_radius = std::max(max_radius, balls.radius[b]);
         for (std::size_t a = 0; a < above.size(); ++a)
             for (std::size_t b : above[a].members)
-                candidates.push_back({b, static_cast<long long>(a)}), max_radius = std::max(max_radius, balls.radius[b]);
+                candidates.push_back({b, static_cast<long long>(a)}),
+                    max_radius = std::max(max_radius, balls.radius[b]);
         std::sort(candidates.begin(), candidates.end(), [&](const Candidate& p, const Candidate& q) {
             return balls.z0[p.ball] != balls.z0[q.ball] ? balls.z0[p.ball] < balls.z0[q.ball]
                                                         : balls.id[p.ball] < balls.id[q.ball];
@@ -341,7 +350,8 @@ FailureSurface measure_failure_surface(const FailureSurfaceInput& input, const F
     result.intercept = line.intercept, result.slope = line.slope, result.r_squared = line.r_squared;
     result.rise_deg = line_fit::degrees_of_descent(line.slope);
     result.angle_deg = result.rise_deg - (90 - geo.dip_deg);
-    result.robust_angle_deg = line_fit::degrees_of_descent(line_fit::theil_sen_slope(basal_points)) - (90 - geo.dip_deg);
+    result.robust_angle_deg =
+        line_fit::degrees_of_descent(line_fit::theil_sen_slope(basal_points)) - (90 - geo.dip_deg);
     result.z_at_toe = line.intercept + line.slope * geo.x_toe;
     const double z_at_back = line.intercept + line.slope * geo.x_back;
     const double z_at_crest = line.intercept + line.slope * geo.x_crest;

@@ -102,13 +102,13 @@ struct FailureSurfaceInput {
 };
 
 struct FailureSurfaceSettings {
-    double toppled_displacement = 0;  ///< [m]; 0 = half the mean radius of the free balls
-    int min_segment_balls = 4;        ///< smaller connected pieces are debris
-    double contact_gap = 0.05;        ///< pairs closer than (1 + gap)(r_a + r_b) at 1 g touched [-]
-    double flexural_min_length_ratio = 6;    ///< L / t of a long (flexural) segment, at least
-    double block_max_length_ratio = 4;       ///< L / t of a short (block) segment, at most
-    double rigid_max_residual_ratio = 0.005; ///< RMS rigid-fit residual / L of a rigid segment, at most
-    double mode_majority = 2.0 / 3.0;        ///< share that decides a column's and the slope's mode
+    double toppled_displacement = 0;          ///< [m]; 0 = half the mean radius of the free balls
+    int min_segment_balls = 4;                ///< smaller connected pieces are debris
+    double contact_gap = 0.05;                ///< pairs closer than (1 + gap)(r_a + r_b) at 1 g touched [-]
+    double flexural_min_length_ratio = 6;     ///< L / t of a long (flexural) segment, at least
+    double block_max_length_ratio = 4;        ///< L / t of a short (block) segment, at most
+    double rigid_max_residual_ratio = 0.005;  ///< RMS rigid-fit residual / L of a rigid segment, at most
+    double mode_majority = 2.0 / 3.0;         ///< share that decides a column's and the slope's mode
 };
 
 enum class FailureMode { none, flexural, block, block_flexure };
@@ -123,8 +123,8 @@ struct ColumnFailure {
     int debris_balls = 0;          ///< balls in segments of fewer than min_segment_balls
     double mean_displacement = 0;  ///< mean x - x0 of the balls of the segments above the root [m]
     bool toppled = false;
-    double root_displacement = 0;  ///< mean |x - x0| of the root's balls (toppled columns only) [m]
-    int basal_sites = 0;           ///< pairs that touched at 1 g across the basal break (0: no basal point)
+    double root_displacement = 0;     ///< mean |x - x0| of the root's balls (toppled columns only) [m]
+    int basal_sites = 0;              ///< pairs that touched at 1 g across the basal break (0: no basal point)
     double basal_x = 0, basal_z = 0;  ///< the basal point, in 1 g coordinates [m]
     // The segment on the basal break (the one with the most basal sites; ties to the lower least id).
     double basal_length_ratio = 0;    ///< its L / t [-]
@@ -137,18 +137,18 @@ struct ColumnFailure {
 
 struct FailureSurface {
     bool ok = false;
-    std::string reason;             ///< why ok is false; empty when ok
-    double angle_deg = 0;           ///< least squares: rise - (90 - dip) [deg]
-    double robust_angle_deg = 0;    ///< the same from the Theil-Sen slope [deg]
-    double rise_deg = 0;            ///< the least-squares line's rise into the slope [deg]
-    double r_squared = 0;           ///< of the least-squares fit [-]
+    std::string reason;               ///< why ok is false; empty when ok
+    double angle_deg = 0;             ///< least squares: rise - (90 - dip) [deg]
+    double robust_angle_deg = 0;      ///< the same from the Theil-Sen slope [deg]
+    double rise_deg = 0;              ///< the least-squares line's rise into the slope [deg]
+    double r_squared = 0;             ///< of the least-squares fit [-]
     double intercept = 0, slope = 0;  ///< z = intercept + slope x of the least-squares line [m], [-]
-    double z_at_toe = 0;            ///< the line at x_toe [m]
-    std::string ends_on;            ///< "crest", "back" or "face" (definitions above)
+    double z_at_toe = 0;              ///< the line at x_toe [m]
+    std::string ends_on;              ///< "crest", "back" or "face" (definitions above)
     int columns_total = 0, columns_toppled = 0, columns_used = 0;  ///< used: toppled with a basal point
     int columns_flexural = 0, columns_block = 0, columns_block_flexure = 0;
     FailureMode mode = FailureMode::none;
-    double toppled_displacement = 0;  ///< the threshold used [m]
+    double toppled_displacement = 0;     ///< the threshold used [m]
     std::vector<ColumnFailure> columns;  ///< one per slab of set 0, slab ascending
 };
 

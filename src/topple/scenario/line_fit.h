@@ -57,8 +57,7 @@ inline double theil_sen_slope(const std::vector<Point>& points) {
     std::vector<double> slopes;
     for (std::size_t i = 0; i < points.size(); ++i)
         for (std::size_t j = i + 1; j < points.size(); ++j)
-            if (points[j].x != points[i].x)
-                slopes.push_back((points[j].y - points[i].y) / (points[j].x - points[i].x));
+            if (points[j].x != points[i].x) slopes.push_back((points[j].y - points[i].y) / (points[j].x - points[i].x));
     return slopes.empty() ? 0.0 : median(std::move(slopes));
 }
 
