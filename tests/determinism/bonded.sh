@@ -17,17 +17,7 @@ same_bonded "$WORK/t1" "$WORK/t2"
 grep -q ",joint," "$WORK/t1/cracks.csv" || { echo "FAIL: no joint crack in the fixture"; exit 1; }
 "$TOPPLE" run "$CASE" --out "$WORK/killed" --threads 2 --quiet > /dev/null &
 pid=$!
-# The packing comes first (tens of seconds): wait longer than wait_for_checkpoint does.
-for _ in $(seq 1 2400); do
-  [[ -f "$WORK/killed/checkpoint/checkpoint.bin" ]] && break
-  kill -0 "$pid" 2>/dev/null || { echo "FAIL: the run ended before its first checkpoint"; exit 1; }
-  sleep 0.1
-done
-[[ -f "$WORK/killed/checkpoint/checkpoint.bin" ]] || { echo "FAIL: no checkpoint after 240 s"; exit 1; }
-# Killed at once: the checkpoint appears whole (atomic rename), and the run after it is only about 0.5 s
-# long (a pause here let it finish first on a loaded machine).
-kill -9 "$pid"; wait "$pid" 2>/dev/null || true
-[[ ! -f "$WORK/killed/summary.json" ]] || { echo "FAIL: the run finished before it was killed"; exit 1; }
+kill_after_first_checkpoint "$WORK/killed" "$pid"
 "$TOPPLE" resume "$WORK/killed" --threads 1 --quiet > "$WORK/resume.log"
 same_bonded "$WORK/t1" "$WORK/killed"
 echo "2 passed, 0 failed"

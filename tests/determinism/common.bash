@@ -25,3 +25,17 @@ wait_for_checkpoint() {
   done
   echo "FAIL: no checkpoint after 30 s"; exit 1
 }
+
+# kill_after_first_checkpoint DIR PID: waits (up to 240 s: a packing comes first) until the run in DIR has
+# written its first checkpoint, then SIGKILLs it at once. The checkpoint appears whole (atomic rename),
+# and the run after it is short: a pause here would let it finish first on a loaded machine.
+kill_after_first_checkpoint() {
+  for _ in $(seq 1 2400); do
+    [[ -f "$1/checkpoint/checkpoint.bin" ]] && break
+    kill -0 "$2" 2>/dev/null || { echo "FAIL: the run ended before its first checkpoint"; exit 1; }
+    sleep 0.1
+  done
+  [[ -f "$1/checkpoint/checkpoint.bin" ]] || { echo "FAIL: no checkpoint after 240 s"; exit 1; }
+  kill -9 "$2"; wait "$2" 2>/dev/null || true
+  [[ ! -f "$1/summary.json" ]] || { echo "FAIL: the run finished before it was killed"; exit 1; }
+}

@@ -33,7 +33,7 @@ double rad(double deg) { return deg * std::numbers::pi / 180.0; }
 struct Slope {
     dem::Particles balls;
     std::vector<std::pair<uint32_t, uint32_t>> bonds;
-    scenario::SlopeGeometry geometry;
+    scenario::ColumnGeometry geometry;
 };
 
 /// u = n . (p - toe), n = (-sin dip, cos dip): the coordinate normal to the joints; slab k is
@@ -286,7 +286,7 @@ TEST(FailureSurface, TooFewToppledColumnsIsNoFit) {
 TEST(FailureSurface, RefusesInputItCannotMeasure) {
     Slope slope = build_slope(-0.400);
     topple_on_plane(slope, 12.95, Motion::rigid);
-    scenario::SlopeGeometry tilted = slope.geometry;
+    scenario::ColumnGeometry tilted = slope.geometry;
     tilted.dip_deg = 95;
     EXPECT_FALSE(scenario::measure_failure_surface({slope.balls, slope.bonds, tilted}, {}).ok);
     dem::Particles unjointed = slope.balls;

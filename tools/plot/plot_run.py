@@ -16,6 +16,12 @@ writes into RUN_DIR/plots/:
                    cracks drawn as segments (red tension, blue shear)
   heap.png         runs with [repose]: the heap's surface profile (RUN_DIR/heap_profile.csv), the fitted
                    line and the angle of repose from RUN_DIR/summary.json, over a side view of the heap
+  slope_gauges.png slope runs (RUN_DIR/stages.csv): horizontal displacement of gauges A and B (and the
+                   face row, light) against the gravity level, at the end of each stage (seed Figure 7)
+  slope_stages.png slope runs: cracks by mode and site, and the energies, against the gravity level
+  slope.png        slope runs: the slope in x-z at 1 g, at the end of the last finished stage (before the
+                   collapse; RUN_DIR/stage_last.csv) and at the end, coloured by horizontal displacement,
+                   cracks drawn by mode (seed Figures 8 and 9), the fitted failure surface over the last
 
 A plot whose file or columns are missing is skipped without a word; a plot that fails is reported on stderr and
 the others are still made: the exit status is 0 unless the command line is wrong.
@@ -684,6 +690,154 @@ def plot_heap(run, out, summary, case):
     return True
 
 
+def read_stages(run):
+    path = os.path.join(run, "stages.csv")
+    if not os.path.exists(path):
+        return None
+    stages = read_csv(path, text=("status",))
+    return stages if stages and stages.get("g") is not None and stages["g"].size > 0 else None
+
+
+def plot_slope_gauges(run, out, summary, case):
+    """Horizontal displacement of A and B against g at each stage's end (seed Figure 7)."""
+    import matplotlib.pyplot as plt
+    stages = read_stages(run)
+    if stages is None or "disp_A" not in stages:
+        return False
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for name in sorted(k for k in stages if k.startswith("disp_face_")):
+        ax.plot(stages["g"], 1e3 * stages[name], color="0.8", lw=0.8)
+    ax.plot([], [], color="0.8", lw=0.8, label="face gauges 0.1-0.9 H")
+    ax.plot(stages["g"], 1e3 * stages["disp_A"], "o-", ms=3, color="tab:red", label="A (crest edge)")
+    ax.plot(stages["g"], 1e3 * stages["disp_B"], "s-", ms=3, color="tab:blue", label="B (face, mid-height)")
+    collapse = number(summary, "collapse_g")
+    if collapse is not None:
+        ax.axvline(collapse, color="k", ls="--", lw=1, label=f"collapse {collapse:.0f} g ({summary.get('collapse_rule')})")
+    ax.set_xlabel("gravity level [g]")
+    ax.set_ylabel("horizontal displacement since 1 g [mm] (+x: out of the slope)")
+    ax.set_title(f"{case}: monitoring points against the gravity level (end of each stage)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    save(fig, os.path.join(out, "slope_gauges.png"))
+    return True
+
+
+def plot_slope_stages(run, out, summary, case):
+    """Cracks by mode and site, and energies, against the gravity level."""
+    import matplotlib.pyplot as plt
+    stages = read_stages(run)
+    if stages is None or "cracks" not in stages:
+        return False
+    fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.8))
+    g = stages["g"]
+    a.plot(g, stages["cracks"], "k-", lw=1.8, label=f"total ({final_count(stages['cracks'])})")
+    for col, color, label in (("cracks_tension", CRACK_COLORS["tension"], "tension"),
+                              ("cracks_shear", CRACK_COLORS["shear"], "shear"),
+                              ("cracks_matrix", "tab:green", "in the rock (parallel bonds)"),
+                              ("cracks_joint", "tab:orange", "on the joints (smooth-joint bonds)")):
+        if col in stages:
+            a.plot(g, stages[col], color=color, lw=1, label=f"{label} ({final_count(stages[col])})")
+    a.set_xlabel("gravity level [g]")
+    a.set_ylabel("cracks (cumulative)")
+    a.set_title("cracks at the end of each stage")
+    a.legend(fontsize=8)
+    a.grid(alpha=0.3)
+    for col, label in (("e_kinetic", "kinetic"), ("e_strain", "contact strain"), ("e_bond_strain", "bond strain"),
+                       ("e_joint_strain", "joint strain"), ("e_slip", "friction slip"),
+                       ("e_local_damping", "local damping"), ("e_breakage", "breakage"),
+                       ("e_body_work", "gravity work")):
+        if nonzero(stages, col):
+            b.plot(g, stages[col], lw=1.2, label=label)
+    b.set_yscale("symlog", linthresh=1e-6)
+    b.set_xlabel("gravity level [g]")
+    b.set_ylabel("energy [J]")
+    b.set_title("energies (stored) and cumulated work and dissipation")
+    b.legend(fontsize=8)
+    b.grid(alpha=0.3)
+    fig.suptitle(f"{case}: the gravity-increase protocol")
+    fig.tight_layout()
+    save(fig, os.path.join(out, "slope_stages.png"))
+    return True
+
+
+def plot_slope(run, out, summary, case):
+    """The slope in x-z at 1 g, before the collapse and at the end (seed Figures 8-9)."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from matplotlib.collections import EllipseCollection, LineCollection
+    end = read_csv(os.path.join(run, "particles.csv"))
+    if not end or "x" not in end or "id" not in end:
+        return False
+    disp = None
+    folder = os.path.join(run, "snapshots")
+    snaps = sorted(f for f in os.listdir(folder) if re.fullmatch(r"particles_\d+\.vtp", f)) if os.path.isdir(folder) else []
+    if snaps:
+        a = read_vtp_arrays(os.path.join(folder, snaps[-1]), {"id", "displacement"})
+        if a and "id" in a and "displacement" in a and a["id"].shape[0] == end["id"].size:
+            order = np.argsort(a["id"][:, 0])
+            rows = order[np.searchsorted(a["id"][:, 0][order], end["id"])]
+            disp = a["displacement"][rows]
+    if disp is None:
+        return False
+    x0, z0 = end["x"] - disp[:, 0], end["z"] - disp[:, 2]
+    states = [("at 1 g", x0, z0, None)]
+    last = read_csv(os.path.join(run, "stage_last.csv"))
+    stages = read_stages(run)
+    if last and "id" in last and last["id"].size == end["id"].size:
+        order = np.argsort(last["id"])
+        rows = order[np.searchsorted(last["id"][order], end["id"])]
+        step_last = None
+        g_last = None
+        if stages is not None:
+            fin = stages["status"] == "finished"
+            if fin.any():
+                step_last, g_last = float(stages["step"][fin][-1]), float(stages["g"][fin][-1])
+        label = f"end of the last finished stage ({g_last:.0f} g)" if g_last is not None else "last finished stage"
+        states.append((label, last["x"][rows], last["z"][rows], step_last))
+    g_final = number(summary, "g_final")
+    states.append((f"end ({g_final:.0f} g)" if g_final is not None else "end", end["x"], end["z"], math.inf))
+    cracks = read_csv(os.path.join(run, "cracks.csv"), text=("mode", "site"))
+    r = end["radius"]
+    fig, axes = plt.subplots(len(states), 1, figsize=(11, 3.6 * len(states)), squeeze=False)
+    lo_x, hi_x = float(np.min(x0 - r)), float(np.max(x0 + r))
+    lo_z, hi_z = float(np.min(z0 - r)), float(np.max(z0 + r))
+    hi_x = max(hi_x, float(np.max(end["x"] + r)))
+    vmax = max(float(np.percentile(np.abs(1e3 * disp[:, 0]), 98)), 1e-6)
+    fs = summary.get("failure_surface") if isinstance(summary.get("failure_surface"), dict) else {}
+    coll = None
+    for ax, (label, x, z, upto) in zip(axes[:, 0], states):
+        dx = 1e3 * (x - x0)
+        d = 2 * r
+        coll = EllipseCollection(d, d, np.zeros(d.size), units="xy", offsets=np.column_stack([x, z]),
+                                 transOffset=ax.transData, cmap="coolwarm", edgecolors="none")
+        coll.set_array(dx)
+        coll.set_clim(-vmax, vmax)
+        ax.add_collection(coll)
+        if upto is not None and cracks and "step" in cracks and cracks["step"].size:
+            for mode in ("tension", "shear"):
+                keep = (cracks["mode"] == mode) & (cracks["step"] <= upto)
+                if keep.any():
+                    ax.add_collection(LineCollection(crack_segments(cracks, keep, 0, 2), colors=CRACK_COLORS[mode],
+                                                     linewidths=1.0, zorder=3))
+        if upto is not None and math.isinf(upto) and fs.get("ok"):
+            # the fitted basal failure surface, drawn from the toe into the slope (in 1 g coordinates)
+            slope_info = summary.get("slope", {})
+            xs = np.array([0.0, float(slope_info.get("x_toe", hi_x))])
+            zs = float(fs.get("z_at_toe", 0)) + math.tan(math.radians(float(fs.get("rise_deg", 0)))) * (xs[1] - xs)
+            ax.plot(xs, zs, "k--", lw=1.2, label=f"failure surface {number(fs, 'angle_deg'):.1f} deg to the joints' normal")
+            ax.legend(loc="upper right", fontsize=8)
+        ax.set_xlim(lo_x, hi_x)
+        ax.set_ylim(lo_z, hi_z + 0.05 * (hi_z - lo_z))
+        ax.set_aspect("equal")
+        ax.set_title(label, fontsize=10)
+        ax.set_ylabel("z [m]")
+    axes[-1, 0].set_xlabel("x [m]")
+    fig.colorbar(coll, ax=list(axes[:, 0]), label="horizontal displacement since 1 g [mm]", shrink=0.8, extend="both")
+    fig.suptitle(f"{case}: the slope (cracks: red tension, blue shear)")
+    save(fig, os.path.join(out, "slope.png"))
+    return True
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description="Plots of one Topple run directory.")
     parser.add_argument("run_dir", help="the run directory (holds series.csv, particles.csv)")
@@ -758,6 +912,14 @@ def main(argv=None):
                 written.append("specimen")
         except Exception as e:
             warn(f"specimen.png failed: {type(e).__name__}: {e}")
+    if os.path.exists(os.path.join(run, "stages.csv")):
+        for name, plot in (("slope_gauges", plot_slope_gauges), ("slope_stages", plot_slope_stages),
+                           ("slope", plot_slope)):
+            try:
+                if plot(run, out, summary, case):
+                    written.append(name)
+            except Exception as e:
+                warn(f"{name}.png failed: {type(e).__name__}: {e}")
     if os.path.exists(os.path.join(run, "heap_profile.csv")):
         try:
             if plot_heap(run, out, summary, case):

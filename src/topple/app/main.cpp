@@ -11,6 +11,7 @@
 #include "topple/core/error.h"
 #include "topple/scenario/calibrate.h"
 #include "topple/scenario/run.h"
+#include "topple/scenario/sweep.h"
 
 int main(int argc, char** argv) {
     using namespace topple;
@@ -48,6 +49,15 @@ int main(int argc, char** argv) {
     check->add_option("case", case_file, "case file (TOML)")->required();
     check->add_option("--set", sets, "override a case value: key.path=value (repeatable)");
 
+    CLI::App* sweep = app.add_subcommand(
+        "sweep", "run a case over the values of some keys and several packing seeds, one run directory per point");
+    std::string sweep_file;
+    int jobs = 1, point = -1;
+    sweep->add_option("sweep", sweep_file, "sweep file (TOML with [sweep])")->required();
+    sweep->add_option("--out", out_dir, "output folder (default runs/<sweep file stem>)");
+    sweep->add_option("--jobs", jobs, "points run at once (default 1)")->check(CLI::Range(1, 4096));
+    sweep->add_option("--point", point, "run only point K (0-based; for job arrays)")->check(CLI::NonNegativeNumber);
+
     CLI::App* resume = app.add_subcommand("resume", "continue a run from its checkpoint to its end");
     resume->add_option("run_dir", run_dir, "run directory")->required();
     resume->add_option("--threads", threads, "OpenMP threads")->check(CLI::Range(1, 4096));
@@ -63,6 +73,7 @@ int main(int argc, char** argv) {
     try {
         if (*check) {
             const Case c = load_case(case_file, sets);
+            for (const std::string& w : c.warnings) std::fprintf(stderr, "%s\n", w.c_str());
             std::fputs(resolved_toml(c).c_str(), stdout);
             return 0;
         }
@@ -96,6 +107,14 @@ int main(int argc, char** argv) {
             return scenario::run_case(std::move(c), o);
         }
         if (*resume) return scenario::resume_run(run_dir, threads, quiet);
+        if (*sweep) {
+            const SweepSpec spec = load_sweep(sweep_file);
+            scenario::SweepOptions o;
+            o.out_dir = out_dir;
+            o.jobs = jobs;
+            o.point = point;
+            return scenario::run_sweep(spec, o);
+        }
     } catch (const InputError& e) {
         std::fprintf(stderr, "error: %s\n", e.what());
         return scenario::kExitInputError;

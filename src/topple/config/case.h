@@ -176,6 +176,41 @@ struct ReposeSection {
     int sectors = 8;                  ///< azimuthal sectors, fitted one by one for the spread
 };
 
+/// The dry centrifuge slope (seed section 3.1, Figure 4; scenario/slope.h): a jointed anti-dip rock slope in
+/// the x-z plane, face toward +x, between two smooth side walls `thickness` apart (pseudo-3D, as the paper).
+/// The loader makes the particle region and the domain from it; the builder packs the block, carves the
+/// profile, fixes the base, bonds the rock and installs the joints, and brings it to rest at 1 g.
+enum class SlopeBase { bonded, rigid };
+struct SlopeSection {
+    bool enabled = false;             ///< true when the case has a [slope] table
+    double height = 0.33;             ///< H, crest above toe [m] (Table 2)
+    double face_angle = 0;            ///< [rad]; the case gives degrees (Table 2: 61)
+    double crest_length = 0;          ///< crest behind the crest edge, to the back wall [m]
+    double toe_apron = 0;             ///< base in front of the toe, to the front wall [m]
+    double base_thickness = 0;        ///< rock under the toe's level [m]
+    SlopeBase base = SlopeBase::bonded;  ///< bonded: a fixed bottom layer only; rigid: the whole base fixed
+    double fixed_thickness = 0;       ///< bonded base: balls with centres this close to the floor are fixed [m]
+    double thickness = 0;             ///< out-of-plane gap between the two smooth side walls [m]
+    double bulk_density = 0;          ///< > 0: ball density scaled so the assembly's bulk density is this [kg/m3]
+    bool joints_through_toe = true;   ///< a joint set's offset is measured from the toe (a plane through it)
+    double gauge_radius = 0;          ///< a gauge is the mean of the balls this close to its point in x-z [m]
+    double equilibrium_ratio = 1e-4;  ///< the 1 g equilibrium: unbalanced-force ratio below this [-]
+    long long equilibrium_cycles = 200000;  ///< at most this many cycles for it
+};
+
+/// The gravity-increase protocol (seed 3.1.3, DESIGN.md; scenario/gravity_protocol.h).
+struct GravityIncreaseSection {
+    double g0 = 9.81;                 ///< one g [m/s2]
+    double g_start = 1;               ///< the first stage's level [g]
+    double g_step = 1;                ///< the rise after a stage without a crack [g]
+    double g_max = 1000;              ///< no stage above this level: the run ends without collapse [g]
+    long long stage_cycles = 5000;    ///< crack-free cycles that finish a stage
+    long long cycle_cap = 2000000;    ///< total cycles of the loading: the level then is the collapse load
+    bool early_stop = false;          ///< end once the collapse is unambiguous (below)
+    long long early_stop_cycles = 100000;   ///< ... a stage cracking for this many cycles without finishing
+    double early_stop_crest_fraction = 0.05;  ///< ... and the crest (gauge A) moved this fraction of H
+};
+
 /// A case after parsing, defaults and validation: everything a run needs, nothing of TOML.
 struct Case {
     std::string file;                 ///< the case file as given
@@ -194,7 +229,33 @@ struct Case {
     OutputSection output;
     LabSection lab;
     CalibrationSection calibration;
+    SlopeSection slope;
+    GravityIncreaseSection gravity_increase;
     std::vector<std::string> includes;  ///< fragments merged in, resolved paths, in order
+    std::vector<std::string> warnings;  ///< what the check found doubtful but allowed ("file:line: key: ...")
+};
+
+/// A sweep file (`topple sweep`, docs/CASES.md "Sweeps"): a case and the values of keys to vary, crossed or
+/// zipped, each point run with `seeds` packing seeds (run.seed, run.seed + 1, ...).
+struct SweepSpec {
+    std::string file;                 ///< the sweep file as given
+    std::string stem;                 ///< its name without folder and extension (the default output folder)
+    std::string case_file;            ///< as written; case_resolved: against the sweep file's folder
+    std::string case_resolved;
+    int seeds = 1;                    ///< packing seeds per point
+    bool zip = false;                 ///< zip: the k-th values of all keys together; else every combination
+    int threads = 0;                  ///< threads per point; 0 = the cores shared among the jobs
+    std::vector<std::string> keys;    ///< key paths as --set takes them ("joints[0].spacing")
+    std::vector<std::vector<std::string>> values;  ///< per key, each value as TOML text
+};
+
+/// One run of a sweep: its overrides (--set "key=value"), its seed offset and its label values.
+struct SweepPoint {
+    int index = 0;                    ///< 0 .. points - 1: --point K
+    int group = 0;                    ///< the combination of values (points differing only by seed share it)
+    int seed_offset = 0;
+    std::vector<std::string> values;  ///< per key, as TOML text
+    std::vector<std::string> overrides;  ///< "key=value" per key, then "run.seed=..."
 };
 
 }  // namespace topple

@@ -308,14 +308,20 @@ const Material& find_material(const std::vector<Material>& materials, const std:
     throw std::logic_error("material checked on load");
 }
 
-/// In a lab case the loader makes the specimen box from [lab]: the particles' region and the domain.
+/// In a lab or slope case the loader makes the box the balls are packed in from [lab] or [slope]: the
+/// particles' region and the domain.
 struct LabBox {
-    const TableReader& table;  ///< [lab], where errors about the box are reported
-    const LabSection& lab;
+    const TableReader& table;  ///< [lab] or [slope], where errors about the box are reported
+    const LabSection* lab;     ///< the lab test whose width/height make the box; nullptr for a slope
     Vec3 region_min, region_max;
+    const char* set_by;        ///< why the region keys may not be given
+    const char* kind;          ///< "a lab case", "a slope case"
 };
 
 const char* const set_by_lab = "set by the lab test: the specimen box is made from [lab] width/height";
+const char* const set_by_slope =
+    "set by the slope: the block is made from [slope] height, face_angle, crest_length, toe_apron, base_thickness "
+    "and thickness";
 
 ParticlesSection read_particles(const TableReader& t, const std::vector<Material>& materials,
                                 const DomainSection& domain, const fs::path& case_dir, const LabBox* lab) {
@@ -332,12 +338,11 @@ ParticlesSection read_particles(const TableReader& t, const std::vector<Material
     }
     if (lab != nullptr) {
         if (source != "generate") {
-            t.fail("source", "value " + toml_string(source) +
-                                 " is not allowed in a lab case: the specimen is generated (source = \"generate\", "
-                                 "method = \"radius_expansion\")");
+            t.fail("source", "value " + toml_string(source) + " is not allowed in " + lab->kind +
+                                 ": the balls are generated (source = \"generate\", method = \"radius_expansion\")");
         }
         for (const char* k : {"region_min", "region_max"}) {
-            if (t.has(k)) t.fail(k, set_by_lab);
+            if (t.has(k)) t.fail(k, lab->set_by);
         }
     }
 
@@ -356,9 +361,8 @@ ParticlesSection read_particles(const TableReader& t, const std::vector<Material
         t.choice("method", {"deposition", "radius_expansion"}, lab != nullptr ? "radius_expansion" : "deposition");
     p.method = method == "deposition" ? PackingMethod::deposition : PackingMethod::radius_expansion;
     if (lab != nullptr && p.method != PackingMethod::radius_expansion) {
-        t.fail("method",
-               "value " + toml_string(method) +
-                   " is not allowed in a lab case: the specimen is packed with method = \"radius_expansion\"");
+        t.fail("method", "value " + toml_string(method) + " is not allowed in " + lab->kind +
+                             ": the balls are packed with method = \"radius_expansion\"");
     }
     std::vector<std::string> used = {"source", "material", "method", "radius_min", "radius_max"};
     if (lab == nullptr) {
@@ -375,7 +379,8 @@ ParticlesSection read_particles(const TableReader& t, const std::vector<Material
         p.region_max = lab->region_max;
         // The specimen must hold more than one ball across: report it at the [lab] key that sets the size.
         for (const char* k : {"width", "height"}) {
-            const double size = std::string(k) == "width" ? lab->lab.width : lab->lab.height;
+            if (lab->lab == nullptr) break;  // a slope checks its own sizes against the radii (read_slope)
+            const double size = std::string(k) == "width" ? lab->lab->width : lab->lab->height;
             if (!(size > 2 * p.radius_max)) {
                 lab->table.fail(k, fmt::format("value {} is out of range: allowed > {} m (the specimen must be wider "
                                                "than 2 * particles.radius_max)",
@@ -388,7 +393,8 @@ ParticlesSection read_particles(const TableReader& t, const std::vector<Material
     }
     require_inside(t, "region_min", p.region_min, domain);
     require_inside(t, "region_max", p.region_max, domain);
-    for (int k = 0; k < 3; ++k) {
+    // A slope's block is checked against the balls by its own keys (check_slope), where the user wrote them.
+    for (int k = 0; k < 3 && !(lab != nullptr && lab->lab == nullptr); ++k) {
         const double extent = p.region_max[k] - p.region_min[k];
         if (!(extent > 2 * p.radius_max)) {
             t.fail("region_max", fmt::format("the region must be wider than 2*radius_max = {} m in every component, "
@@ -694,6 +700,113 @@ LabSection read_lab(const TableReader& t) {
     return l;
 }
 
+/// [slope]: the geometry of the dry centrifuge slope (seed 3.1, Table 2, Figure 4) and its set-up.
+SlopeSection read_slope(const TableReader& t) {
+    t.refuse_unknown({"height", "face_angle", "crest_length", "toe_apron", "base_thickness", "base",
+                      "fixed_thickness", "thickness", "bulk_density", "joints_through_toe", "gauge_radius",
+                      "equilibrium_ratio", "equilibrium_cycles"});
+    SlopeSection s;
+    s.enabled = true;
+    s.height = t.real("height", positive("m", "crest above toe"), 0.33);
+    s.face_angle = angle(t, "face_angle", Range{10, 90, false, true, "degrees", ""}, radians_from_degrees(61));
+    s.crest_length = t.real("crest_length", positive("m", "crest behind the crest edge"));
+    s.toe_apron = t.real("toe_apron", non_negative("m", "base in front of the toe"), 0.1);
+    s.base_thickness = t.real("base_thickness", non_negative("m", "rock below the toe's level"), 0.05);
+    s.base = t.choice("base", {"bonded", "rigid"}, "bonded") == "bonded" ? SlopeBase::bonded : SlopeBase::rigid;
+    if (s.base == SlopeBase::rigid && !(s.base_thickness > 0)) {
+        t.fail("base", "value \"rigid\" needs a base: base_thickness > 0 (its balls are all fixed)");
+    }
+    s.fixed_thickness = t.real("fixed_thickness", non_negative("m", "0 = 2 * particles.radius_max"), 0.0);
+    if (s.base == SlopeBase::rigid && t.has("fixed_thickness")) {
+        t.fail("fixed_thickness", "applies only to base = \"bonded\": a rigid base is fixed whole");
+    }
+    s.thickness = t.real("thickness", positive("m", "gap between the side walls"));
+    s.bulk_density = t.real("bulk_density", non_negative("kg/m3", "0 = the material's ball density as given"), 0.0);
+    s.joints_through_toe = t.boolean("joints_through_toe", true);
+    s.gauge_radius = t.real("gauge_radius", non_negative("m", "0 = 2 * particles.radius_max"), 0.0);
+    s.equilibrium_ratio = t.real("equilibrium_ratio", Range{0.0, 1.0, true, false, "", ""}, 1e-4);
+    s.equilibrium_cycles = t.integer("equilibrium_cycles", IntRange{100}, 200000);
+    return s;
+}
+
+/// The slope's sizes against the balls' (after [particles] is read): what cannot be built is refused.
+void check_slope(const TableReader& t, const SlopeSection& s, const ParticlesSection& p,
+                 const std::vector<JointSetSpec>& joints) {
+    const double d = 2 * p.radius_max;
+    auto at_least_ball = [&](const char* key, double value, double lo, const std::string& why) {
+        if (!(value >= lo)) {
+            t.fail(key, fmt::format("value {} is out of range: allowed >= {} m ({})", format_number(value),
+                                    format_number(lo), why));
+        }
+    };
+    at_least_ball("thickness", s.thickness, d, "one ball diameter 2 * particles.radius_max: the side walls' gap");
+    double column = d;
+    for (const JointSetSpec& j : joints) column = std::max(column, j.spacing);
+    at_least_ball("crest_length", s.crest_length, column,
+                  "a column: the largest joint spacing, at least one ball diameter");
+    at_least_ball("height", s.height, 2 * d, "two ball diameters");
+    if (s.base == SlopeBase::bonded && s.base_thickness > 0 && s.fixed_thickness > s.base_thickness) {
+        t.fail("fixed_thickness", fmt::format("value {} is out of range: allowed <= base_thickness = {} m (the fixed "
+                                              "layer is the bottom of the base)",
+                                              format_number(s.fixed_thickness), format_number(s.base_thickness)));
+    }
+}
+
+/// Warnings about a slope that can be built but may not do what its name says: a joint set that cannot
+/// topple by interlayer slip (Goodman & Bray 1976: slip between the columns needs
+/// (90 - dip) + phi_j <= face angle, i.e. dip >= 90 - face angle + phi_j), and a set that is not anti-dip.
+void warn_slope(const Source& source, const TomlValue& tree, const SlopeSection& s,
+                const std::vector<JointSetSpec>& joints, std::vector<std::string>& warnings) {
+    const TomlValue* list = TableReader(source, tree, "", true).find("joints");
+    for (std::size_t i = 0; i < joints.size(); ++i) {
+        const JointSetSpec& j = joints[i];
+        const TableReader t = as_table(source, list->as_array()[i], fmt::format("joints[{}]", i));
+        auto warn = [&](const char* key, const std::string& message) {
+            try {
+                t.fail(key, "warning: " + message);
+            } catch (const InputError& e) {
+                warnings.push_back(e.what());
+            }
+        };
+        const double deg = 180 / std::numbers::pi;
+        if (std::fabs(j.dip_direction * deg - 270) > 1e-9) {
+            warn("dip_direction", fmt::format("value {} is not 270: the slope's face looks toward +x (dip direction "
+                                              "90), so only a set dipping toward -x (270) is anti-dip",
+                                              format_number(j.dip_direction * deg)));
+            continue;
+        }
+        const double need = 90 - s.face_angle * deg + j.friction_angle * deg;
+        if (j.dip * deg < need) {
+            warn("dip", fmt::format("value {} cannot topple by interlayer slip on this slope (Goodman & Bray: dip >= "
+                                    "90 - face_angle + friction_angle = {} degrees)",
+                                    format_number(j.dip * deg), format_number(need)));
+        }
+    }
+}
+
+/// [gravity_increase]: the centrifuge-style loading (seed 3.1.3; DESIGN.md "The gravity-increase protocol").
+GravityIncreaseSection read_gravity_increase(const TableReader& t) {
+    t.refuse_unknown({"g0", "g_start", "g_step", "g_max", "stage_cycles", "cycle_cap", "early_stop",
+                      "early_stop_cycles", "early_stop_crest_fraction"});
+    GravityIncreaseSection g;
+    g.g0 = t.real("g0", positive("m/s2", "one g"), 9.81);
+    g.g_start = t.real("g_start", positive("g"), 1.0);
+    g.g_step = t.real("g_step", positive("g"), 1.0);
+    g.g_max = t.real("g_max", at_least(g.g_start, "g", "must be >= g_start"), 1000.0);
+    g.stage_cycles = t.integer("stage_cycles", IntRange{1}, 5000);
+    g.cycle_cap = t.integer("cycle_cap", IntRange{g.stage_cycles}, 2000000);
+    g.early_stop = t.boolean("early_stop", false);
+    if (!g.early_stop) {
+        for (const char* k : {"early_stop_cycles", "early_stop_crest_fraction"}) {
+            if (t.has(k)) t.fail(k, "applies only when early_stop = true");
+        }
+    }
+    g.early_stop_cycles = t.integer("early_stop_cycles", IntRange{g.stage_cycles}, 100000);
+    g.early_stop_crest_fraction =
+        t.real("early_stop_crest_fraction", Range{0.0, 1.0, true, false, "", "of the slope height"}, 0.05);
+    return g;
+}
+
 /// A case file that the calibration refers to: the path resolved against the case file's folder, and there.
 std::string resolve_case_path(const TableReader& t, const std::string& key, const std::string& written,
                               const fs::path& case_dir) {
@@ -905,7 +1018,7 @@ void resolve_includes(TomlValue& tree, const std::string& name, IncludeState& st
 /// The sections a case file may have; which of them apply depends on the kind of case.
 const std::vector<std::string> root_keys = {"run",   "domain", "materials", "particles", "contact", "walls",
                                             "bonds", "joints", "dem",       "output",    "lab",     "calibration",
-                                            "fixed", "repose"};
+                                            "fixed", "repose", "slope", "gravity_increase"};
 
 Case load_calibration_case(Case c, const TableReader& root, const fs::path& case_dir) {
     root.refuse_other_keys({"run", "calibration"},
@@ -939,10 +1052,36 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
     if (root.has("calibration")) return load_calibration_case(std::move(c), root, case_dir);
 
     const bool lab = root.has("lab");
-    c.run = read_run(root.table("run"), c.stem, lab ? CaseKind::lab : CaseKind::plain);
+    const bool slope = root.has("slope");
+    if (lab && slope) root.fail("slope", "not applicable in a lab test: a case is a lab test or a slope, not both");
+    if (!slope && root.has("gravity_increase")) {
+        root.fail("gravity_increase", "applies only to a slope case: add a [slope] table");
+    }
+    // A lab test and a slope run until their own stop criterion: run.steps is then at most that many.
+    c.run = read_run(root.table("run"), c.stem, lab || slope ? CaseKind::lab : CaseKind::plain);
     std::optional<TableReader> lab_table;
     std::optional<LabBox> lab_box;
-    if (lab) {
+    if (slope) {
+        for (const char* k : {"domain", "walls", "fixed"}) {
+            if (root.has(k)) root.fail(k, set_by_slope);
+        }
+        if (root.has("repose")) root.fail("repose", "not applicable in a slope case: it has no heap");
+        lab_table.emplace(root.table("slope"));
+        c.slope = read_slope(*lab_table);
+        const TomlValue empty_protocol(TomlValue::table_type{});
+        c.gravity_increase = read_gravity_increase(
+            root.optional_table("gravity_increase").value_or(TableReader(source, empty_protocol, "gravity_increase")));
+        // The block the balls are packed in: x from the back wall (0) past the toe to the end of the apron,
+        // y between the side walls, z from the floor (0) to the crest. The domain leaves room for the debris:
+        // two heights in front of the block, half a height above it.
+        const SlopeSection& sl = c.slope;
+        const double length = sl.crest_length + sl.height / std::tan(sl.face_angle) + sl.toe_apron;
+        const Vec3 region_min{0, 0, 0}, region_max{length, sl.thickness, sl.base_thickness + sl.height};
+        const double room = sl.height;
+        c.domain.min = Vec3{-0.1 * room, -0.1 * room, -0.1 * room};
+        c.domain.max = region_max + Vec3{2 * room, 0.1 * room, 0.5 * room};
+        lab_box.emplace(LabBox{*lab_table, nullptr, region_min, region_max, set_by_slope, "a slope case"});
+    } else if (lab) {
         for (const char* k : {"domain", "walls"}) {
             if (root.has(k)) root.fail(k, set_by_lab);
         }
@@ -958,7 +1097,7 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
         const Vec3 region_max = c.lab.test == LabTest::ucs ? Vec3{w, w, h} : Vec3{w, h, w};
         c.domain.min = region_min - Vec3{room, room, room};
         c.domain.max = region_max + Vec3{room, room, room};
-        lab_box.emplace(LabBox{*lab_table, c.lab, region_min, region_max});
+        lab_box.emplace(LabBox{*lab_table, &c.lab, region_min, region_max, set_by_lab, "a lab case"});
     } else {
         c.domain = read_domain(root.table("domain"));
     }
@@ -966,19 +1105,30 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
     const TableReader particles = root.table("particles");
     c.particles = read_particles(particles, c.materials, c.domain, case_dir, lab_box ? &*lab_box : nullptr);
     c.contact = read_contact(root.table("contact"));
-    if (!lab) c.walls = read_walls(source, root);
-    if (!lab) c.fixed = read_fixed(source, root, c.domain);
+    if (!lab && !slope) c.walls = read_walls(source, root);
+    if (!lab && !slope) c.fixed = read_fixed(source, root, c.domain);
     if (const auto repose = root.optional_table("repose")) c.repose = read_repose(*repose);
     if (const auto bonds = root.optional_table("bonds")) {
         c.bonds = read_bonds(*bonds);
     } else if (lab) {
         root.fail("bonds", "required key is missing: a lab test bonds its specimen: add a [bonds] table");
+    } else if (slope) {
+        root.fail("bonds", "required key is missing: a slope is bonded rock: add a [bonds] table (or include the "
+                           "rock's fragment, e.g. rock_dry.toml)");
     }
     c.joints = read_joints(source, root);
+    if (slope) {
+        check_slope(*lab_table, c.slope, c.particles, c.joints);
+        warn_slope(source, tree, c.slope, c.joints, c.warnings);
+    }
     // [dem] and [output] may be left out: read an empty table (no source, so no line), which gives every default.
     const TomlValue empty(TomlValue::table_type{});
     const TableReader dem = root.optional_table("dem").value_or(TableReader(source, empty, "dem"));
+    if (slope && dem.has("gravity")) {
+        dem.fail("gravity", "set by the gravity-increase protocol in a slope case: [gravity_increase] g0 and g_start");
+    }
     c.dem = read_dem(dem);
+    if (slope) c.dem.gravity = Vec3{0, 0, -c.gravity_increase.g_start * c.gravity_increase.g0};
     c.output = read_output(root.optional_table("output").value_or(TableReader(source, empty, "output")));
 
     // A resumed run takes its balls from the checkpoint and was checked when it started.
@@ -1012,6 +1162,124 @@ Case load_case(const std::string& path, const std::vector<std::string>& override
     } catch (...) {
         throw InputError(path, 0, "", "cannot read the case: unknown error");
     }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Sweeps
+
+namespace {
+
+/// A TOML value as the text --set reads back to the same value.
+std::string value_text(const TableReader& t, const std::string& key, const TomlValue& v) {
+    if (v.is_boolean()) return v.as_boolean() ? "true" : "false";
+    if (v.is_integer()) return fmt::format("{}", v.as_integer());
+    if (v.is_floating()) {
+        if (!std::isfinite(v.as_floating())) t.fail(key, "the values must be finite");
+        return toml_float(v.as_floating());
+    }
+    if (v.is_string()) return toml_string(v.as_string().str);
+    if (v.is_array()) {
+        std::string text = "[";
+        for (const TomlValue& e : v.as_array()) text += (text.size() > 1 ? ", " : "") + value_text(t, key, e);
+        return text + "]";
+    }
+    t.fail(key, "expected a list of numbers, strings, booleans or arrays of them, found " + describe_value(v));
+}
+
+}  // namespace
+
+SweepSpec load_sweep(const std::string& path) {
+    try {
+        const TomlValue tree = parse_toml(read_case_text(path), path);
+        const Source source(path);
+        const TableReader root(source, tree, "", true);
+        root.refuse_unknown({"sweep"});
+        const TableReader t = root.table("sweep");
+        t.refuse_unknown({"case", "seeds", "combine", "threads", "vary"});
+        SweepSpec s;
+        s.file = path;
+        s.stem = fs::path(path).stem().string();
+        s.case_file = t.string("case");
+        s.case_resolved = resolve_case_path(t, "case", s.case_file, fs::path(path).parent_path());
+        s.seeds = static_cast<int>(t.integer("seeds", IntRange{1, 10000}, 1));
+        s.zip = t.choice("combine", {"cross", "zip"}, "cross") == "zip";
+        s.threads = static_cast<int>(t.integer("threads", IntRange{0, 4096}, 0));
+        if (const auto vary = t.optional_table("vary")) {
+            std::size_t length = 0;
+            for (const auto& [key, list] : vary->value().as_table()) {
+                if (!list.is_array() || list.as_array().empty()) {
+                    vary->fail(key, "expected a non-empty list of values, found " + describe_value(list));
+                }
+                if (key.rfind("run.seed", 0) == 0) vary->fail(key, "the seeds are set by sweep.seeds");
+                std::vector<std::string> values;
+                for (const TomlValue& v : list.as_array()) values.push_back(value_text(*vary, key, v));
+                if (s.zip && length != 0 && values.size() != length) {
+                    vary->fail(key, fmt::format("has {} values, the keys before it {}: zipped lists must be of one "
+                                                "length (or combine = \"cross\")",
+                                                values.size(), length));
+                }
+                length = values.size();
+                s.keys.push_back(key);
+                s.values.push_back(std::move(values));
+            }
+        }
+        // Every point's case, loaded as its run will load it: a bad value is refused before anything runs.
+        const Case base = load_case(s.case_resolved);
+        for (const SweepPoint& p : sweep_points(s, base.run.seed)) {
+            if (p.seed_offset != 0) continue;  // the seed changes no key's validity
+            try {
+                load_case(s.case_resolved, p.overrides);
+            } catch (const InputError& e) {
+                throw InputError(path, 0, "sweep.vary",
+                                 fmt::format("point {} ({}) does not give a valid case: {}", p.index,
+                                             join(p.overrides, " "), e.what()));
+            }
+        }
+        return s;
+    } catch (const InputError&) {
+        throw;
+    } catch (const toml::syntax_error& e) {
+        throw InputError(path, static_cast<int>(e.location().line()), "", syntax_message(e.what()));
+    } catch (const std::exception& e) {
+        throw InputError(path, 0, "", std::string("cannot read the sweep: ") + e.what());
+    }
+}
+
+std::vector<SweepPoint> sweep_points(const SweepSpec& spec, uint64_t base_seed) {
+    // The combinations of values, as index vectors into spec.values: zipped, the k-th of every key;
+    // crossed, every combination, the last key changing fastest.
+    std::vector<std::vector<std::size_t>> combos;
+    if (spec.zip) {
+        const std::size_t n = spec.keys.empty() ? 1 : spec.values.front().size();
+        for (std::size_t k = 0; k < n; ++k) combos.emplace_back(spec.keys.size(), k);
+    } else {
+        std::size_t n = 1;
+        for (const auto& v : spec.values) n *= v.size();
+        for (std::size_t c = 0; c < n; ++c) {
+            std::vector<std::size_t> at(spec.keys.size());
+            std::size_t rest = c;
+            for (std::size_t d = spec.keys.size(); d-- > 0;) {
+                at[d] = rest % spec.values[d].size();
+                rest /= spec.values[d].size();
+            }
+            combos.push_back(std::move(at));
+        }
+    }
+    std::vector<SweepPoint> points;
+    for (std::size_t g = 0; g < combos.size(); ++g)
+        for (int seed = 0; seed < spec.seeds; ++seed) {
+            SweepPoint p;
+            p.index = static_cast<int>(points.size());
+            p.group = static_cast<int>(g);
+            p.seed_offset = seed;
+            for (std::size_t k = 0; k < spec.keys.size(); ++k) {
+                p.values.push_back(spec.values[k][combos[g][k]]);
+                p.overrides.push_back(spec.keys[k] + "=" + p.values.back());
+            }
+            p.overrides.push_back(fmt::format("run.seed={}", base_seed + static_cast<uint64_t>(seed)));
+            points.push_back(std::move(p));
+        }
+    return points;
 }
 
 }  // namespace topple

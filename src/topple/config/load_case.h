@@ -22,4 +22,13 @@ Case load_case(const std::string& path, const std::vector<std::string>& override
 /// given by their generator settings (the generator is seeded).
 std::string resolved_toml(const Case& c);
 
+/// Reads and validates a sweep file (TOML with a [sweep] table; docs/CASES.md "Sweeps"). Throws InputError
+/// naming file, line and key. Every point's case is loaded (with its overrides) before anything runs,
+/// so a bad value is refused first.
+SweepSpec load_sweep(const std::string& path);
+
+/// The points of a sweep in order: for each combination (crossed: the last key fastest; zipped: the k-th
+/// values together), its seeds. `base_seed` is the case's run.seed.
+std::vector<SweepPoint> sweep_points(const SweepSpec& spec, uint64_t base_seed);
+
 }  // namespace topple

@@ -104,6 +104,38 @@ std::string resolved_toml(const Case& c) {
         w.comment(fmt::format("specimen box [0, 0, 0] to {}, domain {} to {}: made from width/height",
                               config_detail::format_vec3(c.particles.region_max),
                               config_detail::format_vec3(c.domain.min), config_detail::format_vec3(c.domain.max)));
+    } else if (c.slope.enabled) {
+        const SlopeSection& sl = c.slope;
+        w.section("[slope]");
+        w.real("height", sl.height);
+        w.degrees("face_angle", sl.face_angle);
+        w.real("crest_length", sl.crest_length);
+        w.real("toe_apron", sl.toe_apron);
+        w.real("base_thickness", sl.base_thickness);
+        w.string("base", sl.base == SlopeBase::bonded ? "bonded" : "rigid");
+        if (sl.base == SlopeBase::bonded) w.real("fixed_thickness", sl.fixed_thickness);
+        w.real("thickness", sl.thickness);
+        w.real("bulk_density", sl.bulk_density);
+        w.boolean("joints_through_toe", sl.joints_through_toe);
+        w.real("gauge_radius", sl.gauge_radius);
+        w.real("equilibrium_ratio", sl.equilibrium_ratio);
+        w.integer("equilibrium_cycles", sl.equilibrium_cycles);
+        w.comment(fmt::format("block [0, 0, 0] to {}, domain {} to {}, walls: made from the slope",
+                              config_detail::format_vec3(c.particles.region_max),
+                              config_detail::format_vec3(c.domain.min), config_detail::format_vec3(c.domain.max)));
+        const GravityIncreaseSection& g = c.gravity_increase;
+        w.section("[gravity_increase]");
+        w.real("g0", g.g0);
+        w.real("g_start", g.g_start);
+        w.real("g_step", g.g_step);
+        w.real("g_max", g.g_max);
+        w.integer("stage_cycles", g.stage_cycles);
+        w.integer("cycle_cap", g.cycle_cap);
+        w.boolean("early_stop", g.early_stop);
+        if (g.early_stop) {
+            w.integer("early_stop_cycles", g.early_stop_cycles);
+            w.real("early_stop_crest_fraction", g.early_stop_crest_fraction);
+        }
     } else {
         w.section("[domain]");
         w.vec3("min", c.domain.min);
@@ -130,7 +162,7 @@ std::string resolved_toml(const Case& c) {
         w.string("method", deposition ? "deposition" : "radius_expansion");
         w.real("radius_min", p.radius_min);
         w.real("radius_max", p.radius_max);
-        if (!lab) {
+        if (!lab && !c.slope.enabled) {
             w.vec3("region_min", p.region_min);
             w.vec3("region_max", p.region_max);
         }
@@ -242,7 +274,11 @@ std::string resolved_toml(const Case& c) {
     }
     w.real("safety_factor", d.safety_factor);
     w.real("local_damping", d.local_damping);
-    w.vec3("gravity", d.gravity);
+    if (c.slope.enabled) {
+        w.comment("gravity: set by [gravity_increase] (g_start * g0, downward)");
+    } else {
+        w.vec3("gravity", d.gravity);
+    }
     w.real("skin", d.skin);
     w.real("max_overlap", d.max_overlap);
 

@@ -41,7 +41,8 @@ void Progress::print(long long step, bool final) {
     const std::string line =
         fmt::format("step {}/{} ({:.1f}%)  {:.0f} steps/s  {:.3g} M particle-steps/s  elapsed {}  ETA {}", step,
                     last_, pct, rate, rate * static_cast<double>(particles_) * 1e-6, format_duration(t),
-                    final ? "0:00" : format_duration(eta));
+                    final ? "0:00" : format_duration(eta)) +
+        (note_.empty() ? "" : "  " + note_);
     if (tty_) {
         fmt::print("\r{:<100}", line);
     } else {

@@ -16,6 +16,8 @@ public:
     void finish(long long step);
     /// Seconds since construction.
     double elapsed() const;
+    /// A scenario's own words appended to the line ("g 37, stage 37, 120 cracks").
+    void set_note(std::string note) { note_ = std::move(note); }
 
 private:
     void print(long long step, bool final);
@@ -25,6 +27,7 @@ private:
     std::size_t particles_;
     double interval_;
     bool tty_;
+    std::string note_;
 };
 
 /// "1:02:03" or "2:03".

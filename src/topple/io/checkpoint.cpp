@@ -109,10 +109,11 @@ void particle_columns(Io&& io, Sys& s) {
 }  // namespace
 
 void write_checkpoint(const std::string& path, const std::string& case_toml, const RunCounters& counters,
-                      const dem::DemSystem& s) {
+                      const std::string& scenario_state, const dem::DemSystem& s) {
     Writer w;
     w.put_str(case_toml);
     w.put(counters);
+    w.put_str(scenario_state);
     w.put(s.step_index), w.put(s.time), w.put(s.dt), w.put(s.rebuilds), w.put(s.energy_ledger);
     w.put(s.settings.gravity);
     particle_columns([&](const auto& v) { w.put_vec(v); }, s);
@@ -153,6 +154,7 @@ Checkpoint read_checkpoint(const std::string& path) {
     Checkpoint c;
     c.case_toml = r.get_str();
     c.counters = r.get<RunCounters>();
+    c.scenario_state = r.get_str();
     dem::DemSystem& s = c.system;
     s.step_index = r.get<long long>();
     s.time = r.get<double>();

@@ -12,8 +12,8 @@
 namespace topple::io {
 
 // 2: bonds, joint rows, cracks, ledger terms; 3: bond loads as columns; 4: the balls' joint slab indices,
-// rolling moments and their ledger term
-inline constexpr uint32_t kCheckpointVersion = 4;
+// rolling moments and their ledger term; 5: the scenario's own state (the slope's gravity protocol)
+inline constexpr uint32_t kCheckpointVersion = 5;
 
 /// What a scenario keeps besides the DEM state.
 struct RunCounters {
@@ -29,12 +29,15 @@ struct RunCounters {
 struct Checkpoint {
     std::string case_toml;            ///< the resolved case (case.resolved.toml)
     RunCounters counters;
+    /// A scenario's own state as bytes it writes and reads itself (the slope: its gravity-increase
+    /// protocol); empty for the others. io keeps it opaque: it knows no scenario.
+    std::string scenario_state;
     dem::DemSystem system;
 };
 
 /// Writes the checkpoint atomically to `path`.
 void write_checkpoint(const std::string& path, const std::string& case_toml, const RunCounters& counters,
-                      const dem::DemSystem& system);
+                      const std::string& scenario_state, const dem::DemSystem& system);
 
 /// Reads and verifies a checkpoint. Throws std::runtime_error with a clear reason (not a checkpoint,
 /// version, truncated, checksum mismatch). The system's settings are not in the file: the caller sets

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "topple/scenario/packing.h"
+#include "topple/scenario/slope.h"
 
 namespace topple::scenario {
 namespace {
@@ -65,7 +66,16 @@ dem::JointSetModel make_joint_set(const JointSetSpec& j) {
 
 std::vector<dem::JointSetModel> make_joint_sets(const Case& c) {
     std::vector<dem::JointSetModel> sets;
-    for (const JointSetSpec& j : c.joints) sets.push_back(make_joint_set(j));
+    for (const JointSetSpec& j : c.joints) {
+        dem::JointSetModel m = make_joint_set(j);
+        // A slope's joints are placed from its toe: a plane of every set passes through the toe line
+        // (y along it), offset by the set's own offset.
+        if (c.slope.enabled && c.slope.joints_through_toe) {
+            const SlopeGeometry g = slope_geometry(c);
+            m.planes.offset += dot(dem::joint_normal(m.planes), Vec3{g.x_toe, 0, g.z_base});
+        }
+        sets.push_back(m);
+    }
     return sets;
 }
 

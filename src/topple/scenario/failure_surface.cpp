@@ -79,7 +79,7 @@ double segment_length(const dem::Particles& balls, const std::vector<std::size_t
     return hi - lo + diameters / static_cast<double>(members.size());
 }
 
-std::string invalid_geometry(const SlopeGeometry& g) {
+std::string invalid_geometry(const ColumnGeometry& g) {
     const bool finite = std::isfinite(g.x_back) && std::isfinite(g.x_crest) && std::isfinite(g.x_toe) &&
                         std::isfinite(g.z_base) && std::isfinite(g.z_top);
     if (!finite || !(g.x_back < g.x_crest && g.x_crest < g.x_toe))
@@ -170,7 +170,7 @@ std::vector<std::pair<uint32_t, uint32_t>> intact_bond_pairs(const dem::BondTabl
 
 FailureSurface measure_failure_surface(const FailureSurfaceInput& input, const FailureSurfaceSettings& settings) {
     FailureSurface result;
-    const SlopeGeometry& geo = input.geometry;
+    const ColumnGeometry& geo = input.geometry;
     const dem::Particles& balls = input.balls;
     result.reason = invalid_geometry(geo);
     if (result.reason.empty()) result.reason = invalid_settings(settings);

@@ -86,7 +86,7 @@
 
 namespace topple::scenario {
 
-struct SlopeGeometry {
+struct ColumnGeometry {
     double x_back = 0, x_crest = 0, x_toe = 0;  ///< the back boundary, the crest edge, the toe [m]
     double z_base = 0, z_top = 0;               ///< the toe's level and the top surface [m]
     double dip_deg = 80;                        ///< dip of joint set 0, into the slope (toward -x) [deg]
@@ -98,7 +98,7 @@ struct FailureSurfaceInput {
     /// The surviving bonds as (i, j) array indices (intact_bond_pairs below for a BondTable); only those
     /// whose two balls are in one column are used.
     std::vector<std::pair<uint32_t, uint32_t>> intact_bonds;
-    SlopeGeometry geometry;
+    ColumnGeometry geometry;
 };
 
 struct FailureSurfaceSettings {

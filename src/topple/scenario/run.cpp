@@ -5,7 +5,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <numbers>
 #include <fstream>
 #include <sstream>
 
@@ -22,8 +24,11 @@
 #include "topple/io/particles_csv.h"
 #include "topple/io/vtk.h"
 #include "topple/scenario/build_system.h"
+#include "topple/scenario/failure_surface.h"
+#include "topple/scenario/gravity_protocol.h"
 #include "topple/scenario/heap.h"
 #include "topple/scenario/lab_test.h"
+#include "topple/scenario/slope.h"
 
 #ifndef TOPPLE_SOURCE_DIR
 #define TOPPLE_SOURCE_DIR "."
@@ -32,6 +37,27 @@
 namespace topple::scenario {
 namespace fs = std::filesystem;
 namespace {
+
+/// A slope run's own state (scenario/slope.h, gravity_protocol.h): the protocol, the set-up's report and
+/// the crack count at the start of the stage; kept in the checkpoint as bytes (all plain numbers).
+struct SlopeRunState {
+    GravityProtocolState protocol;
+    SlopeReport report;
+    long long stage_start_cracks = 0;
+};
+
+struct SlopeRun {
+    SlopeGeometry geometry;
+    std::vector<SlopeGauge> gauges;  ///< gauges[0] is A, gauges[1] is B
+    GravityProtocol protocol;
+    SlopeReport report;
+    long long stage_start_cracks = 0;
+    SlopeRun(const Case& c, const dem::Particles& balls)
+        : geometry(slope_geometry(c)),
+          gauges(slope_gauges(geometry, balls,
+                              c.slope.gauge_radius > 0 ? c.slope.gauge_radius : 2 * c.particles.radius_max)),
+          protocol(c.gravity_increase, c.gravity_increase.early_stop_crest_fraction * geometry.height()) {}
+};
 
 struct RunContext {
     Case c;
@@ -44,7 +70,18 @@ struct RunContext {
     bool quiet = false;
     io::PvdIndex pvd, crack_pvd;
     std::optional<LabMonitor> lab;  ///< a lab test's stress-strain monitor
+    std::optional<SlopeRun> slope;  ///< a slope's protocol and gauges
 };
+
+/// The scenario's own state as checkpoint bytes (empty unless a slope).
+std::string scenario_state(const RunContext& r) {
+    if (!r.slope) return {};
+    SlopeRunState st;
+    st.protocol = r.slope->protocol.state();
+    st.report = r.slope->report;
+    st.stage_start_cracks = r.slope->stage_start_cracks;
+    return std::string(reinterpret_cast<const char*>(&st), sizeof st);
+}
 
 LabGeometry lab_geometry(const io::RunCounters& k) {
     LabGeometry g;
@@ -123,9 +160,10 @@ void write_snapshot(RunContext& r) {
     }
 }
 
-void write_checkpoint(RunContext& r, const dem::DemSystem& state) {
+/// The checkpoint of `state` with the scenario's state `scenario` as it was at that state.
+void write_checkpoint(RunContext& r, const dem::DemSystem& state, const std::string& scenario) {
     fs::create_directories(r.dir + "/checkpoint");
-    io::write_checkpoint(checkpoint_path(r.dir), r.case_toml, r.counters, state);
+    io::write_checkpoint(checkpoint_path(r.dir), r.case_toml, r.counters, scenario, state);
     // cracks.csv follows the checkpoint: a resumed run rewrites it from the state, identically.
     if (has_bonds_or_joints(r)) io::write_cracks_csv(r.dir + "/cracks.csv", state.cracks);
 }
@@ -215,6 +253,90 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
                    {"rolling", e.rolling},
                    {"residual", e.residual},
                    {"residual_relative", std::fabs(stored_in) > 0 ? e.residual / std::fabs(stored_in) : 0.0}};
+    if (r.slope) {
+        const SlopeRun& sl = *r.slope;
+        const GravityProtocolState& ps = sl.protocol.state();
+        const SlopeGeometry& g = sl.geometry;
+        const double collapse = sl.protocol.collapse_g();
+        auto number_or_null = [](bool ok, double v) { return ok ? nlohmann::ordered_json(v) : nlohmann::ordered_json(); };
+        j["collapse_g"] = number_or_null(collapse > 0, collapse);
+        j["collapse_rule"] = sl.protocol.running() ? "run_steps" : GravityProtocol::end_name(sl.protocol.end());
+        // Was the last stage held back by cracks (the paper's sign of collapse), or had it no new crack?
+        j["stage_cracking"] = ps.restarts > 0 && !sl.protocol.stage_complete();
+        j["g_final"] = ps.g;
+        j["stages"] = ps.stage;
+        j["loading_cycles"] = ps.cycles;
+        j["first_crack_stage"] = number_or_null(ps.stage_first_crack > 0, static_cast<double>(ps.stage_first_crack));
+        const GravityIncreaseSection& gi = r.c.gravity_increase;
+        j["first_crack_g"] = number_or_null(ps.stage_first_crack > 0,
+                                            gi.g_start + static_cast<double>(ps.stage_first_crack - 1) * gi.g_step);
+        j["displacement_A"] = gauge_displacement(sl.gauges[0], s.balls);
+        j["displacement_B"] = gauge_displacement(sl.gauges[1], s.balls);
+        nlohmann::ordered_json gauges = nlohmann::ordered_json::object();
+        for (const SlopeGauge& gauge : sl.gauges)
+            gauges[gauge.name] = {{"x", gauge.x}, {"z", gauge.z}, {"balls", gauge.balls.size()},
+                                  {"displacement", gauge_displacement(gauge, s.balls)}};
+        j["gauges"] = gauges;
+        // The failure surface and mode of the columns of the first joint set (scenario/failure_surface.h),
+        // with one row per column in failure_columns.csv.
+        if (!s.settings.joints.empty()) {
+            const dem::JointSet& set = s.settings.joints.front().planes;
+            ColumnGeometry cg;
+            cg.x_back = g.x_back, cg.x_crest = g.x_crest, cg.x_toe = g.x_toe;
+            cg.z_base = g.z_base, cg.z_top = g.z_top;
+            cg.dip_deg = set.dip * 180 / std::numbers::pi;
+            cg.joint_spacing = set.spacing;
+            const FailureSurface f = measure_failure_surface({s.balls, intact_bond_pairs(s.bonds), cg}, {});
+            j["failure_surface_angle_deg"] = number_or_null(f.ok, f.angle_deg);
+            j["failure_mode"] = failure_mode_name(f.mode);
+            j["failure_surface"] = {{"ok", f.ok},
+                                    {"reason", f.reason},
+                                    {"angle_deg", number_or_null(f.ok, f.angle_deg)},
+                                    {"robust_angle_deg", number_or_null(f.ok, f.robust_angle_deg)},
+                                    {"rise_deg", number_or_null(f.ok, f.rise_deg)},
+                                    {"r_squared", number_or_null(f.ok, f.r_squared)},
+                                    {"z_at_toe", number_or_null(f.ok, f.z_at_toe)},
+                                    {"ends_on", f.ends_on},
+                                    {"columns_total", f.columns_total},
+                                    {"columns_toppled", f.columns_toppled},
+                                    {"columns_used", f.columns_used},
+                                    {"columns_flexural", f.columns_flexural},
+                                    {"columns_block", f.columns_block},
+                                    {"columns_block_flexure", f.columns_block_flexure},
+                                    {"toppled_displacement", f.toppled_displacement}};
+            std::string csv =
+                "slab,balls,toppled,mode,segments_above_root,debris_balls,mean_displacement,root_displacement,"
+                "basal_sites,basal_x,basal_z,basal_length_ratio,basal_residual_ratio,basal_rotation_deg\n";
+            for (const ColumnFailure& col : f.columns)
+                csv += fmt::format("{},{},{},{},{},{},{:.9g},{:.9g},{},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g}\n", col.slab,
+                                   col.balls, col.toppled ? 1 : 0, failure_mode_name(col.mode), col.segments_above_root,
+                                   col.debris_balls, col.mean_displacement, col.root_displacement, col.basal_sites,
+                                   col.basal_x, col.basal_z, col.basal_length_ratio, col.basal_residual_ratio,
+                                   col.basal_rotation_deg);
+            io::write_file_atomic(r.dir + "/failure_columns.csv", csv);
+        } else {
+            j["failure_surface_angle_deg"] = nullptr;
+            j["failure_mode"] = "none";
+        }
+        const SlopeReport& rep = sl.report;
+        j["ball_density"] = rep.ball_density;
+        j["bulk_density"] = rep.bulk_density;
+        j["bulk_unit_weight"] = rep.bulk_density * gi.g0 * 1e-3;  // kN/m3 at 1 g (Table 2: 23.8)
+        j["slope"] = {{"height", g.height()},
+                      {"face_angle_deg", g.face_angle * 180 / std::numbers::pi},
+                      {"x_crest", g.x_crest},
+                      {"x_toe", g.x_toe},
+                      {"x_front", g.x_front},
+                      {"z_base", g.z_base},
+                      {"z_top", g.z_top},
+                      {"thickness", g.thickness},
+                      {"balls", rep.balls},
+                      {"fixed_balls", rep.fixed_balls},
+                      {"bonds_installed", rep.bonds},
+                      {"equilibrium_cycles", rep.equilibrium_cycles},
+                      {"equilibrium_ratio", rep.equilibrium_ratio},
+                      {"equilibrium_cracks", rep.equilibrium_cracks}};
+    }
     if (r.c.repose.enabled) {
         // The angle of repose of the heap as it is now (scenario/heap.h), and its surface profile beside it.
         HeapFitSettings hs;
@@ -261,73 +383,246 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
     io::write_file_atomic(r.dir + "/summary.json", j.dump(2) + "\n");
 }
 
-// The step loop, shared by run and resume.
-int step_loop(RunContext& r) {
-    dem::DemSystem& s = r.sys;
-    const OutputSection& out = r.c.output;
-    const long long last = r.counters.steps_total;
-    const long long first = s.step_index;
-    const long long ckpt_every = r.counters.checkpoint_every;
-    // A copy of the state at the last series row: what a diverged run checkpoints.
-    const long long good_every = std::max<long long>(out.series_every, 1000);
-    dem::DemSystem last_good = s;
-    install_stop_handlers();
-    Progress progress(first, last, s.balls.size(), r.quiet ? 1e30 : out.progress_seconds);
-    const auto t0 = std::chrono::steady_clock::now();
-    const std::string series = r.dir + "/series.csv";
-    while (s.step_index < last) {
-        if (const int sig = stop_requested()) {
-            write_checkpoint(r, s);
-            progress.finish(s.step_index);
-            r.log.info("stopped by signal {} at step {}; checkpoint written. Continue with: topple resume {}", sig,
-                       s.step_index, r.dir);
-            return kExitInterrupted;
-        }
+// stages.csv (a slope): one row per stage of the gravity-increase protocol, written when the stage ends
+// (finished, or the run's end in it). Simulation quantities only, so that a resumed run writes the same bytes.
+std::string stages_header(const SlopeRun& slope) {
+    std::string h =
+        "g,cycles,stage,restarts,status,step,time,cracks_tension,cracks_shear,cracks_matrix,cracks_joint,cracks,"
+        "cracks_in_stage,e_kinetic,e_strain,e_bond_strain,e_joint_strain,e_slip,e_local_damping,e_breakage,"
+        "e_body_work,e_residual";
+    for (const SlopeGauge& g : slope.gauges) h += ",disp_" + g.name;
+    return h + "\n";
+}
+
+std::string stages_row(const dem::DemSystem& s, const SlopeRun& slope, const GravityProtocolState& stage,
+                       const char* status) {
+    const dem::EnergyReport e = s.energy();
+    const CrackCounts k = count_cracks(s.cracks);
+    const long long cracks = static_cast<long long>(s.cracks.size());
+    std::string r = fmt::format("{:.12g},{},{},{},{},{},{:.12g},{},{},{},{},{},{}", stage.g, stage.stage_cycles,
+                                stage.stage, stage.restarts, status, s.step_index, s.time, k.tension, k.shear,
+                                k.matrix, k.joint, cracks, cracks - slope.stage_start_cracks);
+    r += fmt::format(",{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g}",
+                     e.kinetic_translation + e.kinetic_rotation, e.strain, e.bond_strain, e.joint_strain, e.slip,
+                     e.local_damping, e.breakage, e.body_work, e.residual);
+    for (const SlopeGauge& g : slope.gauges) r += fmt::format(",{:.12g}", gauge_displacement(g, s.balls));
+    return r + "\n";
+}
+
+/// The services every scenario's time loop uses, whatever the scenario: stop signals, the divergence
+/// path with the last good state, series.csv, snapshots, periodic checkpoints and the progress line, and
+/// at the end the final outputs. A loop reads: stop_requested, step, (its own work), after_step.
+class RunServices {
+public:
+    RunServices(RunContext& r, long long last)
+        : r_(r), first_(r.sys.step_index), last_(last),
+          // A copy of the state at the last series row: what a diverged run checkpoints.
+          good_every_(std::max<long long>(r.c.output.series_every, 1000)), last_good_(r.sys),
+          last_good_state_(scenario_state(r)),
+          progress_(first_, last, r.sys.balls.size(), r.quiet ? 1e30 : r.c.output.progress_seconds),
+          t0_(std::chrono::steady_clock::now()) {
+        install_stop_handlers();
+    }
+
+    Progress& progress() { return progress_; }
+
+    /// A stop signal: checkpoints the run as it is and returns the exit code; nothing otherwise.
+    std::optional<int> stop_requested_now() {
+        const int sig = stop_requested();
+        if (sig == 0) return std::nullopt;
+        write_checkpoint(r_, r_.sys, scenario_state(r_));
+        progress_.finish(r_.sys.step_index);
+        r_.log.info("stopped by signal {} at step {}; checkpoint written. Continue with: topple resume {}", sig,
+                    r_.sys.step_index, r_.dir);
+        return kExitInterrupted;
+    }
+
+    /// One DEM step. A divergence checkpoints the last good state (with the scenario's state of then) and
+    /// returns the exit code.
+    std::optional<int> step() {
         try {
-            s.step();
+            r_.sys.step();
         } catch (const RunError& e) {
-            progress.finish(s.step_index);
-            write_checkpoint(r, last_good);
-            r.log.info("error: the run diverged at step {} (ball id {}): {}", e.step(), e.particle_id(), e.what());
-            r.log.info("the last good state (step {}, kept every {} steps) is checkpointed in {} for inspection; "
-                       "`topple resume {}` would replay the same physics: change the case (a smaller "
-                       "dem.timestep, stiffer contacts, walls) and start a new run",
-                       last_good.step_index, good_every, checkpoint_path(r.dir), r.dir);
+            progress_.finish(r_.sys.step_index);
+            write_checkpoint(r_, last_good_, last_good_state_);
+            r_.log.info("error: the run diverged at step {} (ball id {}): {}", e.step(), e.particle_id(), e.what());
+            r_.log.info("the last good state (step {}, kept every {} steps) is checkpointed in {} for inspection; "
+                        "`topple resume {}` would replay the same physics: change the case (a smaller "
+                        "dem.timestep, stiffer contacts, walls) and start a new run",
+                        last_good_.step_index, good_every_, checkpoint_path(r_.dir), r_.dir);
             return kExitDiverged;
         }
-        const long long k = s.step_index;
-        if (k % out.series_every == 0 || k == last) {
-            append(series, series_row(s));
-            if (r.lab) {
-                append(r.dir + "/stress_strain.csv", LabMonitor::csv_row(r.lab->sample(s)));
-                if (r.lab->finished()) {
-                    r.log.info("lab test finished at step {}: {}", k,
-                               r.lab->samples().back().axial_strain >= r.c.lab.max_strain
-                                   ? "the axial strain reached lab.max_strain"
-                                   : "the stress fell below lab.stop_fraction of its peak");
-                    break;
-                }
+        return std::nullopt;
+    }
+
+    /// True when the step just taken gets a series row (every output.series_every steps, and the last).
+    bool series_due() const {
+        const long long k = r_.sys.step_index;
+        return k % r_.c.output.series_every == 0 || k == last_;
+    }
+
+    /// The series row of the present step, once.
+    void write_series_row() {
+        if (series_step_ == r_.sys.step_index) return;
+        append(r_.dir + "/series.csv", series_row(r_.sys));
+        series_step_ = r_.sys.step_index;
+    }
+
+    /// After a step and the scenario's own work on it: the series row when due, the last good copy, a
+    /// snapshot, a periodic checkpoint, the progress line.
+    void after_step() {
+        const long long k = r_.sys.step_index;
+        if (series_due()) write_series_row();
+        if (k % good_every_ == 0) {
+            last_good_ = r_.sys;
+            last_good_state_ = scenario_state(r_);
+        }
+        const OutputSection& out = r_.c.output;
+        if (out.snapshot_every > 0 && k % out.snapshot_every == 0 && k != last_) write_snapshot(r_);
+        const long long ckpt_every = r_.counters.checkpoint_every;
+        if (ckpt_every > 0 && k % ckpt_every == 0 && k != last_) write_checkpoint(r_, r_.sys, scenario_state(r_));
+        if (!r_.quiet) progress_.update(k);
+    }
+
+    /// The loop's end: the last step's series row if it has none, the final snapshot, particles.csv, the
+    /// checkpoint, summary.json, the plots.
+    int finish() {
+        dem::DemSystem& s = r_.sys;
+        write_series_row();
+        const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+        const double rss = resident_bytes();
+        if (!r_.quiet) progress_.finish(s.step_index);
+        write_snapshot(r_);
+        io::write_particles_csv(r_.dir + "/particles.csv", s.balls);
+        write_checkpoint(r_, s, scenario_state(r_));
+        write_summary(r_, wall, s.step_index - first_, rss);
+        const double rate = wall > 0 ? static_cast<double>(s.balls.size()) *
+                                           static_cast<double>(s.step_index - first_) / wall * 1e-6
+                                     : 0.0;
+        r_.log.info("done: {} steps of {} balls in {:.2f} s ({:.3g} M particle-steps/s, {} threads); results in {}",
+                    s.step_index - first_, s.balls.size(), wall, rate, r_.threads, r_.dir);
+        write_plots(r_);
+        return kExitOk;
+    }
+
+private:
+    RunContext& r_;
+    long long first_, last_, good_every_;
+    long long series_step_ = first_;  ///< the step of the last series row (the start's is in the file)
+    dem::DemSystem last_good_;
+    std::string last_good_state_;
+    Progress progress_;
+    std::chrono::steady_clock::time_point t0_;
+};
+
+// A plain run: counters.steps_total steps.
+int plain_loop(RunContext& r) {
+    RunServices services(r, r.counters.steps_total);
+    while (r.sys.step_index < r.counters.steps_total) {
+        if (auto stop = services.stop_requested_now()) return *stop;
+        if (auto diverged = services.step()) return *diverged;
+        services.after_step();
+    }
+    return services.finish();
+}
+
+// A lab test: the platens close until the monitor sees the specimen fail (or the strain limit); the
+// stress-strain curve is sampled with the series.
+int lab_loop(RunContext& r) {
+    dem::DemSystem& s = r.sys;
+    RunServices services(r, r.counters.steps_total);
+    while (s.step_index < r.counters.steps_total) {
+        if (auto stop = services.stop_requested_now()) return *stop;
+        if (auto diverged = services.step()) return *diverged;
+        if (services.series_due()) {
+            services.write_series_row();
+            append(r.dir + "/stress_strain.csv", LabMonitor::csv_row(r.lab->sample(s)));
+            if (r.lab->finished()) {
+                r.log.info("lab test finished at step {}: {}", s.step_index,
+                           r.lab->samples().back().axial_strain >= r.c.lab.max_strain
+                               ? "the axial strain reached lab.max_strain"
+                               : "the stress fell below lab.stop_fraction of its peak");
+                break;
             }
         }
-        if (k % good_every == 0) last_good = s;
-        if (out.snapshot_every > 0 && k % out.snapshot_every == 0 && k != last) write_snapshot(r);
-        if (ckpt_every > 0 && k % ckpt_every == 0 && k != last) write_checkpoint(r, s);
-        if (!r.quiet) progress.update(k);
+        services.after_step();
     }
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const double rss = resident_bytes();
-    if (!r.quiet) progress.finish(s.step_index);
-    write_snapshot(r);
-    io::write_particles_csv(r.dir + "/particles.csv", s.balls);
-    write_checkpoint(r, s);
-    write_summary(r, wall, s.step_index - first, rss);
-    r.log.info("done: {} steps of {} balls in {:.2f} s ({:.3g} M particle-steps/s, {} threads); results in {}",
-               s.step_index - first, s.balls.size(), wall,
-               wall > 0 ? static_cast<double>(s.balls.size()) * static_cast<double>(s.step_index - first) / wall * 1e-6
-                        : 0.0,
-               r.threads, r.dir);
-    write_plots(r);
-    return kExitOk;
+    return services.finish();
+}
+
+// A slope: the gravity-increase protocol (scenario/gravity_protocol.h) decides after every cycle whether
+// the stage goes on, gravity rises, or the run ends; each finished stage is a row of stages.csv.
+int slope_loop(RunContext& r) {
+    dem::DemSystem& s = r.sys;
+    SlopeRun& slope = *r.slope;
+    const double g0 = r.c.gravity_increase.g0;
+    const std::string stages = r.dir + "/stages.csv";
+    RunServices services(r, r.counters.steps_total);
+    const SlopeGauge& crest = slope.gauges.front();
+    // A resumed run that had ended already only writes its summary again.
+    const bool loading = slope.protocol.running() && s.step_index < r.counters.steps_total;
+    while (slope.protocol.running() && s.step_index < r.counters.steps_total) {
+        if (auto stop = services.stop_requested_now()) return *stop;
+        if (auto diverged = services.step()) return *diverged;
+        const GravityProtocolState before = slope.protocol.state();
+        const ProtocolEvent event =
+            slope.protocol.after_cycle(static_cast<long long>(s.cracks.size()), gauge_displacement(crest, s.balls));
+        if (event == ProtocolEvent::stage_finished) {
+            GravityProtocolState finished = before;
+            finished.stage_cycles += 1;  // the cycle just taken completed it
+            append(stages, stages_row(s, slope, finished, "finished"));
+            // The balls at the end of the last finished stage: the slope just before the collapse, for the
+            // pictures (overwritten stage by stage; a resumed run rewrites it identically).
+            io::write_particles_csv(r.dir + "/stage_last.csv", s.balls);
+            slope.stage_start_cracks = static_cast<long long>(s.cracks.size());
+            s.set_gravity({0, 0, -slope.protocol.g() * g0});
+            services.progress().set_note(fmt::format("g {:.4g}, stage {}, {} cracks", slope.protocol.g(),
+                                                     slope.protocol.state().stage, s.cracks.size()));
+        }
+        if (event == ProtocolEvent::ended) break;  // finish() writes this step's outputs
+        services.after_step();
+    }
+    // The last stage's row: how the run ended in it.
+    const char* status = slope.protocol.running() ? "run_steps" : GravityProtocol::end_name(slope.protocol.end());
+    if (loading) append(stages, stages_row(s, slope, slope.protocol.state(), status));
+    const double collapse = slope.protocol.collapse_g();
+    if (collapse > 0) {
+        r.log.info("slope: collapse load {:.4g} g ({}), after {} cycles; {} cracks", collapse, status,
+                   slope.protocol.state().cycles, s.cracks.size());
+    } else {
+        r.log.info("slope: no collapse ({}), at {:.4g} g after {} cycles; {} cracks", status, slope.protocol.g(),
+                   slope.protocol.state().cycles, s.cracks.size());
+    }
+    return services.finish();
+}
+
+int step_loop(RunContext& r) {
+    if (r.slope) return slope_loop(r);
+    if (r.lab) return lab_loop(r);
+    return plain_loop(r);
+}
+
+/// Keeps the header and the rows of a CSV whose step (column `step_column`) is at most `last_step`; a
+/// torn last line (no newline: a kill) is dropped. `header` is written when the file has none.
+void keep_rows_up_to(const std::string& path, long long last_step, int step_column, const std::string& header) {
+    std::ifstream in(path);
+    std::string line, kept;
+    bool first = true;
+    while (std::getline(in, line)) {
+        if (in.eof()) break;  // a last line without its newline was torn by a kill
+        if (first) {
+            kept += line + "\n";
+            first = false;
+            continue;
+        }
+        const char* field = line.c_str();
+        for (int c = 0; c < step_column && field != nullptr; ++c) {
+            field = std::strchr(field, ',');
+            if (field != nullptr) ++field;
+        }
+        if (field != nullptr && std::strtoll(field, nullptr, 10) <= last_step) kept += line + "\n";
+    }
+    io::write_file_atomic(path, kept.empty() ? header : kept);
 }
 
 int choose_threads(int requested, const Case& c) {
@@ -366,7 +661,14 @@ int run_case(Case c, const RunOptions& options) {
     LabGeometry geometry;
     std::size_t bonds = 0;
     try {
-        if (r.c.lab.test != LabTest::none) {
+        if (r.c.slope.enabled) {
+            SlopeReport report;
+            r.sys = build_slope(r.c, report);
+            packing = report.packing;
+            bonds = report.bonds;
+            r.slope.emplace(r.c, r.sys.balls);
+            r.slope->report = report;
+        } else if (r.c.lab.test != LabTest::none) {
             if (options.lab_packing) {
                 r.sys = build_lab_specimen(r.c, *options.lab_packing, geometry, bonds);
             } else {
@@ -407,6 +709,23 @@ int run_case(Case c, const RunOptions& options) {
                    start.stress, r.c.lab.platen_velocity, r.counters.steps_total);
         io::write_file_atomic(r.dir + "/stress_strain.csv", LabMonitor::csv_header() + LabMonitor::csv_row(start));
     }
+    if (r.slope) {
+        const SlopeReport& rep = r.slope->report;
+        const GravityIncreaseSection& gi = r.c.gravity_increase;
+        r.counters.steps_total = r.c.run.steps > 0 ? std::min(r.c.run.steps, gi.cycle_cap) : gi.cycle_cap;
+        r.log.info("slope: {} balls ({} fixed), ball density {:.5g} kg/m3, bulk density {:.5g} kg/m3 ({:.4g} kN/m3); "
+                   "at rest at {:.4g} g after {} cycles (unbalanced ratio {:.3g}, {} bonds broke then); gauges: {}",
+                   rep.balls, rep.fixed_balls, rep.ball_density, rep.bulk_density, rep.bulk_density * gi.g0 * 1e-3,
+                   gi.g_start, rep.equilibrium_cycles, rep.equilibrium_ratio, rep.equilibrium_cracks,
+                   [&] {
+                       std::string names;
+                       for (const SlopeGauge& g : r.slope->gauges)
+                           names += fmt::format("{}{} ({} balls)", names.empty() ? "" : ", ", g.name, g.balls.size());
+                       return names;
+                   }());
+        io::write_file_atomic(r.dir + "/stages.csv", stages_header(*r.slope));
+    }
+    for (const std::string& w : r.c.warnings) r.log.info("{}", w);
     r.counters.checkpoint_every = r.c.output.checkpoint_every;
     r.counters.packing_porosity = packing.porosity;
     r.counters.packing_coordination = packing.coordination;
@@ -451,7 +770,9 @@ int resume_run(const std::string& run_dir, int threads, bool quiet) {
     const Vec3 gravity = s.settings.gravity;
     s.settings = make_settings(r.c);
     s.settings.gravity = gravity;
-    std::vector<dem::Wall> walls = r.c.lab.test != LabTest::none ? lab_platens(r.c, {}, {}) : make_walls(r.c);
+    std::vector<dem::Wall> walls = r.c.lab.test != LabTest::none ? lab_platens(r.c, {}, {})
+                                   : r.c.slope.enabled          ? slope_walls(r.c)
+                                                                : make_walls(r.c);
     if (walls.size() != s.walls.size()) {
         std::fprintf(stderr, "error: the checkpoint has %zu walls, its case %zu\n", s.walls.size(), walls.size());
         return kExitInputError;
@@ -472,27 +793,25 @@ int resume_run(const std::string& run_dir, int threads, bool quiet) {
                r.threads);
 
     // Outputs after the checkpoint are dropped: the resumed run writes them again, identically.
-    const std::string series = run_dir + "/series.csv";
-    {
-        std::ifstream in(series);
-        std::string line, kept;
-        bool header = true;
-        while (std::getline(in, line)) {
-            if (in.eof()) break;  // a last line without its newline was torn by a kill
-            if (header) {
-                kept += line + "\n";
-                header = false;
-                continue;
-            }
-            const long long step = std::strtoll(line.c_str(), nullptr, 10);
-            if (step <= s.step_index) kept += line + "\n";
-        }
-        io::write_file_atomic(series, kept.empty() ? series_header(s) : kept);
-    }
+    keep_rows_up_to(run_dir + "/series.csv", s.step_index, 0, series_header(s));
     r.pvd = io::PvdIndex::read(run_dir + "/particles.pvd");
     r.pvd.truncate_after(s.time);
     r.crack_pvd = io::PvdIndex::read(run_dir + "/cracks.pvd");
     r.crack_pvd.truncate_after(s.time);
+    if (r.c.slope.enabled) {
+        if (ck.scenario_state.size() != sizeof(SlopeRunState)) {
+            std::fprintf(stderr, "error: the checkpoint holds no slope state of this topple (%zu bytes, expected %zu)\n",
+                         ck.scenario_state.size(), sizeof(SlopeRunState));
+            return kExitInputError;
+        }
+        SlopeRunState st;
+        std::memcpy(&st, ck.scenario_state.data(), sizeof st);
+        r.slope.emplace(r.c, s.balls);
+        r.slope->protocol.restore(st.protocol);
+        r.slope->report = st.report;
+        r.slope->stage_start_cracks = st.stage_start_cracks;
+        keep_rows_up_to(run_dir + "/stages.csv", s.step_index, 5, stages_header(*r.slope));
+    }
     if (r.c.lab.test != LabTest::none) {
         r.lab.emplace(r.c.lab, lab_geometry(r.counters));
         const std::string curve = run_dir + "/stress_strain.csv";

@@ -1,0 +1,274 @@
+#include "topple/scenario/sweep.h"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <thread>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "topple/config/load_case.h"
+#include "topple/core/signals.h"
+#include "topple/io/atomic_file.h"
+#include "topple/scenario/run.h"
+
+extern char** environ;
+
+namespace topple::scenario {
+namespace fs = std::filesystem;
+namespace {
+
+std::string self_executable() {
+    std::error_code ec;
+    const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+    return ec ? std::string("topple") : p.string();
+}
+
+std::string point_dir(const std::string& out, int k) { return fmt::format("{}/point_{:03}", out, k); }
+
+bool point_done(const std::string& dir) { return fs::exists(dir + "/summary.json"); }
+bool point_resumable(const std::string& dir) { return fs::exists(dir + "/checkpoint/checkpoint.bin"); }
+
+/// Starts `args` (args[0] the program) with stdout and stderr into `log`; returns the pid (-1 on failure).
+pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+    std::vector<char*> argv;
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    pid_t pid = -1;
+    const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    return rc == 0 ? pid : -1;
+}
+
+/// A CSV cell: quoted (quotes doubled) when it holds a comma or a quote.
+std::string csv_cell(const std::string& text) {
+    if (text.find_first_of(",\"") == std::string::npos) return text;
+    std::string q = "\"";
+    for (char c : text) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+    return q + "\"";
+}
+
+/// A value given as TOML text, as JSON (numbers, booleans, strings and arrays of them read alike).
+nlohmann::ordered_json value_json(const std::string& toml_text) {
+    try {
+        return nlohmann::ordered_json::parse(toml_text);
+    } catch (const std::exception&) {
+        return toml_text;
+    }
+}
+
+nlohmann::json read_json(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) return nullptr;
+    try {
+        return nlohmann::json::parse(in);
+    } catch (const std::exception&) {
+        return nullptr;
+    }
+}
+
+std::string number_cell(const nlohmann::json& j, const char* key) {
+    if (!j.is_object() || !j.contains(key) || !j[key].is_number()) return "";
+    return fmt::format("{:.10g}", j[key].get<double>());
+}
+
+struct Stats {
+    std::vector<double> values;
+    nlohmann::ordered_json json() const {
+        const double n = static_cast<double>(values.size());
+        if (values.empty()) return {{"mean", nullptr}, {"sd", nullptr}, {"count", 0}};
+        double mean = 0;
+        for (double v : values) mean += v / n;
+        double ss = 0;
+        for (double v : values) ss += (v - mean) * (v - mean);
+        nlohmann::ordered_json sd = values.size() > 1 ? nlohmann::ordered_json(std::sqrt(ss / (n - 1))) : nullptr;
+        return {{"mean", mean}, {"sd", sd}, {"count", values.size()}};
+    }
+};
+
+/// sweep.csv and summary.json from the points' own summaries (and the exit codes seen in this session).
+void write_tables(const std::string& out, const SweepSpec& spec, const std::vector<SweepPoint>& points,
+                  const std::map<int, int>& exit_codes) {
+    std::string csv = "point";
+    for (const std::string& k : spec.keys) csv += "," + csv_cell(k);
+    csv += ",seed,status,collapse_g,failure_surface_angle_deg,failure_mode,wall_seconds\n";
+    struct Group {
+        std::vector<std::string> values;
+        Stats collapse, angle, wall;
+        std::map<std::string, int> modes;
+        int points = 0, done = 0;
+    };
+    std::vector<Group> groups;
+    int done = 0;
+    for (const SweepPoint& p : points) {
+        const std::string dir = point_dir(out, p.index);
+        const nlohmann::json j = read_json(dir + "/summary.json");
+        std::string status = "pending";
+        if (j.is_object()) {
+            status = "done";
+        } else if (auto it = exit_codes.find(p.index); it != exit_codes.end()) {
+            status = it->second == kExitDiverged      ? "diverged"
+                     : it->second == kExitInterrupted ? "interrupted"
+                     : it->second == kExitInputError  ? "input_error"
+                                                      : "failed";
+        } else if (point_resumable(dir)) {
+            status = "resumable";
+        }
+        csv += fmt::format("{}", p.index);
+        for (const std::string& v : p.values) csv += "," + csv_cell(v);
+        const std::string seed = p.overrides.back().substr(p.overrides.back().find('=') + 1);
+        csv += fmt::format(",{},{},{},{},{},{}\n", seed, status, number_cell(j, "collapse_g"),
+                           number_cell(j, "failure_surface_angle_deg"),
+                           j.is_object() && j.contains("failure_mode") && j["failure_mode"].is_string()
+                               ? j["failure_mode"].get<std::string>()
+                               : "",
+                           number_cell(j, "wall_seconds"));
+        if (static_cast<int>(groups.size()) <= p.group) groups.resize(p.group + 1);
+        Group& g = groups[p.group];
+        g.values = p.values;
+        ++g.points;
+        if (!j.is_object()) continue;
+        ++done, ++g.done;
+        auto take = [&](Stats& s, const char* key) {
+            if (j.contains(key) && j[key].is_number()) s.values.push_back(j[key].get<double>());
+        };
+        take(g.collapse, "collapse_g");
+        take(g.angle, "failure_surface_angle_deg");
+        take(g.wall, "wall_seconds");
+        if (j.contains("failure_mode") && j["failure_mode"].is_string()) ++g.modes[j["failure_mode"].get<std::string>()];
+    }
+    io::write_file_atomic(out + "/sweep.csv", csv);
+
+    nlohmann::ordered_json s;
+    s["sweep"] = spec.file;
+    s["case"] = spec.case_resolved;
+    s["keys"] = spec.keys;
+    s["combine"] = spec.zip ? "zip" : "cross";
+    s["seeds"] = spec.seeds;
+    s["points"] = points.size();
+    s["points_done"] = done;
+    nlohmann::ordered_json list = nlohmann::ordered_json::array();
+    for (const Group& g : groups) {
+        nlohmann::ordered_json values = nlohmann::ordered_json::object();
+        for (std::size_t k = 0; k < spec.keys.size(); ++k) values[spec.keys[k]] = value_json(g.values[k]);
+        list.push_back({{"values", values},
+                        {"points", g.points},
+                        {"points_done", g.done},
+                        {"collapse_g", g.collapse.json()},
+                        {"failure_surface_angle_deg", g.angle.json()},
+                        {"failure_modes", g.modes},
+                        {"wall_seconds", g.wall.json()}});
+    }
+    s["groups"] = list;
+    io::write_file_atomic(out + "/summary.json", s.dump(2) + "\n");
+}
+
+}  // namespace
+
+int run_sweep(const SweepSpec& spec, const SweepOptions& o) {
+    const Case base = load_case(spec.case_resolved);
+    const std::vector<SweepPoint> points = sweep_points(spec, base.run.seed);
+    if (o.point >= static_cast<int>(points.size())) {
+        std::fprintf(stderr, "error: --point %d: the sweep has %zu points (0 to %zu)\n", o.point, points.size(),
+                     points.size() - 1);
+        return kExitInputError;
+    }
+    const std::string out = o.out_dir.empty() ? "runs/" + spec.stem : o.out_dir;
+    fs::create_directories(out + "/logs");
+    const std::string exe = self_executable();
+    const int jobs = std::max(1, o.jobs);
+    const int threads = spec.threads > 0 ? spec.threads
+                                         : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / jobs);
+
+    std::vector<int> todo;
+    for (const SweepPoint& p : points) {
+        if (o.point >= 0 && p.index != o.point) continue;
+        if (point_done(point_dir(out, p.index))) continue;
+        todo.push_back(p.index);
+    }
+    std::printf("sweep %s: %zu points (%zu to run now), %d at a time, %d threads each -> %s\n", spec.file.c_str(),
+                points.size(), todo.size(), jobs, threads, out.c_str());
+    std::fflush(stdout);
+
+    install_stop_handlers();
+    std::map<pid_t, int> running;  // pid -> point
+    std::map<int, int> exit_codes;
+    std::map<int, std::chrono::steady_clock::time_point> started;
+    std::size_t next = 0;
+    bool stopping = false;
+    while (next < todo.size() || !running.empty()) {
+        if (!stopping && stop_requested() != 0) {
+            // Each running point checkpoints and stops (the signal may have reached them already).
+            stopping = true;
+            for (const auto& [pid, k] : running) kill(pid, SIGTERM);
+        }
+        while (!stopping && static_cast<int>(running.size()) < jobs && next < todo.size()) {
+            const SweepPoint& p = points[todo[next++]];
+            const std::string dir = point_dir(out, p.index);
+            std::vector<std::string> args;
+            if (point_resumable(dir)) {
+                args = {exe, "resume", dir, "--quiet", "--threads", std::to_string(threads)};
+            } else {
+                args = {exe, "run", spec.case_resolved, "--out", dir, "--force", "--quiet", "--threads",
+                        std::to_string(threads)};
+                for (const std::string& s : p.overrides) args.insert(args.end(), {"--set", s});
+            }
+            const pid_t pid = spawn(args, fmt::format("{}/logs/point_{:03}.txt", out, p.index));
+            if (pid < 0) {
+                std::fprintf(stderr, "error: cannot start %s\n", exe.c_str());
+                exit_codes[p.index] = 1;
+                continue;
+            }
+            running[pid] = p.index;
+            started[p.index] = std::chrono::steady_clock::now();
+            std::printf("point %d/%zu: %s %s\n", p.index, points.size(), args[1].c_str(),
+                        fmt::format("{}", fmt::join(p.overrides, " ")).c_str());
+            std::fflush(stdout);
+        }
+        int status = 0;
+        const pid_t pid = waitpid(-1, &status, WNOHANG);
+        if (pid <= 0) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(200));
+            continue;
+        }
+        const auto it = running.find(pid);
+        if (it == running.end()) continue;
+        const int k = it->second;
+        running.erase(it);
+        const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        exit_codes[k] = code;
+        const double seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - started[k]).count();
+        const nlohmann::json j = read_json(point_dir(out, k) + "/summary.json");
+        std::printf("point %d/%zu: exit %d after %.0f s%s\n", k, points.size(), code, seconds,
+                    j.is_object() && j.contains("collapse_g")
+                        ? fmt::format(": collapse_g {}, failure_surface_angle_deg {}, failure_mode {}",
+                                      j["collapse_g"].dump(), j.value("failure_surface_angle_deg", nlohmann::json()).dump(),
+                                      j.value("failure_mode", nlohmann::json()).dump())
+                              .c_str()
+                        : "");
+        std::fflush(stdout);
+    }
+    write_tables(out, spec, points, exit_codes);
+    std::printf("sweep: %s/sweep.csv and %s/summary.json written\n", out.c_str(), out.c_str());
+    if (stopping) return kExitInterrupted;
+    for (const auto& [k, code] : exit_codes)
+        if (code != 0) return 1;
+    return kExitOk;
+}
+
+}  // namespace topple::scenario

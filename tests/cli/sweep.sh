@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# `topple sweep`: a crossed sweep with seeds runs every point as an ordinary run directory, writes sweep.csv
+# and the per-group statistics; running it again continues (done points are not rerun, a lost one is);
+# --point K runs one point; a bad value is refused before anything runs.
+set -euo pipefail
+TOPPLE=$(realpath "$1"); SRC=$(realpath "$2")
+W=$(mktemp -d "${TMPDIR:-/tmp}/topple_sweep.XXXXXX"); trap 'rm -rf "$W"' EXIT
+S="$SRC/tests/cli/data/sweep_small_sweep.toml"
+fail() { echo "FAIL: $*"; exit 1; }
+"$TOPPLE" sweep "$S" --out "$W/s" --jobs 2 > "$W/out1.txt" || fail "the sweep failed: $(cat "$W/out1.txt")"
+[[ $(ls -d "$W"/s/point_* | wc -l) -eq 8 ]] || fail "expected 8 point directories"
+[[ $(grep -c ",done," "$W/s/sweep.csv") -eq 8 ]] || fail "sweep.csv: not 8 done rows: $(cat "$W/s/sweep.csv")"
+head -1 "$W/s/sweep.csv" | grep -q "^point,contact.friction,dem.local_damping,seed,status,collapse_g,failure_surface_angle_deg,failure_mode,wall_seconds$" \
+  || fail "sweep.csv header: $(head -1 "$W/s/sweep.csv")"
+# Each point is the case with its overrides and its seed.
+grep -q "local_damping = 0.3" "$W/s/point_007/case.resolved.toml" || fail "point 7 has not damping 0.3"
+grep -q "friction = 0.5" "$W/s/point_007/case.resolved.toml" || fail "point 7 has not friction 0.5"
+grep -q "seed = 8" "$W/s/point_007/case.resolved.toml" || fail "point 7 has not seed 7 + 1"
+grep -q "seed = 7" "$W/s/point_006/case.resolved.toml" || fail "point 6 has not seed 7"
+# Seeds differ: the two seeds of a group give different balls.
+! cmp -s "$W/s/point_000/particles.csv" "$W/s/point_001/particles.csv" || fail "two seeds gave the same run"
+python3 - "$W/s/summary.json" <<'PY' || fail "summary.json groups"
+import json, sys
+s = json.load(open(sys.argv[1]))
+assert s["points"] == 8 and s["points_done"] == 8, s
+assert len(s["groups"]) == 4, s["groups"]
+assert s["groups"][3]["values"] == {"dem.local_damping": 0.3, "contact.friction": 0.5}, s["groups"][3]
+assert all(g["points_done"] == 2 and g["wall_seconds"]["count"] == 2 for g in s["groups"])
+PY
+# Again: nothing to run. Then a point lost: only it runs, and gives the same bits as before.
+"$TOPPLE" sweep "$S" --out "$W/s" > "$W/out2.txt"
+grep -q "(0 to run now)" "$W/out2.txt" || fail "the second run reran points: $(cat "$W/out2.txt")"
+cp "$W/s/point_005/particles.csv" "$W/p5.csv"
+rm -rf "$W/s/point_005"
+"$TOPPLE" sweep "$S" --out "$W/s" > "$W/out3.txt"
+grep -q "(1 to run now)" "$W/out3.txt" || fail "a lost point was not rerun alone: $(cat "$W/out3.txt")"
+cmp -s "$W/p5.csv" "$W/s/point_005/particles.csv" || fail "the rerun point differs"
+# --point K on a fresh folder runs that point only.
+"$TOPPLE" sweep "$S" --out "$W/one" --point 3 > /dev/null
+[[ -f "$W/one/point_003/summary.json" && ! -e "$W/one/point_002" ]] || fail "--point 3 ran other points"
+[[ $(grep -c ",pending," "$W/one/sweep.csv") -eq 7 ]] || fail "--point: the other points should be pending"
+# A bad value: refused (exit 2), naming the key, before any folder is made.
+set +e; "$TOPPLE" sweep "$SRC/tests/cli/data/sweep_bad_value.toml" --out "$W/bad" > "$W/bad.txt" 2>&1; rc=$?; set -e
+[[ $rc -eq 2 ]] || fail "a bad sweep exited $rc"
+grep -q "local_damping" "$W/bad.txt" || fail "the refusal does not name the key: $(cat "$W/bad.txt")"
+[[ ! -e "$W/bad" ]] || fail "a refused sweep made its folder"
+echo "sweep: 8 points, continue, rerun of a lost point (bitwise), --point, refusal: passed"
