@@ -1,9 +1,9 @@
 # Thin wrapper around CMake presets: the README's two commands.
-#   make run    install what is missing, build, run the main job (the UCS test cases/ucs.toml), write its plots
+#   make run    install what is missing, build, run the main job (the quick dry slope to collapse), write its plots
 #   make test   install what is missing, build, run the default test tiers (unit + validation + determinism)
 JOBS ?= $(shell nproc)
 PRESET ?= release
-CASE ?= cases/ucs.toml
+CASE ?= cases/slope_dry_quick.toml
 
 .PHONY: deps build run test test-long test-asan bench clean
 deps:

@@ -64,3 +64,5 @@ foreach(t ${cli_tests})
   add_test(NAME cli.${name} COMMAND bash ${t} $<TARGET_FILE:topple> ${PROJECT_SOURCE_DIR})
   set_tests_properties(cli.${name} PROPERTIES LABELS unit TIMEOUT 300)
 endforeach()
+# The quick dry slope runs to collapse (a few minutes on 2 cores): its own label and limit.
+set_tests_properties(cli.slope_quick PROPERTIES LABELS validation TIMEOUT 1800)

@@ -798,7 +798,7 @@ def plot_slope(run, out, summary, case):
     states.append((f"end ({g_final:.0f} g)" if g_final is not None else "end", end["x"], end["z"], math.inf))
     cracks = read_csv(os.path.join(run, "cracks.csv"), text=("mode", "site"))
     r = end["radius"]
-    fig, axes = plt.subplots(len(states), 1, figsize=(11, 3.6 * len(states)), squeeze=False)
+    fig, axes = plt.subplots(len(states), 1, figsize=(9, 3.4 * len(states)), squeeze=False)
     lo_x, hi_x = float(np.min(x0 - r)), float(np.max(x0 + r))
     lo_z, hi_z = float(np.min(z0 - r)), float(np.max(z0 + r))
     hi_x = max(hi_x, float(np.max(end["x"] + r)))
@@ -814,11 +814,18 @@ def plot_slope(run, out, summary, case):
         coll.set_clim(-vmax, vmax)
         ax.add_collection(coll)
         if upto is not None and cracks and "step" in cracks and cracks["step"].size:
+            # The joints' bonds first, thin and grey (they break early and everywhere), then the rock's
+            # cracks by mode over them.
+            joint = cracks["site"] == "joint" if "site" in cracks else np.zeros(cracks["step"].size, dtype=bool)
+            keep = joint & (cracks["step"] <= upto)
+            if keep.any():
+                ax.add_collection(LineCollection(crack_segments(cracks, keep, 0, 2), colors="0.7", linewidths=0.5,
+                                                 zorder=2))
             for mode in ("tension", "shear"):
-                keep = (cracks["mode"] == mode) & (cracks["step"] <= upto)
+                keep = ~joint & (cracks["mode"] == mode) & (cracks["step"] <= upto)
                 if keep.any():
                     ax.add_collection(LineCollection(crack_segments(cracks, keep, 0, 2), colors=CRACK_COLORS[mode],
-                                                     linewidths=1.0, zorder=3))
+                                                     linewidths=1.2, zorder=3))
         if upto is not None and math.isinf(upto) and fs.get("ok"):
             # the fitted basal failure surface, drawn from the toe into the slope (in 1 g coordinates)
             slope_info = summary.get("slope", {})
@@ -833,7 +840,7 @@ def plot_slope(run, out, summary, case):
         ax.set_ylabel("z [m]")
     axes[-1, 0].set_xlabel("x [m]")
     fig.colorbar(coll, ax=list(axes[:, 0]), label="horizontal displacement since 1 g [mm]", shrink=0.8, extend="both")
-    fig.suptitle(f"{case}: the slope (cracks: red tension, blue shear)")
+    fig.suptitle(f"{case}: the slope (cracks in the rock: red tension, blue shear; joint bonds broken: grey)")
     save(fig, os.path.join(out, "slope.png"))
     return True
 

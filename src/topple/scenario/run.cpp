@@ -576,9 +576,12 @@ int slope_loop(RunContext& r) {
             io::write_particles_csv(r.dir + "/stage_last.csv", s.balls);
             slope.stage_start_cracks = static_cast<long long>(s.cracks.size());
             s.set_gravity({0, 0, -slope.protocol.g() * g0});
-            services.progress().set_note(fmt::format("g {:.4g}, stage {}, {} cracks", slope.protocol.g(),
-                                                     slope.protocol.state().stage, s.cracks.size()));
         }
+        if (event == ProtocolEvent::stage_finished || s.step_index % 1000 == 0)
+            services.progress().set_note(fmt::format("g {:.4g}, stage {} ({} cycles), {} cracks, crest {:.3g} mm",
+                                                     slope.protocol.g(), slope.protocol.state().stage,
+                                                     slope.protocol.state().stage_cycles, s.cracks.size(),
+                                                     1e3 * gauge_displacement(crest, s.balls)));
         if (event == ProtocolEvent::ended) break;  // finish() writes this step's outputs
         services.after_step();
     }
@@ -587,7 +590,9 @@ int slope_loop(RunContext& r) {
     if (loading) append(stages, stages_row(s, slope, slope.protocol.state(), status));
     const double collapse = slope.protocol.collapse_g();
     if (collapse > 0) {
-        r.log.info("slope: collapse load {:.4g} g ({}), after {} cycles; {} cracks", collapse, status,
+        const bool cracking = slope.protocol.state().restarts > 0 && !slope.protocol.stage_complete();
+        r.log.info("slope: collapse load {:.4g} g ({}{}), after {} cycles; {} cracks", collapse, status,
+                   cracking ? ", the stage held back by cracks" : ", but the last stage had no new crack",
                    slope.protocol.state().cycles, s.cracks.size());
     } else {
         r.log.info("slope: no collapse ({}), at {:.4g} g after {} cycles; {} cracks", status, slope.protocol.g(),
