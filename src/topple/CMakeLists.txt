@@ -27,5 +27,6 @@ topple_module(scenario DEPS topple_io topple_config topple_dem nlohmann_json::nl
 
 add_executable(topple app/main.cpp)
 target_link_libraries(topple PRIVATE topple_scenario CLI11::CLI11)
-# The run writes its plots with tools/plot/plot_run.py from the source tree.
+# The run writes its plots with tools/plot/plot_run.py from the source tree (and `topple report` its pages
+# with tools/report/report.py).
 target_compile_definitions(topple_scenario PRIVATE TOPPLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

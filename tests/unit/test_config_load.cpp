@@ -1420,3 +1420,33 @@ TEST(ConfigLoad, FixedColumnRollingFrictionAndRepose) {
         EXPECT_EQ(w.rolling_friction, -1.0);  // as [contact]
     }
 }
+
+// A slope case (issue 11): the block and domain come from [slope], gravity from [gravity_increase], the
+// resolved text loads to the same case, and the check warns (without refusing) when the joint set is not
+// anti-dip or cannot topple by interlayer slip (Goodman & Bray 1976: dip >= 90 - face angle + phi_j).
+TEST(ConfigLoad, SlopeCaseResolvesAndWarns) {
+    const std::string path = (fs::path(TOPPLE_SOURCE_DIR) / "tests/determinism/slope_small.toml").string();
+    const Case c = load_case(path);
+    EXPECT_TRUE(c.slope.enabled);
+    EXPECT_TRUE(c.warnings.empty());
+    EXPECT_DOUBLE_EQ(c.dem.gravity.z, -9.81 * c.gravity_increase.g_start);
+    EXPECT_EQ(c.gravity_increase.stage_cycles, 1000);
+    EXPECT_NEAR(c.particles.region_max.z, 0.10, 1e-15);  // base 0.02 + height 0.08
+    EXPECT_DOUBLE_EQ(c.particles.region_min.x, 0.0);
+    EXPECT_LT(c.domain.min.z, 0.0);
+
+    const fs::path dir = fresh_dir("slope");
+    write_text(dir / "resolved.toml", resolved_toml(c));
+    const Case again = load_case((dir / "resolved.toml").string());
+    auto body = [](const std::string& text) { return text.substr(text.find('\n')); };  // the first line names the file
+    EXPECT_EQ(body(resolved_toml(again)), body(resolved_toml(c)));
+
+    // 90 - 61 + 26 = 55: a dip of 50 cannot topple by slip; a set dipping toward +x is not anti-dip.
+    const Case shallow = load_case(path, {"joints[0].dip=50.0"});
+    ASSERT_EQ(shallow.warnings.size(), 1u);
+    EXPECT_NE(shallow.warnings[0].find("joints[0].dip"), std::string::npos) << shallow.warnings[0];
+    EXPECT_NE(shallow.warnings[0].find("Goodman & Bray"), std::string::npos) << shallow.warnings[0];
+    const Case wrong_way = load_case(path, {"joints[0].dip_direction=90.0"});
+    ASSERT_EQ(wrong_way.warnings.size(), 1u);
+    EXPECT_NE(wrong_way.warnings[0].find("is anti-dip"), std::string::npos) << wrong_way.warnings[0];
+}

@@ -11,6 +11,7 @@
 #include "topple/core/error.h"
 #include "topple/scenario/calibrate.h"
 #include "topple/scenario/run.h"
+#include "topple/scenario/report.h"
 #include "topple/scenario/sweep.h"
 
 int main(int argc, char** argv) {
@@ -57,6 +58,11 @@ int main(int argc, char** argv) {
     sweep->add_option("--out", out_dir, "output folder (default runs/<sweep file stem>)");
     sweep->add_option("--jobs", jobs, "points run at once (default 1)")->check(CLI::Range(1, 4096));
     sweep->add_option("--point", point, "run only point K (0-based; for job arrays)")->check(CLI::NonNegativeNumber);
+
+    CLI::App* report = app.add_subcommand(
+        "report", "an HTML page and its Markdown twin per run or sweep folder, beside the paper's results");
+    std::vector<std::string> report_dirs;
+    report->add_option("dirs", report_dirs, "run directories or sweep folders")->required();
 
     CLI::App* resume = app.add_subcommand("resume", "continue a run from its checkpoint to its end");
     resume->add_option("run_dir", run_dir, "run directory")->required();
@@ -107,6 +113,7 @@ int main(int argc, char** argv) {
             return scenario::run_case(std::move(c), o);
         }
         if (*resume) return scenario::resume_run(run_dir, threads, quiet);
+        if (*report) return scenario::write_reports(report_dirs);
         if (*sweep) {
             const SweepSpec spec = load_sweep(sweep_file);
             scenario::SweepOptions o;

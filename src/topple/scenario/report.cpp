@@ -1,0 +1,36 @@
+#include "topple/scenario/report.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#ifndef TOPPLE_SOURCE_DIR
+#define TOPPLE_SOURCE_DIR "."
+#endif
+
+namespace topple::scenario {
+
+int write_reports(const std::vector<std::string>& folders) {
+    namespace fs = std::filesystem;
+    const std::string script = std::string(TOPPLE_SOURCE_DIR) + "/tools/report/report.py";
+    if (!fs::exists(script)) {
+        std::fprintf(stderr, "error: the report script %s is not there\n", script.c_str());
+        return 2;
+    }
+    // Debian's interpreter first, as for the plots (scenario/run.cpp).
+    const std::string python = fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+    std::string cmd = fmt::format("'{}' '{}'", python, script);
+    for (const std::string& f : folders) {
+        if (f.find('\'') != std::string::npos) {
+            std::fprintf(stderr, "error: a folder name with a quote is not supported: %s\n", f.c_str());
+            return 2;
+        }
+        cmd += fmt::format(" '{}'", f);
+    }
+    const int rc = std::system(cmd.c_str());
+    return rc == 0 ? 0 : 2;
+}
+
+}  // namespace topple::scenario

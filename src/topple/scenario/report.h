@@ -1,0 +1,14 @@
+#pragma once
+// `topple report DIR...`: a self-contained HTML page and its Markdown twin per run directory or sweep folder
+// (tools/report/report.py: a slope's results beside the seed paper's and the centrifuge test's, a lab test's
+// beside Table 3, a sweep's table and group statistics; the PNGs embedded).
+#include <string>
+#include <vector>
+
+namespace topple::scenario {
+
+/// Writes DIR/report.html and DIR/report.md for each folder; returns an exit code (2 when a folder holds
+/// neither a run nor a sweep, or the script is missing).
+int write_reports(const std::vector<std::string>& folders);
+
+}  // namespace topple::scenario

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# `topple report`: a run directory and a sweep folder each get report.html (self-contained: its plots embedded
+# as data URIs, no link off the page) and report.md; a folder with neither is refused with exit code 2.
+set -euo pipefail
+TOPPLE=$(realpath "$1"); SRC=$(realpath "$2")
+W=$(mktemp -d "${TMPDIR:-/tmp}/topple_report.XXXXXX"); trap 'rm -rf "$W"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+"$TOPPLE" run "$SRC/tests/cli/data/sweep_small.toml" --out "$W/run" --set output.plots=true --quiet > /dev/null
+"$TOPPLE" sweep "$SRC/tests/cli/data/sweep_small_sweep.toml" --out "$W/sweep" --jobs 2 > /dev/null
+"$TOPPLE" report "$W/run" "$W/sweep" > "$W/out.txt" || fail "report failed: $(cat "$W/out.txt")"
+for d in run sweep; do
+  [[ -s "$W/$d/report.html" && -s "$W/$d/report.md" ]] || fail "no report in $d"
+  ! grep -Eq "(src|href)=\"(https?:|//)" "$W/$d/report.html" || fail "$d/report.html links off the page"
+done
+grep -q "data:image/png;base64," "$W/run/report.html" || fail "the run's plots are not embedded"
+grep -q "](plots/energies.png)" "$W/run/report.md" || fail "the Markdown does not link the plots"
+grep -q "contact.friction = 0.5, dem.local_damping = 0.3" "$W/sweep/report.md" || fail "the sweep's groups are missing"
+[[ $(grep -c "| done |" "$W/sweep/report.md") -ge 1 || $(grep -c ",done," "$W/sweep/sweep.csv") -eq 8 ]] || fail "points"
+mkdir "$W/empty"
+set +e; "$TOPPLE" report "$W/empty" > /dev/null 2>&1; rc=$?; set -e
+[[ $rc -eq 2 ]] || fail "an empty folder gave exit code $rc"
+echo "report: run and sweep pages, self-contained; empty folder refused: passed"
