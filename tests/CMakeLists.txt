@@ -65,4 +65,5 @@ foreach(t ${cli_tests})
   set_tests_properties(cli.${name} PROPERTIES LABELS unit TIMEOUT 300)
 endforeach()
 # The quick dry slope runs to collapse (a few minutes on 2 cores): its own label and limit.
-set_tests_properties(cli.slope_quick PROPERTIES LABELS validation TIMEOUT 1800)
+# COST: start it first, so the other tests fill the second core while it runs.
+set_tests_properties(cli.slope_quick PROPERTIES LABELS validation TIMEOUT 1800 COST 10000)
