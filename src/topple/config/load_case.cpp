@@ -795,12 +795,9 @@ GravityIncreaseSection read_gravity_increase(const TableReader& t) {
     g.g_max = t.real("g_max", at_least(g.g_start, "g", "must be >= g_start"), 1000.0);
     g.stage_cycles = t.integer("stage_cycles", IntRange{1}, 5000);
     g.cycle_cap = t.integer("cycle_cap", IntRange{g.stage_cycles}, 2000000);
+    // The early stop's settings are read (and range-checked) even when it is off, so that a case that sets
+    // them can be run with the paper's rule alone by --set gravity_increase.early_stop=false.
     g.early_stop = t.boolean("early_stop", false);
-    if (!g.early_stop) {
-        for (const char* k : {"early_stop_cycles", "early_stop_crest_fraction"}) {
-            if (t.has(k)) t.fail(k, "applies only when early_stop = true");
-        }
-    }
     g.early_stop_cycles = t.integer("early_stop_cycles", IntRange{g.stage_cycles}, 100000);
     g.early_stop_crest_fraction =
         t.real("early_stop_crest_fraction", Range{0.0, 1.0, true, false, "", "of the slope height"}, 0.05);

@@ -132,10 +132,8 @@ std::string resolved_toml(const Case& c) {
         w.integer("stage_cycles", g.stage_cycles);
         w.integer("cycle_cap", g.cycle_cap);
         w.boolean("early_stop", g.early_stop);
-        if (g.early_stop) {
-            w.integer("early_stop_cycles", g.early_stop_cycles);
-            w.real("early_stop_crest_fraction", g.early_stop_crest_fraction);
-        }
+        w.integer("early_stop_cycles", g.early_stop_cycles);
+        w.real("early_stop_crest_fraction", g.early_stop_crest_fraction);
     } else {
         w.section("[domain]");
         w.vec3("min", c.domain.min);
