@@ -65,5 +65,6 @@ foreach(t ${cli_tests})
   set_tests_properties(cli.${name} PROPERTIES LABELS unit TIMEOUT 300)
 endforeach()
 # The quick dry slope runs to collapse (a few minutes on 2 cores): its own label and limit.
-# COST: start it first, so the other tests fill the second core while it runs.
-set_tests_properties(cli.slope_quick PROPERTIES LABELS validation TIMEOUT 1800 COST 10000)
+# COST: start it first; PROCESSORS 2: it runs with 2 threads, so ctest runs nothing beside it (an OpenMP run
+# sharing its cores with another test slows down more than its share: 16 min instead of 6 on 2026-12-17).
+set_tests_properties(cli.slope_quick PROPERTIES LABELS validation TIMEOUT 1800 COST 10000 PROCESSORS 2)
