@@ -10,6 +10,11 @@ function(topple_gtest file label)
   # config and core tests need only config: they build while the engine is being changed.
   if(name MATCHES "^test_(config|core)")
     target_link_libraries(${name} PRIVATE topple_config GTest::gtest GTest::gtest_main)
+  elseif(name MATCHES "^(test|validate)_cfd")
+    # The fluid solver's tests link the fluid alone (cfd depends on core only).
+    target_link_libraries(${name} PRIVATE topple_cfd GTest::gtest GTest::gtest_main)
+  elseif(name MATCHES "^(test|validate)_coupling")
+    target_link_libraries(${name} PRIVATE topple_coupling GTest::gtest GTest::gtest_main)
   else()
     target_link_libraries(${name} PRIVATE topple_scenario GTest::gtest GTest::gtest_main)
   endif()
