@@ -38,9 +38,9 @@ STORED = [("e_kinetic", "kinetic (translation)"), ("e_kinetic_rotation", "kineti
           ("e_strain", "strain")]
 WORK = [("e_body_work", "body work (gravity)"), ("e_wall_work", "wall work")]
 DISSIPATED = [("e_local_damping", "local damping"), ("e_slip", "friction slip"), ("e_dashpot", "dashpot")]
-# Bonded-particle and smooth-joint terms: drawn only when the column is there and not all zero.
+# Bonded-particle, smooth-joint and fluid terms: drawn only when the column is there and not all zero.
 STORED_BONDED = [("e_bond_strain", "bond strain"), ("e_joint_strain", "joint strain")]
-WORK_BONDED = [("e_dilation", "joint dilation work")]
+WORK_BONDED = [("e_dilation", "joint dilation work"), ("e_fluid_work", "fluid work")]
 DISSIPATED_BONDED = [("e_breakage", "bond/joint breakage"), ("e_rolling", "rolling resistance")]
 WALL_COLUMN = re.compile(r"^wall\.(.+)\.(fx|fy|fz)$")
 

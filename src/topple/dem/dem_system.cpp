@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <string>
 
 #include "topple/core/error.h"
@@ -29,6 +30,16 @@ public:
 private:
     std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
+
+/// One half kick of one velocity component with the drag semi-implicit (ExternalLoads, PHYSICS.md 9):
+/// v <- (v + h (f + beta u)/m) / (1 + h beta/m). Returns the drag's work over the half kick,
+/// h beta (u - v') (v + v')/2: the kinetic energy it gave, exactly. A fixed ball (1/m = 0) keeps its v.
+inline double kick_with_drag(double& v, double f, double beta, double u, double h, double inv_mass) {
+    if (inv_mass == 0) return 0.0;
+    const double v_old = v;
+    v = (v_old + h * (f + beta * u) * inv_mass) / (1.0 + h * beta * inv_mass);
+    return h * beta * (u - v) * 0.5 * (v_old + v);
+}
 
 }  // namespace
 
@@ -86,6 +97,12 @@ void DemSystem::sort_spatially() {
     for (std::size_t b = 0; b < n; ++b) order[b] = static_cast<uint32_t>(b);
     std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
     balls.permute(order);
+    if (external.active())
+        for (std::vector<double>* column : external.columns()) {
+            std::vector<double> sorted(n);
+            for (std::size_t k = 0; k < n; ++k) sorted[k] = (*column)[order[k]];
+            *column = std::move(sorted);
+        }
 }
 
 void DemSystem::rebuild_neighbors() {
@@ -136,17 +153,38 @@ void DemSystem::step() {
     const double h = 0.5 * dt;
     const Vec3 g = settings.gravity;
     Particles& p = balls;
-    const double body_work = deterministic_sum<double>(n, [&](std::size_t b) {
-        p.vx[b] += h * p.fx[b] * p.inv_mass[b];
-        p.vy[b] += h * p.fy[b] * p.inv_mass[b];
-        p.vz[b] += h * p.fz[b] * p.inv_mass[b];
+    const ExternalLoads& ext = external;
+    const bool fluid = ext.active();
+    struct Work {
+        double body = 0, fluid = 0;
+        Work& operator+=(const Work& o) { body += o.body, fluid += o.fluid; return *this; }
+    };
+    const Work work = deterministic_sum<Work>(n, [&](std::size_t b) {
+        Work w;
+        const double im = p.inv_mass[b];
+        if (fluid) {
+            w.fluid += kick_with_drag(p.vx[b], p.fx[b], ext.beta[b], ext.ux[b], h, im);
+            w.fluid += kick_with_drag(p.vy[b], p.fy[b], ext.beta[b], ext.uy[b], h, im);
+            w.fluid += kick_with_drag(p.vz[b], p.fz[b], ext.beta[b], ext.uz[b], h, im);
+        } else {
+            p.vx[b] += h * p.fx[b] * im;
+            p.vy[b] += h * p.fy[b] * im;
+            p.vz[b] += h * p.fz[b] * im;
+        }
         p.wx[b] += h * p.tx[b] * p.inv_inertia[b];
         p.wy[b] += h * p.ty[b] * p.inv_inertia[b];
         p.wz[b] += h * p.tz[b] * p.inv_inertia[b];
         const double dx = dt * p.vx[b], dy = dt * p.vy[b], dz = dt * p.vz[b];
         p.x[b] += dx, p.y[b] += dy, p.z[b] += dz;
-        return p.inv_mass[b] > 0 ? p.mass[b] * (g.x * dx + g.y * dy + g.z * dz) : 0.0;
+        if (im > 0) {
+            w.body = p.mass[b] * (g.x * dx + g.y * dy + g.z * dz);
+            // The explicit fluid force is constant over the step, like gravity: its work is F . dx.
+            if (fluid) w.fluid += ext.fx[b] * dx + ext.fy[b] * dy + ext.fz[b] * dz;
+        }
+        return w;
     });
+    const double body_work = work.body;
+    energy_ledger.fluid_work += work.fluid;
     energy_ledger.body_work += body_work;
     clock.lap(t.kick_drift);
 
@@ -544,18 +582,24 @@ void DemSystem::gather_and_kick(bool kick) {
     const Vec3 g = settings.gravity;
     const double alpha_free = settings.local_damping;
     const double h = 0.5 * step_dt;
+    const ExternalLoads& ext = external;
+    const bool fluid = ext.active();
     int not_finite = 0;
     const std::size_t nblocks = (n + kReductionBlock - 1) / kReductionBlock;
-    std::vector<double> partial(nblocks);
+    std::vector<double> partial(nblocks), partial_fluid(nblocks);
 #pragma omp parallel for schedule(static) reduction(| : not_finite) if (n > kParallelMin)
     for (std::size_t blk = 0; blk < nblocks; ++blk) {
-        double damping = 0;
+        double damping = 0, fluid_work = 0;
         const std::size_t end = std::min(n, (blk + 1) * kReductionBlock);
         for (std::size_t b = blk * kReductionBlock; b < end; ++b) {
             const double m = p.mass[b];
             const SideForce& a = first[b];
             double fx = m * g.x + a.fx, fy = m * g.y + a.fy, fz = m * g.z + a.fz;
             double tx = a.mx, ty = a.my, tz = a.mz;
+            if (fluid) {  // the explicit part of the fluid's loads (ExternalLoads); the drag is in the kicks
+                fx += ext.fx[b], fy += ext.fy[b], fz += ext.fz[b];
+                tx += ext.tx[b], ty += ext.ty[b], tz += ext.tz[b];
+            }
             for (uint32_t q = c.second_offset[b]; q < c.second_offset[b + 1]; ++q) {
                 const SideForce& f = second[q];
                 fx += f.fx, fy += f.fy, fz += f.fz;
@@ -590,17 +634,27 @@ void DemSystem::gather_and_kick(bool kick) {
             p.tx[b] = tx + dtx, p.ty[b] = ty + dty, p.tz[b] = tz + dtz;
             if (!kick) continue;
             const double im = p.inv_mass[b], ii = p.inv_inertia[b];
-            p.vx[b] += h * p.fx[b] * im, p.vy[b] += h * p.fy[b] * im, p.vz[b] += h * p.fz[b] * im;
+            if (fluid) {
+                fluid_work += kick_with_drag(p.vx[b], p.fx[b], ext.beta[b], ext.ux[b], h, im);
+                fluid_work += kick_with_drag(p.vy[b], p.fy[b], ext.beta[b], ext.uy[b], h, im);
+                fluid_work += kick_with_drag(p.vz[b], p.fz[b], ext.beta[b], ext.uz[b], h, im);
+            } else {
+                p.vx[b] += h * p.fx[b] * im, p.vy[b] += h * p.fy[b] * im, p.vz[b] += h * p.fz[b] * im;
+            }
             p.wx[b] += h * p.tx[b] * ii, p.wy[b] += h * p.ty[b] * ii, p.wz[b] += h * p.tz[b] * ii;
             // Dissipation of the damping force with the full-step velocity.
             damping -= (dfx * p.vx[b] + dfy * p.vy[b] + dfz * p.vz[b] + dtx * p.wx[b] + dty * p.wy[b] +
                         dtz * p.wz[b]) * step_dt;
         }
         partial[blk] = damping;
+        partial_fluid[blk] = fluid_work;
     }
     if (not_finite) fault_ = StepFault::not_finite;
-    if (kick)
+    if (kick) {
         for (double d : partial) energy_ledger.local_damping += d;
+        if (fluid)
+            for (double w : partial_fluid) energy_ledger.fluid_work += w;
+    }
 
     // Force of the balls on each wall, and the work the wall's motion does on the balls.
     for (Wall& w : walls) w.force = {};
@@ -749,6 +803,29 @@ void DemSystem::set_gravity(Vec3 g) {
     gather_and_kick(false);
 }
 
+void ExternalLoads::reset(std::size_t n) {
+    for (std::vector<double>* column : columns()) column->assign(n, 0.0);
+}
+
+void DemSystem::set_external_loads(ExternalLoads loads) {
+    const std::size_t n = balls.size();
+    for (const std::vector<double>* column : loads.columns())
+        if (!column->empty() && column->size() != n)
+            throw std::invalid_argument("external loads for " + std::to_string(column->size()) + " balls, the system has " +
+                                        std::to_string(n));
+    if (loads.active())
+        for (const std::vector<double>* column : loads.columns())
+            if (column->size() != n) throw std::invalid_argument("external loads with an empty column");
+    external = std::move(loads);
+    // As set_gravity: only the sums per ball depend on the explicit load.
+    if (first_side.size() == n) gather_and_kick(false);
+}
+
+Vec3 DemSystem::total_force(std::size_t b) const {
+    const Vec3 f = balls.force(b);
+    return external.active() ? f + external.drag(b, balls.velocity(b)) : f;
+}
+
 void DemSystem::restart_at_rest() {
     Particles& p = balls;
     for (std::size_t b = 0; b < p.size(); ++b) {
@@ -839,10 +916,11 @@ EnergyReport DemSystem::energy() const {
     e.body_work = l.body_work, e.wall_work = l.wall_work;
     e.local_damping = l.local_damping, e.slip = l.slip, e.dashpot = l.dashpot;
     e.breakage = l.breakage, e.dilation = l.dilation, e.rolling = l.rolling;
-    // PHYSICS.md 5: stored + dissipated = initial + work in (body, boundary, dilation).
+    e.fluid_work = l.fluid_work;
+    // PHYSICS.md 5: stored + dissipated = initial + work in (body, boundary, dilation, fluid).
     e.residual = (e.kinetic_translation + e.kinetic_rotation + e.strain + e.bond_strain + e.joint_strain +
                   l.local_damping + l.slip + l.dashpot + l.breakage + l.rolling) -
-                 (l.initial + l.body_work + l.wall_work + l.dilation);
+                 (l.initial + l.body_work + l.wall_work + l.dilation + l.fluid_work);
     return e;
 }
 
@@ -864,6 +942,10 @@ double DemSystem::unbalanced_force_ratio() const {
         const double m = p.mass[b];
         const SideForce& a = first_side[b];
         double fx = m * g.x + a.fx, fy = m * g.y + a.fy, fz = m * g.z + a.fz;
+        if (external.active()) {  // the fluid's loads are part of the ball's resultant
+            const Vec3 drag = external.drag(b, p.velocity(b));
+            fx += external.fx[b] + drag.x, fy += external.fy[b] + drag.y, fz += external.fz[b] + drag.z;
+        }
         auto add_j_sides = [&](const std::vector<uint32_t>& offset, const std::vector<SideForce>& side) {
             if (offset.empty()) return;
             for (uint32_t q = offset[b]; q < offset[b + 1]; ++q) fx += side[q].fx, fy += side[q].fy, fz += side[q].fz;
@@ -911,7 +993,8 @@ std::size_t DemSystem::memory_bytes() const {
            bytes_of(joints.i, joints.j, joints.set, joints.active, joints.state, joints.njx, joints.njy, joints.njz,
                     joints.area, joints.reach2, joints.second_force, joints.first, joints.second_offset, joints.second_row,
                     joints.second_slot) +
-           bytes_of(cracks) +
+           bytes_of(cracks) + bytes_of(external.fx, external.fy, external.fz, external.tx, external.ty, external.tz,
+                                        external.beta, external.ux, external.uy, external.uz) +
            bytes_of(ref_x, ref_y, ref_z, wall_travel, first_side, kinematics_) + grid_.memory_bytes();
 }
 

@@ -46,6 +46,7 @@ struct EnergyLedger {
     double breakage = 0;                ///< strain energy released by bond and joint breakages (>= 0)
     double dilation = 0;                ///< work of joint normal forces over dilation openings (a source)
     double rolling = 0;                 ///< dissipated at the rolling-resistance limit (>= 0)
+    double fluid_work = 0;              ///< work of the external loads (the fluid's forces) on the balls
     double initial = 0;                 ///< kinetic + strain energy at step 0
 };
 
@@ -55,6 +56,7 @@ struct EnergyReport {
     double bond_strain = 0, joint_strain = 0;
     double body_work = 0, wall_work = 0, local_damping = 0, slip = 0, dashpot = 0, breakage = 0, dilation = 0;
     double rolling = 0;                 ///< dissipated by rolling resistance
+    double fluid_work = 0;              ///< work of the external loads (fluid forces) on the balls
     /// stored + dissipated - (initial + work in): 0 for an exact balance [J]
     double residual = 0;
 };
@@ -92,6 +94,33 @@ struct BondInstallation {
     uint64_t seed = 1;
 };
 
+/// Loads on the balls from outside the contact model, held constant between two fluid exchanges
+/// (PHYSICS.md 7, 9; DESIGN.md "Coupling algorithm"): an explicit force and moment per ball (the pressure
+/// gradient and buoyancy forces), and a drag f_d = beta (u - v) with the drag coefficient beta and the fluid
+/// velocity u frozen at the exchange but v the ball's current velocity, so that the drag is re-evaluated at
+/// every step. The drag is applied semi-implicitly in both half kicks, v <- (v + h (F + beta u)/m) /
+/// (1 + h beta/m), which relaxes v towards u + F/beta without overshoot however large beta h/m is: it puts
+/// no limit on the timestep (the auto timestep stays that of the springs). Local damping acts on the
+/// explicit force as on gravity, not on the drag (a dissipation already). Indexed by ball, like
+/// Particles; every array empty when there is no fluid (nothing to pay then).
+struct ExternalLoads {
+    std::vector<double> fx, fy, fz;     ///< explicit force [N]
+    std::vector<double> tx, ty, tz;     ///< explicit moment [N m]
+    std::vector<double> beta;           ///< drag coefficient [kg/s] (>= 0)
+    std::vector<double> ux, uy, uz;     ///< fluid velocity at the ball [m/s]
+
+    bool active() const { return !beta.empty(); }
+    /// n balls, every load zero.
+    void reset(std::size_t n);
+    /// The drag on ball b at velocity v (PHYSICS.md 7): beta (u - v).
+    Vec3 drag(std::size_t b, Vec3 v) const { return beta[b] * (Vec3{ux[b], uy[b], uz[b]} - v); }
+    /// Every column, in one fixed order (checkpoint, permutation).
+    std::vector<std::vector<double>*> columns() { return {&fx, &fy, &fz, &tx, &ty, &tz, &beta, &ux, &uy, &uz}; }
+    std::vector<const std::vector<double>*> columns() const {
+        return {&fx, &fy, &fz, &tx, &ty, &tz, &beta, &ux, &uy, &uz};
+    }
+};
+
 /// What went wrong in the last step, if anything; the index of the first offending ball.
 enum class StepFault { none, not_finite, left_domain, overlap };
 
@@ -106,6 +135,8 @@ struct DemSystem {
     /// Every crack since step 0, in order (part of the state: a checkpoint keeps it).
     std::vector<Crack> cracks;
     EnergyLedger energy_ledger;
+    /// Fluid loads per ball (empty without a fluid); change them through set_external_loads.
+    ExternalLoads external;
     long long step_index = 0;
     double time = 0;
     double dt = 0;
@@ -154,6 +185,13 @@ struct DemSystem {
     /// they are summed again from the last evaluation's rows with the new g, so that the kick and the body
     /// work of the drift use the same g and the ledger stays closed (PHYSICS.md 5).
     void set_gravity(Vec3 g);
+    /// Replaces the external loads (a fluid exchange, PHYSICS.md 9) from the next step on. As with
+    /// set_gravity, the stored totals that the next half kick uses are summed again with the new explicit
+    /// force, so that kick, drift and ledger see one load. An empty `loads` removes them.
+    void set_external_loads(ExternalLoads loads);
+    /// The total force on ball b as the kicks apply it: the stored force (contacts, gravity, explicit external
+    /// force, local damping) plus the drag at the ball's present velocity.
+    Vec3 total_force(std::size_t b) const;
     /// Makes the present state step 0 at rest: velocities and spins zero, x0 = x, the clock, the step index,
     /// the cracks, each wall's work and the energy ledger reset, and the forces re-evaluated without
     /// motion (the ledger's initial energy is then the strain of the present state). The contact tables

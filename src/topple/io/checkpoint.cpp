@@ -104,6 +104,8 @@ void particle_columns(Io&& io, Sys& s) {
     // Rolling moments (empty columns without rolling resistance).
     io(s.contacts.mrx), io(s.contacts.mry), io(s.contacts.mrz);
     io(s.wall_contacts.mrx), io(s.wall_contacts.mry), io(s.wall_contacts.mrz);
+    // The fluid's loads per ball, frozen since the last exchange (empty columns without a fluid).
+    for (auto* column : s.external.columns()) io(*column);
 }
 
 }  // namespace
@@ -176,6 +178,8 @@ Checkpoint read_checkpoint(const std::string& path) {
     const std::size_t n = s.balls.id.size();
     for (const auto* v : {&s.balls.x, &s.balls.vz, &s.balls.radius, &s.balls.inv_inertia, &s.ref_z})
         if (v->size() != n) r.fail("ball arrays of different lengths");
+    for (const auto* column : s.external.columns())
+        if (column->size() != (s.external.active() ? n : 0)) r.fail("external load columns of the wrong length");
     if (n == 0 ? !s.balls.joint_slab.empty() : s.balls.joint_slab.size() % n != 0)
         r.fail("joint slab indices that are not a whole number per ball");
     for (uint32_t k : s.contacts.i)

@@ -12,8 +12,9 @@
 namespace topple::io {
 
 // 2: bonds, joint rows, cracks, ledger terms; 3: bond loads as columns; 4: the balls' joint slab indices,
-// rolling moments and their ledger term; 5: the scenario's own state (the slope's gravity protocol)
-inline constexpr uint32_t kCheckpointVersion = 5;
+// rolling moments and their ledger term; 5: the scenario's own state (the slope's gravity protocol);
+// 6: the fluid's loads per ball (ExternalLoads) and the ledger's fluid work
+inline constexpr uint32_t kCheckpointVersion = 6;
 
 /// What a scenario keeps besides the DEM state.
 struct RunCounters {

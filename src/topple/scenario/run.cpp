@@ -112,7 +112,7 @@ std::string series_header(const dem::DemSystem& s) {
         "step,time,dt,gravity_x,gravity_y,gravity_z,e_kinetic,e_kinetic_rotation,e_strain,e_body_work,e_wall_work,"
         "e_local_damping,e_slip,e_dashpot,e_residual,unbalanced_ratio,contacts,contacts_per_particle,wall_contacts,"
         "rebuilds,e_bond_strain,e_joint_strain,e_breakage,e_dilation,bonds,joint_contacts,cracks_tension,cracks_shear,"
-        "cracks_matrix,cracks_joint,e_rolling";
+        "cracks_matrix,cracks_joint,e_rolling,e_fluid_work";
     for (const dem::Wall& w : s.walls) h += fmt::format(",wall.{0}.fx,wall.{0}.fy,wall.{0}.fz", w.name);
     return h + "\n";
 }
@@ -132,6 +132,7 @@ std::string series_row(const dem::DemSystem& s) {
     r += fmt::format(",{:.12g},{:.12g},{:.12g},{:.12g},{},{},{},{},{},{},{:.12g}", e.bond_strain, e.joint_strain,
                      e.breakage, e.dilation, s.bonds.size(), s.active_joints(), k.tension, k.shear, k.matrix, k.joint,
                      e.rolling);
+    r += fmt::format(",{:.12g}", e.fluid_work);
     for (const dem::Wall& w : s.walls) r += fmt::format(",{:.12g},{:.12g},{:.12g}", w.force.x, w.force.y, w.force.z);
     return r + "\n";
 }
@@ -194,7 +195,7 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
     const dem::DemSystem& s = r.sys;
     const dem::EnergyReport e = s.energy();
     const double n = static_cast<double>(s.balls.size());
-    const double stored_in = e.body_work + e.wall_work + e.dilation + s.energy_ledger.initial;
+    const double stored_in = e.body_work + e.wall_work + e.dilation + e.fluid_work + s.energy_ledger.initial;
     nlohmann::ordered_json j;
     j["case"] = r.c.stem;
     j["particles"] = s.balls.size();
@@ -250,7 +251,7 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
                    {"wall_work", e.wall_work}, {"local_damping", e.local_damping},
                    {"slip", e.slip},         {"dashpot", e.dashpot},
                    {"breakage", e.breakage}, {"dilation", e.dilation},
-                   {"rolling", e.rolling},
+                   {"rolling", e.rolling},       {"fluid_work", e.fluid_work},
                    {"residual", e.residual},
                    {"residual_relative", std::fabs(stored_in) > 0 ? e.residual / std::fabs(stored_in) : 0.0}};
     if (r.slope) {
