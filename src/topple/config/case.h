@@ -211,6 +211,38 @@ struct GravityIncreaseSection {
     double early_stop_crest_fraction = 0.05;  ///< ... and the crest (gauge A) moved this fraction of H
 };
 
+/// [fluid]: the volume-averaged incompressible fluid on a uniform grid, coupled both ways to the balls
+/// (issue 12; PHYSICS.md 6-9, DESIGN.md "Coupling algorithm"). The solver works with the dynamic pressure
+/// p_d = p - rho_f g.x (DESIGN.md), so gravity never enters the fluid's keys.
+enum class FluidFormulation { model_a, model_b };  ///< PHYSICS.md 6.1: -eps grad p (A) or -grad p (B)
+enum class DragLaw { di_felice, gidaspow, koch_hill, beetstra };  ///< PHYSICS.md 7.1-7.2
+/// A face of the fluid box (PHYSICS.md 6.4). velocity: the superficial velocity through the face, positive into
+/// the box, reached linearly over ramp_time; pressure: the outlet's dynamic pressure.
+enum class FluidBoundaryType { wall, slip, velocity_inlet, pressure_outlet, zero_gradient };
+struct FluidBoundarySpec {
+    FluidBoundaryType type = FluidBoundaryType::wall;
+    double velocity = 0;              ///< velocity_inlet: superficial velocity into the box [m/s]
+    double ramp_time = 0;             ///< velocity_inlet: time to reach it from 0 [s]
+    double pressure = 0;              ///< pressure_outlet: p_d there [Pa]
+};
+/// The faces in this order: x_min, x_max, y_min, y_max, z_min, z_max.
+inline constexpr const char* kFluidFaceNames[6] = {"x_min", "x_max", "y_min", "y_max", "z_min", "z_max"};
+struct FluidSection {
+    bool enabled = false;             ///< true when the case has a [fluid] table
+    double density = 1000;            ///< rho_f [kg/m3]
+    double viscosity = 1e-3;          ///< mu [Pa s] (water; Table 5's "1e-6" is nu in m2/s, DESIGN.md)
+    FluidFormulation formulation = FluidFormulation::model_a;
+    DragLaw drag = DragLaw::di_felice;
+    Vec3 min, max;                    ///< the fluid box [m] (default: the domain)
+    std::array<long long, 3> cells{1, 1, 1};  ///< nx, ny, nz
+    long long coupling_interval = 100;  ///< DEM steps per exchange (PHYSICS.md 9)
+    double max_courant = 0.5;         ///< fluid steps per exchange: enough for |u| dt / dx <= this
+    double void_fraction_min = 0.1;   ///< floor on the void fraction (PHYSICS.md 8)
+    double pressure_tolerance = 1e-8; ///< the pressure solve's relative residual
+    long long pressure_max_iterations = 2000;
+    std::array<FluidBoundarySpec, 6> boundary{};  ///< per face (kFluidFaceNames)
+};
+
 /// A case after parsing, defaults and validation: everything a run needs, nothing of TOML.
 struct Case {
     std::string file;                 ///< the case file as given
@@ -231,6 +263,7 @@ struct Case {
     CalibrationSection calibration;
     SlopeSection slope;
     GravityIncreaseSection gravity_increase;
+    FluidSection fluid;
     std::vector<std::string> includes;  ///< fragments merged in, resolved paths, in order
     std::vector<std::string> warnings;  ///< what the check found doubtful but allowed ("file:line: key: ...")
 };

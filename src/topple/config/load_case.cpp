@@ -804,6 +804,66 @@ GravityIncreaseSection read_gravity_increase(const TableReader& t) {
     return g;
 }
 
+/// [fluid] and its [fluid.boundary.<face>] tables (issue 12; PHYSICS.md 6-9).
+FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
+    t.refuse_unknown({"density", "viscosity", "formulation", "drag", "min", "max", "cells", "coupling_interval",
+                      "max_courant", "void_fraction_min", "pressure_tolerance", "pressure_max_iterations", "boundary"});
+    FluidSection f;
+    f.enabled = true;
+    f.density = t.real("density", positive("kg/m3", "rho_f"), 1000.0);
+    f.viscosity = t.real("viscosity", positive("Pa s", "mu; water 1e-3"), 1e-3);
+    f.formulation = t.choice("formulation", {"A", "B"}, "A") == "A" ? FluidFormulation::model_a
+                                                                     : FluidFormulation::model_b;
+    const std::string drag = t.choice("drag", {"di_felice", "gidaspow", "koch_hill", "beetstra"}, "di_felice");
+    f.drag = drag == "di_felice" ? DragLaw::di_felice
+             : drag == "gidaspow" ? DragLaw::gidaspow
+             : drag == "koch_hill" ? DragLaw::koch_hill
+                                   : DragLaw::beetstra;
+    f.min = t.vec3("min", domain.min);
+    f.max = t.vec3("max", domain.max);
+    static const char* const axis[3] = {"x", "y", "z"};
+    for (int k = 0; k < 3; ++k) {
+        if (!(f.max[k] > f.min[k])) {
+            t.fail(t.has("max") ? "max" : "min",
+                   fmt::format("component {}: max {} must be above min {}", axis[k], format_number(f.max[k]),
+                               format_number(f.min[k])));
+        }
+    }
+    f.cells = t.int3("cells", IntRange{1, 4096});
+    f.coupling_interval = t.integer("coupling_interval", IntRange{1, 1000000}, 100);
+    f.max_courant = t.real("max_courant", Range{0.0, 1.0, true, false, "", "|u| dt / dx of a fluid step"}, 0.5);
+    f.void_fraction_min = t.real("void_fraction_min", Range{0.0, 1.0, true, true, "", "floor on eps"}, 0.1);
+    f.pressure_tolerance = t.real("pressure_tolerance", Range{0.0, 1.0, true, true, "", "relative residual"}, 1e-8);
+    f.pressure_max_iterations = t.integer("pressure_max_iterations", IntRange{1, 1000000}, 2000);
+    const TomlValue empty(TomlValue::table_type{});
+    const TableReader faces =
+        t.optional_table("boundary").value_or(TableReader(t.source(), empty, t.key_path("boundary")));
+    faces.refuse_unknown({"x_min", "x_max", "y_min", "y_max", "z_min", "z_max"});
+    for (int k = 0; k < 6; ++k) {
+        const auto face = faces.optional_table(kFluidFaceNames[k]);
+        if (!face) continue;
+        FluidBoundarySpec& b = f.boundary[static_cast<std::size_t>(k)];
+        const std::string type =
+            face->choice("type", {"wall", "slip", "velocity_inlet", "pressure_outlet", "zero_gradient"});
+        b.type = type == "wall"              ? FluidBoundaryType::wall
+                 : type == "slip"            ? FluidBoundaryType::slip
+                 : type == "velocity_inlet"  ? FluidBoundaryType::velocity_inlet
+                 : type == "pressure_outlet" ? FluidBoundaryType::pressure_outlet
+                                             : FluidBoundaryType::zero_gradient;
+        if (b.type == FluidBoundaryType::velocity_inlet) {
+            face->refuse_unknown({"type", "velocity", "ramp_time"});
+            b.velocity = face->real("velocity", Range{-1e3, 1e3, false, false, "m/s", "superficial, into the box"});
+            b.ramp_time = face->real("ramp_time", non_negative("s", "0 = at once"), 0.0);
+        } else if (b.type == FluidBoundaryType::pressure_outlet) {
+            face->refuse_unknown({"type", "pressure"});
+            b.pressure = face->real("pressure", Range{-1e9, 1e9, false, false, "Pa", "dynamic pressure"}, 0.0);
+        } else {
+            face->refuse_unknown({"type"});
+        }
+    }
+    return f;
+}
+
 /// A case file that the calibration refers to: the path resolved against the case file's folder, and there.
 std::string resolve_case_path(const TableReader& t, const std::string& key, const std::string& written,
                               const fs::path& case_dir) {
@@ -1015,7 +1075,7 @@ void resolve_includes(TomlValue& tree, const std::string& name, IncludeState& st
 /// The sections a case file may have; which of them apply depends on the kind of case.
 const std::vector<std::string> root_keys = {"run",   "domain", "materials", "particles", "contact", "walls",
                                             "bonds", "joints", "dem",       "output",    "lab",     "calibration",
-                                            "fixed", "repose", "slope", "gravity_increase"};
+                                            "fixed", "repose", "slope", "gravity_increase", "fluid"};
 
 Case load_calibration_case(Case c, const TableReader& root, const fs::path& case_dir) {
     root.refuse_other_keys({"run", "calibration"},
@@ -1127,6 +1187,10 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
     c.dem = read_dem(dem);
     if (slope) c.dem.gravity = Vec3{0, 0, -c.gravity_increase.g_start * c.gravity_increase.g0};
     c.output = read_output(root.optional_table("output").value_or(TableReader(source, empty, "output")));
+    if (const auto fluid = root.optional_table("fluid")) {
+        if (lab) root.fail("fluid", "not applicable in a lab test: the lab tests are dry");
+        c.fluid = read_fluid(*fluid, c.domain);
+    }
 
     // A resumed run takes its balls from the checkpoint and was checked when it started.
     if (use == CaseUse::resume) return c;

@@ -26,6 +26,9 @@ class TomlWriter {
     void vec3(const std::string& key, const Vec3& v) {
         line(key, fmt::format("[{}, {}, {}]", toml_float(v.x), toml_float(v.y), toml_float(v.z)));
     }
+    void int3(const std::string& key, const std::array<long long, 3>& v) {
+        line(key, fmt::format("[{}, {}, {}]", v[0], v[1], v[2]));
+    }
     const std::string& text() const { return text_; }
 
   private:
@@ -287,6 +290,36 @@ std::string resolved_toml(const Case& c) {
     w.integer("checkpoint_every", o.checkpoint_every);
     w.real("progress_seconds", o.progress_seconds);
     w.boolean("plots", o.plots);
+
+    if (c.fluid.enabled) {
+        const FluidSection& f = c.fluid;
+        w.section("[fluid]");
+        w.real("density", f.density);
+        w.real("viscosity", f.viscosity);
+        w.string("formulation", f.formulation == FluidFormulation::model_a ? "A" : "B");
+        static const char* const drags[] = {"di_felice", "gidaspow", "koch_hill", "beetstra"};
+        w.string("drag", drags[static_cast<int>(f.drag)]);
+        w.vec3("min", f.min);
+        w.vec3("max", f.max);
+        w.int3("cells", f.cells);
+        w.integer("coupling_interval", f.coupling_interval);
+        w.real("max_courant", f.max_courant);
+        w.real("void_fraction_min", f.void_fraction_min);
+        w.real("pressure_tolerance", f.pressure_tolerance);
+        w.integer("pressure_max_iterations", f.pressure_max_iterations);
+        static const char* const types[] = {"wall", "slip", "velocity_inlet", "pressure_outlet", "zero_gradient"};
+        for (int k = 0; k < 6; ++k) {
+            const FluidBoundarySpec& b = f.boundary[static_cast<std::size_t>(k)];
+            w.section(fmt::format("[fluid.boundary.{}]", kFluidFaceNames[k]));
+            w.string("type", types[static_cast<int>(b.type)]);
+            if (b.type == FluidBoundaryType::velocity_inlet) {
+                w.real("velocity", b.velocity);
+                w.real("ramp_time", b.ramp_time);
+            } else if (b.type == FluidBoundaryType::pressure_outlet) {
+                w.real("pressure", b.pressure);
+            }
+        }
+    }
     return w.text();
 }
 

@@ -356,6 +356,27 @@ Vec3 TableReader::vec3(const std::string& key, std::optional<Vec3> fallback) con
     return out;
 }
 
+std::array<long long, 3> TableReader::int3(const std::string& key, const IntRange& range) const {
+    const TomlValue* v = required(key, false);
+    if (!v->is_array() || v->as_array().size() != 3) {
+        fail(key, "expected an array of 3 integers [nx, ny, nz], found " + describe_value(*v));
+    }
+    std::array<long long, 3> out{};
+    static const char* const names[3] = {"x", "y", "z"};
+    for (int k = 0; k < 3; ++k) {
+        const TomlValue& e = v->as_array()[static_cast<std::size_t>(k)];
+        if (!e.is_integer()) {
+            fail(key, std::string("component ") + names[k] + ": expected an integer, found " + describe_value(e));
+        }
+        out[k] = e.as_integer();
+        if (out[k] < range.lo || out[k] > range.hi) {
+            fail(key, std::string("component ") + names[k] + ": value " + std::to_string(out[k]) +
+                          " is out of range: allowed " + range.describe());
+        }
+    }
+    return out;
+}
+
 TableReader as_table(const Source& source, const TomlValue& v, const std::string& path) {
     if (!v.is_table()) source.fail(&v, path, "expected a table, found " + describe_value(v));
     return TableReader(source, v, path);

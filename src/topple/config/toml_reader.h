@@ -1,6 +1,7 @@
 #pragma once
 // Typed, range-checked reads from a parsed TOML tree, with errors that name file, line and key.
 // Internal to config/: the rest of Topple sees only the structs of case.h.
+#include <array>
 #include <limits>
 #include <map>
 #include <optional>
@@ -94,6 +95,7 @@ class TableReader {
     TableReader(const Source& source, const TomlValue& table, std::string path, bool is_root = false);
 
     const std::string& path() const { return path_; }
+    const Source& source() const { return source_; }
     const TomlValue& value() const { return table_; }
     /// The dotted path of key in this table ("dem.timestep").
     std::string key_path(const std::string& key) const;
@@ -127,6 +129,8 @@ class TableReader {
                        std::optional<std::string> fallback = std::nullopt) const;
     /// An array of exactly 3 finite numbers.
     Vec3 vec3(const std::string& key, std::optional<Vec3> fallback = std::nullopt) const;
+    /// An array of exactly 3 integers, each within range (a grid's cell counts).
+    std::array<long long, 3> int3(const std::string& key, const IntRange& range) const;
 
     /// The sub-table at key; required.
     TableReader table(const std::string& key) const;

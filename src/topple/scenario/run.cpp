@@ -646,6 +646,13 @@ int run_case(Case c, const RunOptions& options) {
     if (options.checkpoint_every) r.c.output.checkpoint_every = *options.checkpoint_every;
     r.dir = options.out_dir.empty() ? "runs/" + r.c.run.name : options.out_dir;
     r.quiet = options.quiet;
+    if (r.c.fluid.enabled) {
+        // The case check reads [fluid]; the run's exchange loop (issue 12) is not in this build yet: refuse rather
+        // than run dry and look as if the water had been there.
+        std::fprintf(stderr, "error: %s: [fluid]: the fluid coupling is not in this build of topple run yet\n",
+                     r.c.file.c_str());
+        return kExitInputError;
+    }
     if (fs::exists(r.dir) && !fs::is_empty(r.dir)) {
         if (!options.force) {
             std::fprintf(stderr,
