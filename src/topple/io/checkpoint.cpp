@@ -111,11 +111,13 @@ void particle_columns(Io&& io, Sys& s) {
 }  // namespace
 
 void write_checkpoint(const std::string& path, const std::string& case_toml, const RunCounters& counters,
-                      const std::string& scenario_state, const dem::DemSystem& s) {
+                      const std::string& scenario_state, const dem::DemSystem& s,
+                      const std::vector<double>& fluid_state) {
     Writer w;
     w.put_str(case_toml);
     w.put(counters);
     w.put_str(scenario_state);
+    w.put_vec(fluid_state);
     w.put(s.step_index), w.put(s.time), w.put(s.dt), w.put(s.rebuilds), w.put(s.energy_ledger);
     w.put(s.settings.gravity);
     particle_columns([&](const auto& v) { w.put_vec(v); }, s);
@@ -157,6 +159,7 @@ Checkpoint read_checkpoint(const std::string& path) {
     c.case_toml = r.get_str();
     c.counters = r.get<RunCounters>();
     c.scenario_state = r.get_str();
+    r.get_vec(c.fluid_state);
     dem::DemSystem& s = c.system;
     s.step_index = r.get<long long>();
     s.time = r.get<double>();

@@ -6,6 +6,7 @@
 // version, a wrong size or a wrong checksum is refused with a message that says which.
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "topple/dem/dem_system.h"
 
@@ -13,7 +14,7 @@ namespace topple::io {
 
 // 2: bonds, joint rows, cracks, ledger terms; 3: bond loads as columns; 4: the balls' joint slab indices,
 // rolling moments and their ledger term; 5: the scenario's own state (the slope's gravity protocol);
-// 6: the fluid's loads per ball (ExternalLoads) and the ledger's fluid work
+// 6: the fluid's loads per ball (ExternalLoads), the ledger's fluid work and the fluid coupling's state
 inline constexpr uint32_t kCheckpointVersion = 6;
 
 /// What a scenario keeps besides the DEM state.
@@ -33,12 +34,15 @@ struct Checkpoint {
     /// A scenario's own state as bytes it writes and reads itself (the slope: its gravity-increase
     /// protocol); empty for the others. io keeps it opaque: it knows no scenario.
     std::string scenario_state;
+    /// The fluid coupling's state (coupling::FluidCoupling::save_state), empty without a fluid.
+    std::vector<double> fluid_state;
     dem::DemSystem system;
 };
 
 /// Writes the checkpoint atomically to `path`.
 void write_checkpoint(const std::string& path, const std::string& case_toml, const RunCounters& counters,
-                      const std::string& scenario_state, const dem::DemSystem& system);
+                      const std::string& scenario_state, const dem::DemSystem& system,
+                      const std::vector<double>& fluid_state = {});
 
 /// Reads and verifies a checkpoint. Throws std::runtime_error with a clear reason (not a checkpoint,
 /// version, truncated, checksum mismatch). The system's settings are not in the file: the caller sets

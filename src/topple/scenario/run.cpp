@@ -17,6 +17,7 @@
 #include "topple/config/load_case.h"
 #include "topple/core/error.h"
 #include "topple/core/log.h"
+#include "topple/core/parallel.h"
 #include "topple/core/progress.h"
 #include "topple/core/signals.h"
 #include "topple/io/atomic_file.h"
@@ -25,6 +26,7 @@
 #include "topple/io/vtk.h"
 #include "topple/scenario/build_system.h"
 #include "topple/scenario/failure_surface.h"
+#include "topple/scenario/fluid_setup.h"
 #include "topple/scenario/gravity_protocol.h"
 #include "topple/scenario/heap.h"
 #include "topple/scenario/lab_test.h"
@@ -71,7 +73,14 @@ struct RunContext {
     io::PvdIndex pvd, crack_pvd;
     std::optional<LabMonitor> lab;  ///< a lab test's stress-strain monitor
     std::optional<SlopeRun> slope;  ///< a slope's protocol and gauges
+    std::optional<coupling::FluidCoupling> fluid;  ///< the fluid and its exchange with the balls ([fluid])
+    coupling::ExchangeReport fluid_report;          ///< the last exchange
+    long long fluid_exchanges = 0;                  ///< exchanges of this process (outputs only)
+    long long fluid_steps = 0;                      ///< fluid steps of this process (outputs only)
 };
+
+/// The fluid coupling's state as checkpoint values (empty without a fluid).
+std::vector<double> fluid_state(const RunContext& r) { return r.fluid ? r.fluid->save_state() : std::vector<double>{}; }
 
 /// The scenario's own state as checkpoint bytes (empty unless a slope).
 std::string scenario_state(const RunContext& r) {
@@ -107,17 +116,49 @@ std::string checkpoint_path(const std::string& dir) { return dir + "/checkpoint/
 
 // series.csv: one row every output.series_every steps. Only simulation quantities (no wall-clock
 // figures), so that a resumed run writes the same bytes as an uninterrupted one.
-std::string series_header(const dem::DemSystem& s) {
+/// The fluid's columns of series.csv, from the state only (so that a resumed run writes the same rows): the
+/// fluid's clock and step count, the smallest void fraction of the last exchange, the fluid's force on the balls
+/// (drag + pressure gradient + buoyancy) and its drag part, the flow rate out through the top of the box and the
+/// mean dynamic pressure drop from its bottom to its top.
+const char* const kFluidSeriesColumns =
+    ",fluid_time,fluid_steps,min_void_fraction,fluid_force_x,fluid_force_y,fluid_force_z,drag_x,drag_y,drag_z,"
+    "flow_rate_top,pressure_drop_z";
+
+std::string fluid_series(const RunContext& r) {
+    const coupling::FluidCoupling& f = *r.fluid;
+    const dem::DemSystem& s = r.sys;
+    const dem::ExternalLoads& ext = s.external;
+    struct Sum {
+        Vec3 total, drag;
+        Sum& operator+=(const Sum& o) { total += o.total, drag += o.drag; return *this; }
+    };
+    const Sum sum = ext.active() ? deterministic_sum<Sum>(s.balls.size(), [&](std::size_t b) {
+        const Vec3 drag = ext.drag(b, s.balls.velocity(b));
+        return Sum{drag + Vec3{ext.fx[b], ext.fy[b], ext.fz[b]}, drag};
+    }) : Sum{};
+    const std::vector<double>& eps = f.void_fraction();
+    const double min_eps = eps.empty() ? 1.0 : *std::min_element(eps.begin(), eps.end());
+    const cfd::GridGeometry& g = f.grid();
+    const double drop = f.fluid().mean_pressure(2, g.origin.z) - f.fluid().mean_pressure(2, g.upper().z);
+    return fmt::format(",{:.12g},{},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g}",
+                       f.fluid().time(), f.fluid().step_count(), min_eps, sum.total.x, sum.total.y, sum.total.z,
+                       sum.drag.x, sum.drag.y, sum.drag.z, f.fluid().flow_rate(2, g.cells[2]), drop);
+}
+
+std::string series_header(const RunContext& r) {
+    const dem::DemSystem& s = r.sys;
     std::string h =
         "step,time,dt,gravity_x,gravity_y,gravity_z,e_kinetic,e_kinetic_rotation,e_strain,e_body_work,e_wall_work,"
         "e_local_damping,e_slip,e_dashpot,e_residual,unbalanced_ratio,contacts,contacts_per_particle,wall_contacts,"
         "rebuilds,e_bond_strain,e_joint_strain,e_breakage,e_dilation,bonds,joint_contacts,cracks_tension,cracks_shear,"
         "cracks_matrix,cracks_joint,e_rolling,e_fluid_work";
     for (const dem::Wall& w : s.walls) h += fmt::format(",wall.{0}.fx,wall.{0}.fy,wall.{0}.fz", w.name);
+    if (r.fluid) h += kFluidSeriesColumns;
     return h + "\n";
 }
 
-std::string series_row(const dem::DemSystem& s) {
+std::string series_row(const RunContext& rc) {
+    const dem::DemSystem& s = rc.sys;
     const dem::EnergyReport e = s.energy();
     const std::size_t contacts = s.active_contacts();
     const double n = static_cast<double>(std::max<std::size_t>(1, s.balls.size()));
@@ -134,6 +175,7 @@ std::string series_row(const dem::DemSystem& s) {
                      e.rolling);
     r += fmt::format(",{:.12g}", e.fluid_work);
     for (const dem::Wall& w : s.walls) r += fmt::format(",{:.12g},{:.12g},{:.12g}", w.force.x, w.force.y, w.force.z);
+    if (rc.fluid) r += fluid_series(rc);
     return r + "\n";
 }
 
@@ -162,9 +204,10 @@ void write_snapshot(RunContext& r) {
 }
 
 /// The checkpoint of `state` with the scenario's state `scenario` as it was at that state.
-void write_checkpoint(RunContext& r, const dem::DemSystem& state, const std::string& scenario) {
+void write_checkpoint(RunContext& r, const dem::DemSystem& state, const std::string& scenario,
+                      const std::vector<double>& fluid) {
     fs::create_directories(r.dir + "/checkpoint");
-    io::write_checkpoint(checkpoint_path(r.dir), r.case_toml, r.counters, scenario, state);
+    io::write_checkpoint(checkpoint_path(r.dir), r.case_toml, r.counters, scenario, state, fluid);
     // cracks.csv follows the checkpoint: a resumed run rewrites it from the state, identically.
     if (has_bonds_or_joints(r)) io::write_cracks_csv(r.dir + "/cracks.csv", state.cracks);
 }
@@ -419,7 +462,7 @@ public:
         : r_(r), first_(r.sys.step_index), last_(last),
           // A copy of the state at the last series row: what a diverged run checkpoints.
           good_every_(std::max<long long>(r.c.output.series_every, 1000)), last_good_(r.sys),
-          last_good_state_(scenario_state(r)),
+          last_good_state_(scenario_state(r)), last_good_fluid_(fluid_state(r)),
           progress_(first_, last, r.sys.balls.size(), r.quiet ? 1e30 : r.c.output.progress_seconds),
           t0_(std::chrono::steady_clock::now()) {
         install_stop_handlers();
@@ -431,7 +474,7 @@ public:
     std::optional<int> stop_requested_now() {
         const int sig = stop_requested();
         if (sig == 0) return std::nullopt;
-        write_checkpoint(r_, r_.sys, scenario_state(r_));
+        write_checkpoint(r_, r_.sys, scenario_state(r_), fluid_state(r_));
         progress_.finish(r_.sys.step_index);
         r_.log.info("stopped by signal {} at step {}; checkpoint written. Continue with: topple resume {}", sig,
                     r_.sys.step_index, r_.dir);
@@ -445,7 +488,7 @@ public:
             r_.sys.step();
         } catch (const RunError& e) {
             progress_.finish(r_.sys.step_index);
-            write_checkpoint(r_, last_good_, last_good_state_);
+            write_checkpoint(r_, last_good_, last_good_state_, last_good_fluid_);
             r_.log.info("error: the run diverged at step {} (ball id {}): {}", e.step(), e.particle_id(), e.what());
             r_.log.info("the last good state (step {}, kept every {} steps) is checkpointed in {} for inspection; "
                         "`topple resume {}` would replay the same physics: change the case (a smaller "
@@ -453,7 +496,37 @@ public:
                         last_good_.step_index, good_every_, checkpoint_path(r_.dir), r_.dir);
             return kExitDiverged;
         }
+        if (r_.fluid && r_.fluid->due(r_.sys.step_index)) return exchange();
         return std::nullopt;
+    }
+
+    /// A fluid exchange (PHYSICS.md 9). A fluid step that fails (the pressure solve does not converge, or
+    /// a value is not finite) stops the run like a divergence: the last good state is checkpointed.
+    std::optional<int> exchange() {
+        coupling::ExchangeReport rep = r_.fluid->exchange(r_.sys);
+        ++r_.fluid_exchanges;
+        r_.fluid_steps += rep.fluid_steps;
+        if (rep.fluid.status == cfd::StepStatus::ok) {
+            r_.fluid_report = rep;
+            return std::nullopt;
+        }
+        progress_.finish(r_.sys.step_index);
+        write_checkpoint(r_, last_good_, last_good_state_, last_good_fluid_);
+        const cfd::GridGeometry& g = r_.fluid->grid();
+        const std::size_t c = rep.fluid.worst_cell;
+        const int ci = static_cast<int>(c % g.cells[0]), cj = static_cast<int>(c / g.cells[0] % g.cells[1]),
+                  ck = static_cast<int>(c / (static_cast<std::size_t>(g.cells[0]) * g.cells[1]));
+        r_.log.info("error: the fluid failed at DEM step {} (fluid step {}, t = {:.6g} s): {} in cell ({}, {}, {}) "
+                    "after {} pressure iterations (relative residual {:.3g}, tolerance {:.3g}); Courant number {:.3g}",
+                    r_.sys.step_index, rep.fluid.step, rep.fluid.time,
+                    rep.fluid.status == cfd::StepStatus::pressure_not_converged ? "the pressure solve did not converge"
+                                                                                 : "a value is not finite",
+                    ci, cj, ck, rep.fluid.pressure_iterations, rep.fluid.pressure_residual,
+                    r_.c.fluid.pressure_tolerance, rep.fluid.courant);
+        r_.log.info("the last good state (step {}) is checkpointed in {}: change the case (fluid.max_courant, "
+                    "fluid.pressure_max_iterations, fluid.coupling_interval) and start a new run",
+                    last_good_.step_index, checkpoint_path(r_.dir));
+        return kExitDiverged;
     }
 
     /// True when the step just taken gets a series row (every output.series_every steps, and the last).
@@ -465,7 +538,7 @@ public:
     /// The series row of the present step, once.
     void write_series_row() {
         if (series_step_ == r_.sys.step_index) return;
-        append(r_.dir + "/series.csv", series_row(r_.sys));
+        append(r_.dir + "/series.csv", series_row(r_));
         series_step_ = r_.sys.step_index;
     }
 
@@ -477,11 +550,13 @@ public:
         if (k % good_every_ == 0) {
             last_good_ = r_.sys;
             last_good_state_ = scenario_state(r_);
+            last_good_fluid_ = fluid_state(r_);
         }
         const OutputSection& out = r_.c.output;
         if (out.snapshot_every > 0 && k % out.snapshot_every == 0 && k != last_) write_snapshot(r_);
         const long long ckpt_every = r_.counters.checkpoint_every;
-        if (ckpt_every > 0 && k % ckpt_every == 0 && k != last_) write_checkpoint(r_, r_.sys, scenario_state(r_));
+        if (ckpt_every > 0 && k % ckpt_every == 0 && k != last_)
+            write_checkpoint(r_, r_.sys, scenario_state(r_), fluid_state(r_));
         if (!r_.quiet) progress_.update(k);
     }
 
@@ -495,7 +570,7 @@ public:
         if (!r_.quiet) progress_.finish(s.step_index);
         write_snapshot(r_);
         io::write_particles_csv(r_.dir + "/particles.csv", s.balls);
-        write_checkpoint(r_, s, scenario_state(r_));
+        write_checkpoint(r_, s, scenario_state(r_), fluid_state(r_));
         write_summary(r_, wall, s.step_index - first_, rss);
         const double rate = wall > 0 ? static_cast<double>(s.balls.size()) *
                                            static_cast<double>(s.step_index - first_) / wall * 1e-6
@@ -512,6 +587,7 @@ private:
     long long series_step_ = first_;  ///< the step of the last series row (the start's is in the file)
     dem::DemSystem last_good_;
     std::string last_good_state_;
+    std::vector<double> last_good_fluid_;
     Progress progress_;
     std::chrono::steady_clock::time_point t0_;
 };
@@ -577,6 +653,8 @@ int slope_loop(RunContext& r) {
             io::write_particles_csv(r.dir + "/stage_last.csv", s.balls);
             slope.stage_start_cracks = static_cast<long long>(s.cracks.size());
             s.set_gravity({0, 0, -slope.protocol.g() * g0});
+            // The buoyancy -rho_f V g scales with the new g at once (DESIGN.md: the centrifuge scales the water too).
+            if (r.fluid) r.fluid_report = r.fluid->refresh_loads(s);
         }
         if (event == ProtocolEvent::stage_finished || s.step_index % 1000 == 0)
             services.progress().set_note(fmt::format("g {:.4g}, stage {} ({} cycles), {} cracks, crest {:.3g} mm",
@@ -646,13 +724,6 @@ int run_case(Case c, const RunOptions& options) {
     if (options.checkpoint_every) r.c.output.checkpoint_every = *options.checkpoint_every;
     r.dir = options.out_dir.empty() ? "runs/" + r.c.run.name : options.out_dir;
     r.quiet = options.quiet;
-    if (r.c.fluid.enabled) {
-        // The case check reads [fluid]; the run's exchange loop (issue 12) is not in this build yet: refuse rather
-        // than run dry and look as if the water had been there.
-        std::fprintf(stderr, "error: %s: [fluid]: the fluid coupling is not in this build of topple run yet\n",
-                     r.c.file.c_str());
-        return kExitInputError;
-    }
     if (fs::exists(r.dir) && !fs::is_empty(r.dir)) {
         if (!options.force) {
             std::fprintf(stderr,
@@ -738,6 +809,16 @@ int run_case(Case c, const RunOptions& options) {
                    }());
         io::write_file_atomic(r.dir + "/stages.csv", stages_header(*r.slope));
     }
+    if (r.c.fluid.enabled) {
+        r.fluid.emplace(fluid_grid(r.c.fluid), fluid_settings(r.c.fluid), coupling_settings(r.c.fluid));
+        r.fluid_report = r.fluid->initialize(r.sys);
+        const cfd::GridGeometry& g = r.fluid->grid();
+        r.log.info("fluid: {} x {} x {} cells of {:.4g} x {:.4g} x {:.4g} m, exchange every {} steps; void fraction "
+                   "{:.4g} to 1 ({} cells at the floor {:.3g})",
+                   g.cells[0], g.cells[1], g.cells[2], g.spacing.x, g.spacing.y, g.spacing.z,
+                   r.c.fluid.coupling_interval, r.fluid_report.min_void_fraction, r.fluid_report.floored_cells,
+                   r.c.fluid.void_fraction_min);
+    }
     for (const std::string& w : r.c.warnings) r.log.info("{}", w);
     r.counters.checkpoint_every = r.c.output.checkpoint_every;
     r.counters.packing_porosity = packing.porosity;
@@ -747,7 +828,7 @@ int run_case(Case c, const RunOptions& options) {
                    packing.coordination, packing.steps);
     r.log.info("{} balls, {} walls, timestep {:.4g} s{}, {} steps", r.sys.balls.size(), r.sys.walls.size(), r.sys.dt,
                r.c.dem.timestep_auto ? " (auto)" : "", r.counters.steps_total);
-    io::write_file_atomic(r.dir + "/series.csv", series_header(r.sys) + series_row(r.sys));
+    io::write_file_atomic(r.dir + "/series.csv", series_header(r) + series_row(r));
     write_snapshot(r);
     return step_loop(r);
 }
@@ -806,7 +887,16 @@ int resume_run(const std::string& run_dir, int threads, bool quiet) {
                r.threads);
 
     // Outputs after the checkpoint are dropped: the resumed run writes them again, identically.
-    keep_rows_up_to(run_dir + "/series.csv", s.step_index, 0, series_header(s));
+    if (r.c.fluid.enabled) {
+        r.fluid.emplace(fluid_grid(r.c.fluid), fluid_settings(r.c.fluid), coupling_settings(r.c.fluid));
+        try {
+            r.fluid->restore_state(ck.fluid_state);
+        } catch (const std::invalid_argument& e) {
+            std::fprintf(stderr, "error: the checkpoint holds no fluid state of this case: %s\n", e.what());
+            return kExitInputError;
+        }
+    }
+    keep_rows_up_to(run_dir + "/series.csv", s.step_index, 0, series_header(r));
     r.pvd = io::PvdIndex::read(run_dir + "/particles.pvd");
     r.pvd.truncate_after(s.time);
     r.crack_pvd = io::PvdIndex::read(run_dir + "/cracks.pvd");
