@@ -220,16 +220,29 @@ StepReport FluidSolver::step(double dt, const ExchangeFields& ex) {
 
     fill_velocity_ghosts();
 
-    // A per-cell input at an a-face: the mean of the two cells, or the one cell on the box's side.
-    auto at_face = [&](const std::vector<double>& v, int a, const Index3& n) {
+    // A per-cell input v at an a-face: eps_f^power times the mean over the two cells of v / eps^power
+    // (eps^{n+1}; power 0: the plain mean). On the box's sides: the one cell inside.
+    auto at_face = [&](const std::vector<double>& v, int a, const Index3& n, int power) {
         if (v.empty()) return 0.0;
         const bool has_left = n[a] > 0, has_right = n[a] < grid_.cells[a];
         const Index3 l = shifted(n, a, -1);
-        const double vl = has_left ? v[grid_.cell_index(l[0], l[1], l[2])] : 0.0;
-        const double vr = has_right ? v[grid_.cell_index(n[0], n[1], n[2])] : 0.0;
-        if (has_left && has_right) return 0.5 * (vl + vr);
-        return has_left ? vl : vr;
+        if (!(has_left && has_right)) {
+            const Index3 c = has_left ? l : n;
+            return v[grid_.cell_index(c[0], c[1], c[2])];
+        }
+        const double vl = v[grid_.cell_index(l[0], l[1], l[2])], vr = v[grid_.cell_index(n[0], n[1], n[2])];
+        if (power == 0) return 0.5 * (vl + vr);
+        const double el = eps_next_(l), er = eps_next_(n), ef = 0.5 * (el + er);
+        return power == 1 ? ef * 0.5 * (vl / el + vr / er) : ef * ef * 0.5 * (vl / (el * el) + vr / (er * er));
     };
+    // The exchange at a face between a bed cell and a clear one. In a steady 1-D flow through a bed the
+    // superficial velocity is the same on both sides, and model A's balance eps dp/dz = -K (q/eps - U_s)
+    // gives dp/dz = -(K/eps^2) q + (K U_s)/eps in each half of the face's control volume (model B:
+    // -(K/eps) q + K U_s). The face coefficients below make the face's pressure step the sum of its two
+    // halves: K_f = eps_f^2 mean(K/eps^2), (K U_s)_f = eps_f mean(K U_s/eps) (model B: eps_f mean(K/eps) and
+    // mean(K U_s)). A plain mean of K would lose 6% of the pressure drop of a 10-cell bed at its two faces
+    // (validate_cfd_darcy). In a region of uniform eps all three are the plain mean.
+    const int k_power = model_a ? 2 : 1, kus_power = model_a ? 1 : 0;
 
     // 1. predictor (eps u)* on the faces inside, and the pressure coefficient beta on every face the
     //    projection corrects (inside and on pressure outlets)
@@ -240,13 +253,13 @@ StepReport FluidSolver::step(double dt, const ExchangeFields& ex) {
         for_each_index(grid_.face_cells(a), [&](int i, int j, int k) {
             const Index3 n{i, j, k};
             const double eps_new = face_void_fraction(eps_next_, a, n);
-            const double implicit = 1.0 + dt * at_face(ex.k_sl, a, n) / (rho * eps_new);  // a of PHYSICS.md 6.3
+            const double implicit = 1.0 + dt * at_face(ex.k_sl, a, n, k_power) / (rho * eps_new);  // a of PHYSICS.md 6.3
             const bool inside = solved_face(a, n[a]);
             const bool outlet = !inside && settings_.faces[face_number(a, n[a] == 0 ? 0 : 1)].kind ==
                                                BoundaryKind::pressure_outlet;
             beta(n) = inside || outlet ? dt * (model_a ? eps_new : 1.0) / (rho * implicit) : 0.0;
             if (inside) {
-                const double explicit_force = at_face(*kus[a], a, n) + at_face(*src[a], a, n);  // [N m^-3]
+                const double explicit_force = at_face(*kus[a], a, n, kus_power) + at_face(*src[a], a, n, 0);  // [N m^-3]
                 qs(n) = (face_void_fraction(eps_, a, n) * u(n) + dt * (momentum_rate(a, n) + explicit_force / rho)) /
                         implicit;
             }
