@@ -113,7 +113,7 @@ TEST(CfdSolver, HugeExchangeCoefficientIsStable) {
 }
 
 // Model B (PHYSICS.md 6.1: -grad p instead of -eps grad p): in a uniform bed the steady gradient is
-// K_sl U / eps, eps times model A's.
+// K_sl U / eps, eps times model A's. The exchange force on the fluid is -K_sl u per unit volume in both.
 TEST(CfdSolver, ModelBGradientIsEpsTimesModelA) {
     GridGeometry g;
     g.cells = {1, 1, 12};
@@ -129,6 +129,10 @@ TEST(CfdSolver, ModelBGradientIsEpsTimesModelA) {
         ex.k_sl.assign(g.cell_count(), k_bed);
         for (int n = 0; n < 10; ++n) ASSERT_EQ(fluid.step(1e-3, ex).status, StepStatus::ok);
         gradient[m] = fluid.pressure_gradient(0, 0, 6).z;
+        // the exchange's force on the fluid: -K u V on each of the 11 faces inside the column
+        const double expected_force = -k_bed * (u_in / eps_bed) * g.cell_volume() * 11;
+        EXPECT_NEAR(fluid.exchange_force().z, expected_force, 1e-9 * std::fabs(expected_force));
+        EXPECT_EQ(fluid.exchange_force().x, 0.0);
     }
     EXPECT_NEAR(gradient[0], -k_bed * u_in / (eps_bed * eps_bed), 1e-8 * std::fabs(gradient[0]));
     EXPECT_NEAR(gradient[1], -k_bed * u_in / eps_bed, 1e-8 * std::fabs(gradient[1]));

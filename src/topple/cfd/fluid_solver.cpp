@@ -49,6 +49,8 @@ FluidSolver::FluidSolver(const GridGeometry& grid, const FluidSettings& settings
         new_velocity_[a] = PaddedField(grid.face_cells(a));
         flux_star_[a] = PaddedField(grid.face_cells(a));
         beta_[a] = PaddedField(grid.face_cells(a));
+        k_face_[a] = PaddedField(grid.face_cells(a));
+        kus_face_[a] = PaddedField(grid.face_cells(a));
         system_.weight[a].assign(grid.face_count(a), 0.0);
     }
     system_.grid = grid;
@@ -253,13 +255,16 @@ StepReport FluidSolver::step(double dt, const ExchangeFields& ex) {
         for_each_index(grid_.face_cells(a), [&](int i, int j, int k) {
             const Index3 n{i, j, k};
             const double eps_new = face_void_fraction(eps_next_, a, n);
-            const double implicit = 1.0 + dt * at_face(ex.k_sl, a, n, k_power) / (rho * eps_new);  // a of PHYSICS.md 6.3
+            const double k_f = at_face(ex.k_sl, a, n, k_power);
+            const double implicit = 1.0 + dt * k_f / (rho * eps_new);  // a of PHYSICS.md 6.3
             const bool inside = solved_face(a, n[a]);
             const bool outlet = !inside && settings_.faces[face_number(a, n[a] == 0 ? 0 : 1)].kind ==
                                                BoundaryKind::pressure_outlet;
             beta(n) = inside || outlet ? dt * (model_a ? eps_new : 1.0) / (rho * implicit) : 0.0;
+            k_face_[a](n) = inside ? k_f : 0.0;
+            kus_face_[a](n) = inside ? at_face(*kus[a], a, n, kus_power) : 0.0;
             if (inside) {
-                const double explicit_force = at_face(*kus[a], a, n, kus_power) + at_face(*src[a], a, n, 0);  // [N m^-3]
+                const double explicit_force = kus_face_[a](n) + at_face(*src[a], a, n, 0);  // [N m^-3]
                 qs(n) = (face_void_fraction(eps_, a, n) * u(n) + dt * (momentum_rate(a, n) + explicit_force / rho)) /
                         implicit;
             }
@@ -402,6 +407,16 @@ StepReport FluidSolver::step(double dt, const ExchangeFields& ex) {
     report.velocity_change_rate = largest > 0 ? change / (dt * largest) : 0.0;
     report.continuity_residual = continuity;
 
+    // the exchange's force on the fluid (for the coupling's momentum balance)
+    for (int a = 0; a < 3; ++a) {
+        const Index3 nf = grid_.face_cells(a);
+        exchange_force_[a] = grid_.cell_volume() * deterministic_sum<double>(grid_.face_count(a), [&](std::size_t m) {
+            const int i = static_cast<int>(m % nf[0]), j = static_cast<int>((m / nf[0]) % nf[1]),
+                      k = static_cast<int>(m / (static_cast<std::size_t>(nf[0]) * nf[1]));
+            return kus_face_[a](i, j, k) - k_face_[a](i, j, k) * new_velocity_[a](i, j, k);
+        });
+    }
+
     // commit
     std::swap(velocity_, new_velocity_);
     std::swap(pressure_, new_pressure_);
@@ -485,6 +500,7 @@ void FluidSolver::restore_state(const std::vector<double>& s) {
         fill_zero_gradient_ghosts(*e);
     }
     last_report_ = StepReport{};
+    exchange_force_ = {};
 }
 
 // ---------------------------------------------------------------- outputs

@@ -165,6 +165,12 @@ public:
     /// Volume flow rate through the plane of faces `layer` (0 .. cells[axis]) normal to axis, positive
     /// along +axis: sum of eps_f u_f times the face area [m^3/s].
     [[nodiscard]] double flow_rate(int axis, int layer) const;
+    /// The force of the momentum exchange on the fluid in the last step [N]: the sum over the faces the
+    /// momentum equation solves of V_cell ((K_sl U_s)_f - K_f u_f^{n+1}), with the face coefficients the
+    /// step used (step(), "The exchange at a face"). For the coupling's momentum balance; the faces on the
+    /// box's sides carry no momentum equation, so the exchange in the outer half of a boundary cell is
+    /// not applied to the fluid. Zero before the first step.
+    [[nodiscard]] Vec3 exchange_force() const { return exchange_force_; }
     /// Mean p_d over the plane x_axis = coordinate [Pa]: the layer means linearly interpolated between
     /// cell centres; within half a cell of the box's side, to the fixed pressure of an outlet there, else
     /// held at the first layer. (Ergun pressure drop: the difference of two planes in the bed.)
@@ -191,6 +197,8 @@ private:
 
     // work arrays of a step
     std::array<PaddedField, 3> flux_star_, beta_, new_velocity_;
+    std::array<PaddedField, 3> k_face_, kus_face_;  ///< the step's exchange coefficients on the faces
+    Vec3 exchange_force_{};
     PressureSystem system_;
     std::vector<double> rhs_, scale_, new_pressure_;
     StepReport last_report_;
