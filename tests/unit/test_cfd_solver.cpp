@@ -129,6 +129,12 @@ TEST(CfdSolver, ModelBGradientIsEpsTimesModelA) {
         ex.k_sl.assign(g.cell_count(), k_bed);
         for (int n = 0; n < 10; ++n) ASSERT_EQ(fluid.step(1e-3, ex).status, StepStatus::ok);
         gradient[m] = fluid.pressure_gradient(0, 0, 6).z;
+        // the pressure is linear: the one-sided gradients at the inlet cell (zero normal gradient face)
+        // and at the outlet cell (through the fixed p_d = 0 half a cell away) are the same
+        EXPECT_NEAR(fluid.pressure_gradient(0, 0, 0).z / gradient[m], 1.0, 1e-9);
+        EXPECT_NEAR(fluid.pressure_gradient(0, 0, 11).z / gradient[m], 1.0, 1e-9);
+        EXPECT_EQ(fluid.mean_pressure(2, g.upper().z), 0.0);  // on the outlet face
+        EXPECT_NEAR(fluid.mean_pressure(2, 0.115), -0.005 * gradient[m], 1e-9 * std::fabs(gradient[m]));
         // the exchange's force on the fluid: -K u V on each of the 11 faces inside the column
         const double expected_force = -k_bed * (u_in / eps_bed) * g.cell_volume() * 11;
         EXPECT_NEAR(fluid.exchange_force().z, expected_force, 1e-9 * std::fabs(expected_force));
@@ -351,4 +357,23 @@ TEST(CfdSolver, RejectsBadInput) {
     EXPECT_THROW(f.step(1e-3, ex), std::invalid_argument);
     g.cells[1] = 0;
     EXPECT_THROW(FluidSolver(g, s), std::invalid_argument);
+}
+
+// A zero_gradient face fixes no pressure (boundary.h): a column with an inlet below and a zero-gradient
+// top has only velocity faces, so the pressure reference is its mean (PHYSICS.md 6.4), and the
+// extrapolated outflow carries the inflow.
+TEST(CfdSolver, ZeroGradientOutflowWithMeanPressureReference) {
+    GridGeometry g;
+    g.cells = {2, 2, 8};
+    g.spacing = {0.01, 0.01, 0.01};
+    FluidSettings s = column_settings(0.005, BoundaryKind::wall);
+    s.faces[5] = kind(BoundaryKind::zero_gradient);
+    FluidSolver f(g, s);
+    for (int n = 0; n < 50; ++n) ASSERT_EQ(f.step(0.01).status, StepStatus::ok);
+    const double inflow = 0.005 * 0.02 * 0.02;
+    EXPECT_NEAR(f.flow_rate(2, 8), inflow, 1e-9 * inflow);
+    double mean = 0;
+    for (double p : f.dynamic_pressure()) mean += p;
+    EXPECT_NEAR(mean / g.cell_count(), 0.0, 1e-12);
+    EXPECT_LT(f.last_report().continuity_residual, 1e-9);
 }

@@ -9,11 +9,13 @@
 //   slip              0                                     zero normal gradient       zero normal gradient
 //   velocity_inlet    superficial `velocity` into the box   0                          zero normal gradient
 //   pressure_outlet   zero gradient, then projected         zero normal gradient       fixed `pressure`
-//   zero_gradient     zero gradient (not projected)         zero normal gradient       zero normal gradient
+//   zero_gradient     zero gradient (not projected, see     zero normal gradient       zero normal gradient
+//                     below)
 //
-// zero_gradient fixes no pressure: the flux through it is the one extrapolated from the cells inside,
-// so pair it with a pressure outlet elsewhere (with only velocity faces the pressure reference is the
-// mean, PHYSICS.md 6.4, and the extrapolated fluxes must balance the box's inflow).
+// zero_gradient fixes no pressure: the flux through it is the one extrapolated from the faces inside.
+// With a pressure outlet elsewhere the outlet takes up any imbalance; with only velocity faces (the
+// pressure reference is then the mean, PHYSICS.md 6.4) the step shifts the zero_gradient faces' flux by
+// one value per unit area so that the box's net outflow matches the change of fluid volume inside.
 #include <array>
 #include <string>
 

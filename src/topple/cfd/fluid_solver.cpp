@@ -295,6 +295,54 @@ StepReport FluidSolver::step(double dt, const ExchangeFields& ex) {
         }
     }
 
+    // With no pressure fixed anywhere the pressure equation is solvable only if the box's net outflow
+    // balances the change of fluid volume inside. Wall, slip and inlet faces fix their flux; the flux
+    // extrapolated onto zero_gradient faces need not balance them, so it is shifted by the same flux per
+    // unit area on all of them until it does (a mass-conserving outflow). Serial sums: thread-independent.
+    if (system_.singular) {
+        double imbalance = 0, open_area = 0;  // outflow + d/dt of the fluid volume [m^3/s]; zero_gradient area
+        for (int k = 0; k < grid_.cells[2]; ++k)
+            for (int j = 0; j < grid_.cells[1]; ++j)
+                for (int i = 0; i < grid_.cells[0]; ++i)
+                    imbalance += (eps_next_(i, j, k) - eps_(i, j, k)) / dt * grid_.cell_volume();
+        for (int a = 0; a < 3; ++a) {
+            const Index3 nf = grid_.face_cells(a);
+            const int p = (a + 1) % 3, q = (a + 2) % 3;
+            const double area = grid_.cell_volume() / grid_.spacing[a];
+            for (int side = 0; side < 2; ++side) {
+                const bool open = settings_.faces[face_number(a, side)].kind == BoundaryKind::zero_gradient;
+                for (int t = 0; t < nf[q]; ++t)
+                    for (int r = 0; r < nf[p]; ++r) {
+                        Index3 f{};
+                        f[a] = side == 0 ? 0 : grid_.cells[a];
+                        f[p] = r;
+                        f[q] = t;
+                        imbalance += (side == 0 ? -1.0 : 1.0) * flux_star_[a](f) * area;
+                        if (open) open_area += area;
+                    }
+            }
+        }
+        if (open_area > 0) {
+            const double shift = -imbalance / open_area;  // outward superficial velocity added
+            for (int a = 0; a < 3; ++a) {
+                const Index3 nf = grid_.face_cells(a);
+                const int p = (a + 1) % 3, q = (a + 2) % 3;
+                for (int side = 0; side < 2; ++side) {
+                    if (settings_.faces[face_number(a, side)].kind != BoundaryKind::zero_gradient) continue;
+                    for (int t = 0; t < nf[q]; ++t)
+                        for (int r = 0; r < nf[p]; ++r) {
+                            Index3 f{};
+                            f[a] = side == 0 ? 0 : grid_.cells[a];
+                            f[p] = r;
+                            f[q] = t;
+                            flux_star_[a](f) += side == 0 ? -shift : shift;
+                            new_velocity_[a](f) = flux_star_[a](f) / face_void_fraction(eps_next_, a, f);
+                        }
+                }
+            }
+        }
+    }
+
     // 2. the pressure equation A p = b (pressure_solver.h), A = -div(beta grad), b = -(div (eps u)* +
     //    d eps/dt) + the outlets' fixed pressures
     rhs_.assign(ncell, 0.0);
