@@ -25,6 +25,15 @@
 //   3. correction (eps u)^{n+1} = (eps u)* - beta grad p_d, so that the discrete continuity holds with
 //      the void fractions of both ends of the step.
 // Advection and viscosity are explicit (forward Euler): see stable_time_step() for the limits.
+//
+// Use (the coupling, per exchange interval; DESIGN.md "Coupling algorithm"):
+//   FluidSolver fluid(grid, settings);             // at rest, eps = 1
+//   fluid.set_void_fraction(eps0);                 // once, from the particles
+//   ...
+//   fluid.set_next_void_fraction(eps_next);        // eps at the end of the step
+//   StepReport r = fluid.step(dt, exchange);       // K_sl, K_sl U_s (and sources) per cell
+//   if (r.status != StepStatus::ok) { checkpoint fluid.save_state(), stop }
+//   fluid.cell_velocity(i, j, k), fluid.pressure_gradient(i, j, k)  -> forces on the particles
 #include <array>
 #include <cstddef>
 #include <functional>
