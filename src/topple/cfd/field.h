@@ -4,6 +4,7 @@
 // ghosts. The solver fills the ghosts from the boundary conditions (cfd/boundary.h) before it reads
 // them, so the stencils need no special case at the box's sides.
 #include <array>
+#include <cassert>
 #include <cstddef>
 #include <vector>
 
@@ -27,6 +28,8 @@ public:
 
     [[nodiscard]] const Index3& extent() const { return n_; }
     [[nodiscard]] std::size_t index(int i, int j, int k) const {
+        // a stencil reaching past the ghost layer would wrap into the next row: caught in debug builds
+        assert(i >= -1 && i <= n_[0] && j >= -1 && j <= n_[1] && k >= -1 && k <= n_[2]);
         return static_cast<std::size_t>(i + 1) + sj_ * static_cast<std::size_t>(j + 1) +
                sk_ * static_cast<std::size_t>(k + 1);
     }
