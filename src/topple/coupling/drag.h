@@ -9,6 +9,7 @@
 //    return. The fluid receives -f_d through the cell weights (void_fraction.h).
 //  - Re_p = rho_f d eps |U_r| / mu, the Reynolds number of the superficial slip eps U_r, as in every CFDEM
 //    drag model (`Rep = ds*voidfraction*magUr/nuf`, PHYSICS.md 7).
+//  - eps > 0 is the caller's (the void fraction's floor eps_min, void_fraction.h); eps <= 1.
 //  - Model A (the default, PHYSICS.md 6.1) uses beta_i as the law gives it; model B divides it by eps, as
 //    CFDEM does (`if (modelType_=="B") dragCoefficient /= voidfraction`).
 //  - The fluid solver uses the dynamic pressure p_d = p - rho_f g.x (DESIGN.md, "Physics conventions"), so
@@ -112,7 +113,7 @@ inline double koch_hill_beta(double d, double eps, double slip, double rho_f, do
 inline double beetstra_beta(double d, double eps, double slip, double rho_f, double mu) {
     const double phi = 1.0 - eps;
     const double re = particle_reynolds(d, eps, slip, rho_f, mu);
-    double f = 10.0 * phi / (eps * eps) + eps * eps * (1.0 + 1.5 * std::sqrt(phi));
+    double f = 10.0 * phi / (eps * eps) + eps * eps * (1.0 + 1.5 * std::sqrt(std::max(phi, 0.0)));
     if (re > 0) {
         const double q = 0.5 * (1.0 + 4.0 * phi);
         const double rq = std::pow(re, q);
