@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <stdexcept>
 #include <vector>
 
 #include "topple/core/rng.h"
@@ -91,6 +92,30 @@ TEST(CouplingVoidFraction, OctantVolumeMatchesIndependentQuadrature) {
     }
     std::printf("octant volume vs quadrature: worst error %.3g of the sphere volume\n", worst);
     EXPECT_LT(worst, 1e-15);
+}
+
+// Cell volumes (sphere_box_volume, the 8-corner inclusion-exclusion) against the same independent
+// quadrature (mpmath, 20 digits), unit sphere at the origin:
+//   [0.2, 0.7] x [-0.3, 0.4] x [-1, 0.1]       0.33332078274333774
+//   [0.9, 2] x [-0.1, 0.1] x [-0.2, 0.2]       0.0073289765617864259  (a sliver beyond x = 0.9)
+//   [-0.5, -0.45] x [0.6, 0.7] x [0.3, 0.5]    0.001 exactly          (a box wholly inside)
+//   [0.5, 0.6]^3                               0.0009460956347069751  (a corner cut by the surface)
+// Relative to each cell's own volume; measured worst 5.1e-14, on the sliver (printed). sphere_box_volume
+// mirrors each axis so the box is on the negative side; without that (the plain 8-corner sum of octants of
+// the sphere's size) the corner box came out at 1.1e-12 and the inside box at 2.2e-13.
+TEST(CouplingVoidFraction, CellVolumesMatchIndependentQuadrature) {
+    struct Box {
+        Vec3 lo, hi;
+        double v;
+    };
+    const Box boxes[] = {{{0.2, -0.3, -1.0}, {0.7, 0.4, 0.1}, 0.33332078274333774},
+                         {{0.9, -0.1, -0.2}, {2.0, 0.1, 0.2}, 0.0073289765617864259},
+                         {{-0.5, 0.6, 0.3}, {-0.45, 0.7, 0.5}, 0.001},
+                         {{0.5, 0.5, 0.5}, {0.6, 0.6, 0.6}, 0.0009460956347069751}};
+    double worst = 0;
+    for (const Box& b : boxes) worst = std::max(worst, std::fabs(sphere_box_volume({0, 0, 0}, 1, b.lo, b.hi) / b.v - 1));
+    std::printf("cell volumes vs quadrature: worst relative error %.3g\n", worst);
+    EXPECT_LT(worst, 1e-12);
 }
 
 // Exact values and identities of G: the octant 1/8, the half 1/2, the caps pi h^2 (3 - h)/3, the whole
@@ -257,10 +282,16 @@ TEST(CouplingVoidFraction, WeightHistoryAcrossAFaceHasNoJumps) {
                           {{2 * h - 1.1 * r * s2, 2 * h - 1.1 * r * s2, 1.3 * h}, {s2, s2, 0}, g.cell_index(2, 2, 1)}};
     for (const Path& path : paths) {
         std::vector<double> wh;
+        const std::vector<double> fx{2e-5}, fy{0.0}, fz{-1e-5};  // a fluid force on the particle [N]
         for (int k = 0; k <= steps; ++k) {
             const Vec3 p = path.start + (k * ds) * path.dir;
             const std::vector<double> x{p.x}, y{p.y}, z{p.z}, rad{r};
-            wh.push_back(weight_in(build_cell_weights(g, x, y, z, rad), 0, path.cell));
+            const CellWeights w = build_cell_weights(g, x, y, z, rad);
+            wh.push_back(weight_in(w, 0, path.cell));
+            // the reaction force sent to the cell follows the weight: -w f / V_c
+            const CellVector rf = reaction_force_density(g, w, fx, fy, fz);
+            ASSERT_NEAR(rf.x[path.cell], -wh.back() * fx[0] / g.cell_volume(), 1e-15 * fx[0] / g.cell_volume());
+            ASSERT_NEAR(rf.z[path.cell], -wh.back() * fz[0] / g.cell_volume(), 1e-15 * fx[0] / g.cell_volume());
         }
         EXPECT_NEAR(wh.front(), 0.0, 1e-15);
         if (path.dir.y == 0) {
@@ -397,6 +428,17 @@ TEST(CouplingVoidFraction, ThreadCountIndependent) {
 
 // Trilinear cell-centre interpolation: exact for a linear field between the outermost centres, constant
 // beyond them, and constant along a direction of one cell.
+TEST(CouplingVoidFraction, RefusesBadInput) {
+    const auto g = grid({0, 0, 0}, {1, 1, 1}, 2, 2, 2);
+    const std::vector<double> x{0.5, 1.0}, y{0.5, 1.0}, z{0.5, NAN}, r{0.1, 0.1}, r0{0.1, 0.0}, shorter{0.1};
+    EXPECT_THROW((void)build_cell_weights(g, x, y, z, r), std::invalid_argument);
+    EXPECT_THROW((void)build_cell_weights(g, x, y, x, r0), std::invalid_argument);
+    EXPECT_THROW((void)build_cell_weights(g, x, y, shorter, r), std::invalid_argument);
+    const CellWeights w = build_cell_weights(g, x, y, x, r);
+    EXPECT_THROW((void)void_fraction(g, w, shorter, 0.1), std::invalid_argument);
+    EXPECT_THROW((void)void_fraction(grid({0, 0, 0}, {1, 1, 1}, 3, 2, 2), w, r, 0.1), std::invalid_argument);
+}
+
 TEST(CouplingVoidFraction, TrilinearInterpolation) {
     const auto g = grid({1, 2, 3}, {0.5, 2.0, 0.25}, 4, 1, 6);
     std::vector<double> f(g.cell_count());

@@ -101,6 +101,34 @@ double unit_octant_volume(double a, double b, double c) {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+// Volume of the unit sphere in the box [lo, hi] (relative coordinates, bounds may be infinite): the
+// inclusion-exclusion sum of G over the box's 8 corners. Each axis is first mirrored, if need be, so that
+// the box lies on the negative side of the centre (the sphere is symmetric): the octants {x < a} at its
+// corners are then the small ones, and a small cell near the surface is not the difference of volumes of the
+// order of the sphere's (the rounding of G is ~1e-16 of the octant's volume, not of the sphere's).
+double unit_box_volume(const double lo_in[3], const double hi_in[3]) {
+    double lo[3], hi[3];
+    for (int k = 0; k < 3; ++k) {
+        if (lo_in[k] + hi_in[k] > 0) {  // false for (-inf, inf): nothing to gain
+            lo[k] = -hi_in[k];
+            hi[k] = -lo_in[k];
+        } else {
+            lo[k] = lo_in[k];
+            hi[k] = hi_in[k];
+        }
+        if (!(hi[k] > lo[k])) return 0.0;
+    }
+    double v = 0;
+    for (int k = 0; k < 2; ++k)
+        for (int j = 0; j < 2; ++j)
+            for (int i = 0; i < 2; ++i) {
+                const double g = unit_octant_volume(i ? hi[0] : lo[0], j ? hi[1] : lo[1], k ? hi[2] : lo[2]);
+                v += ((i + j + k) % 2 == 1) ? g : -g;  // + at the upper corner (1,1,1)
+            }
+    return std::max(v, 0.0);  // a box the sphere misses can come out at -1e-17: no negative volumes
+}
+
+
 // The cells of one axis that a sphere's bounding box covers, clipped to [0, n-1], and the relative
 // coordinates of the faces between them: bounds[0] = -inf, bounds[m] = +inf (the first and last cells of
 // the range reach out to infinity: at a domain face that is what gives the outside part to the nearest
@@ -130,17 +158,9 @@ double sphere_octant_volume(double a, double b, double c, double radius) {
 }
 
 double sphere_box_volume(Vec3 centre, double radius, Vec3 lo, Vec3 hi) {
-    const double xs[2] = {(lo.x - centre.x) / radius, (hi.x - centre.x) / radius};
-    const double ys[2] = {(lo.y - centre.y) / radius, (hi.y - centre.y) / radius};
-    const double zs[2] = {(lo.z - centre.z) / radius, (hi.z - centre.z) / radius};
-    double v = 0;
-    for (int k = 0; k < 2; ++k)
-        for (int j = 0; j < 2; ++j)
-            for (int i = 0; i < 2; ++i) {
-                const double g = unit_octant_volume(xs[i], ys[j], zs[k]);
-                v += ((i + j + k) % 2 == 1) ? g : -g;  // + at the upper corner (1,1,1)
-            }
-    return v * radius * radius * radius;
+    const double l[3] = {(lo.x - centre.x) / radius, (lo.y - centre.y) / radius, (lo.z - centre.z) / radius};
+    const double h[3] = {(hi.x - centre.x) / radius, (hi.y - centre.y) / radius, (hi.z - centre.z) / radius};
+    return unit_box_volume(l, h) * radius * radius * radius;
 }
 
 std::vector<double> sphere_volumes(std::span<const double> radius) {
@@ -157,7 +177,13 @@ CellWeights build_cell_weights(const cfd::GridGeometry& grid, std::span<const do
     if (grid.cell_count() > std::numeric_limits<std::uint32_t>::max() ||
         n > std::numeric_limits<std::uint32_t>::max())
         throw std::invalid_argument("build_cell_weights: more cells or particles than 32-bit indices hold");
+    for (std::size_t p = 0; p < n; ++p)  // before the parallel passes, which must not throw
+        if (!(radius[p] > 0) || !std::isfinite(radius[p]) || !std::isfinite(x[p]) || !std::isfinite(y[p]) ||
+            !std::isfinite(z[p]))
+            throw std::invalid_argument("build_cell_weights: a particle has a non-finite position or a radius <= 0");
     const int nx = grid.cells[0], ny = grid.cells[1], nz = grid.cells[2];
+    if (nx < 1 || ny < 1 || nz < 1 || !(grid.spacing.x > 0) || !(grid.spacing.y > 0) || !(grid.spacing.z > 0))
+        throw std::invalid_argument("build_cell_weights: the grid has no cells");
     CellWeights w;
     w.offset.assign(n + 1, 0);
 
@@ -174,13 +200,12 @@ CellWeights build_cell_weights(const cfd::GridGeometry& grid, std::span<const do
     w.cell.resize(entries);
     w.weight.resize(entries);
 
-    // Pass 2: each particle fills its own slots. G at every corner of its cell range (the sphere's
-    // coordinates, in units of its radius), then each cell's volume by inclusion-exclusion of its 8 corners.
-    // Summed over the cells, the signs telescope to G(+inf, +inf, +inf), the whole sphere; dividing by that
-    // value (the same function's) makes the weights sum to 1 up to the round-off of the sum.
+    // Pass 2: each particle fills its own slots: each cell's volume (unit_box_volume, in units of the
+    // radius), then the weights as the volumes over their sum, so that they sum to 1 up to round-off whatever
+    // the rounding of the volumes (the sum is the whole sphere to a few 1e-16).
 #pragma omp parallel if (n > kParallelMin)
     {
-        std::vector<double> bx, by, bz, g;
+        std::vector<double> bx, by, bz;
 #pragma omp for schedule(static)
         for (std::size_t p = 0; p < n; ++p) {
             const double r = radius[p];
@@ -193,30 +218,21 @@ CellWeights build_cell_weights(const cfd::GridGeometry& grid, std::span<const do
             axis_bounds(rx, x[p], r, grid.origin.x, grid.spacing.x, bx.data());
             axis_bounds(ry, y[p], r, grid.origin.y, grid.spacing.y, by.data());
             axis_bounds(rz, z[p], r, grid.origin.z, grid.spacing.z, bz.data());
-            const int gx = rx.count + 1, gy = ry.count + 1, gz = rz.count + 1;
-            g.resize(static_cast<std::size_t>(gx) * gy * gz);
-            for (int k = 0; k < gz; ++k)
-                for (int j = 0; j < gy; ++j)
-                    for (int i = 0; i < gx; ++i)
-                        g[i + static_cast<std::size_t>(gx) * (j + static_cast<std::size_t>(gy) * k)] =
-                            unit_octant_volume(bx[i], by[j], bz[k]);
-            const double whole = g.back();  // G(+inf, +inf, +inf)
-            auto at = [&](int i, int j, int k) {
-                return g[i + static_cast<std::size_t>(gx) * (j + static_cast<std::size_t>(gy) * k)];
-            };
-            std::size_t e = w.offset[p];
+            const std::size_t first = w.offset[p];
+            std::size_t e = first;
+            double sum = 0;
             for (int k = 0; k < rz.count; ++k)
                 for (int j = 0; j < ry.count; ++j)
                     for (int i = 0; i < rx.count; ++i) {
-                        const double v = at(i + 1, j + 1, k + 1) - at(i, j + 1, k + 1) - at(i + 1, j, k + 1) -
-                                         at(i + 1, j + 1, k) + at(i, j, k + 1) + at(i, j + 1, k) + at(i + 1, j, k) -
-                                         at(i, j, k);
-                        w.cell[e] = static_cast<std::uint32_t>(
-                            grid.cell_index(rx.first + i, ry.first + j, rz.first + k));
-                        // a cell the sphere misses can come out at -1e-17 of its volume: no negative weights
-                        w.weight[e] = std::max(v, 0.0) / whole;
+                        const double lo[3] = {bx[i], by[j], bz[k]}, hi[3] = {bx[i + 1], by[j + 1], bz[k + 1]};
+                        const double v = unit_box_volume(lo, hi);
+                        w.cell[e] = static_cast<std::uint32_t>(grid.cell_index(rx.first + i, ry.first + j, rz.first + k));
+                        w.weight[e] = v;
+                        sum += v;
                         ++e;
                     }
+            const double inv = 1.0 / sum;
+            for (std::size_t q = first; q < e; ++q) w.weight[q] *= inv;
         }
     }
 

@@ -36,7 +36,9 @@ namespace topple::coupling {
 [[nodiscard]] double sphere_octant_volume(double a, double b, double c, double radius);
 
 /// Volume of the sphere (centre, radius) inside the box [lo, hi] (bounds may be infinite): the
-/// inclusion-exclusion sum of sphere_octant_volume over the box's 8 corners.
+/// inclusion-exclusion sum of sphere_octant_volume over the box's 8 corners, each axis mirrored first so
+/// that the box lies on the negative side of the centre (small octants at a small cell near the surface).
+/// This is the volume build_cell_weights gives each cell.
 [[nodiscard]] double sphere_box_volume(Vec3 centre, double radius, Vec3 lo, Vec3 hi);
 
 /// 4/3 pi r^3 for each radius.
