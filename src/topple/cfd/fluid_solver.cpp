@@ -156,8 +156,20 @@ double FluidSolver::momentum_rate(int a, const Index3& n) const {
     // around the edge (ghost cells included, so a wall's edge has the eps of the cells beside it).
     const PaddedField& ua = velocity_[a];
     const double nu = settings_.fluid.kinematic_viscosity();
-    const double w_up = settings_.upwind_fraction, w_central = 1.0 - w_up;
+    const double w_up = settings_.upwind_fraction;
+    const bool hybrid = settings_.hybrid_advection;
     const double ha = grid_.spacing[a];
+    // The transported value at a flux point: the central mean blended with the upwind value, by the
+    // fraction w (hybrid: raised with the cell Peclet number of the transporting velocity u_t).
+    auto transported = [&](double q, double u_t, double h, double below, double above) {
+        double w = w_up;
+        if (hybrid) {
+            const double pe = std::fabs(u_t) * h / nu;
+            if (pe > 2) w = std::max(w, 1.0 - 2.0 / pe);
+        }
+        const double upwind = q >= 0 ? below : above;
+        return (1.0 - w) * 0.5 * (below + above) + w * upwind;
+    };
     double advection = 0, viscous = 0;
     for (int d = 0; d < 3; ++d) {
         const double h = grid_.spacing[d];
@@ -165,8 +177,7 @@ double FluidSolver::momentum_rate(int a, const Index3& n) const {
             auto flux = [&](const Index3& c) {  // at the centre of cell c (its faces c and c + e_a)
                 const Index3 c1 = shifted(c, a, 1);
                 const double q = 0.5 * (face_void_fraction(eps_, a, c) * ua(c) + face_void_fraction(eps_, a, c1) * ua(c1));
-                const double upwind = q >= 0 ? ua(c) : ua(c1);
-                return q * (w_central * 0.5 * (ua(c) + ua(c1)) + w_up * upwind);
+                return q * transported(q, 0.5 * (ua(c) + ua(c1)), h, ua(c), ua(c1));
             };
             auto stress = [&](const Index3& c) { return eps_(c) * 2.0 * nu * (ua(shifted(c, a, 1)) - ua(c)) / h; };
             const Index3 left = shifted(n, a, -1);
@@ -178,8 +189,7 @@ double FluidSolver::momentum_rate(int a, const Index3& n) const {
             auto flux = [&](const Index3& m) {
                 const Index3 md = shifted(m, d, -1), ma = shifted(m, a, -1);
                 const double q = 0.5 * (face_void_fraction(eps_, d, m) * ud(m) + face_void_fraction(eps_, d, ma) * ud(ma));
-                const double upwind = q >= 0 ? ua(md) : ua(m);
-                return q * (w_central * 0.5 * (ua(md) + ua(m)) + w_up * upwind);
+                return q * transported(q, 0.5 * (ud(m) + ud(ma)), h, ua(md), ua(m));
             };
             auto stress = [&](const Index3& m) {
                 const Index3 md = shifted(m, d, -1), ma = shifted(m, a, -1), mad = shifted(ma, d, -1);
@@ -498,7 +508,10 @@ TimeStepLimits FluidSolver::time_step_limits(double target_courant) const {
     for (int a = 0; a < 3; ++a) inv_h2 += 1.0 / (grid_.spacing[a] * grid_.spacing[a]);
     lim.advection = rate > 0 ? target_courant / rate : kInfinity;
     lim.diffusion = 1.0 / (2.0 * nu * inv_h2);
-    lim.central = settings_.upwind_fraction < 1 && speed2 > 0 ? 2.0 * nu / speed2 : kInfinity;
+    // Hybrid advection needs no central limit: where Pe <= 2 it is implied by the diffusion limit, elsewhere
+    // the added diffusion |u| h / 2 keeps the step stable at the Courant limit.
+    lim.central = settings_.upwind_fraction < 1 && !settings_.hybrid_advection && speed2 > 0 ? 2.0 * nu / speed2
+                                                                                             : kInfinity;
     return lim;
 }
 

@@ -68,6 +68,13 @@ struct FluidSettings {
     /// differences do not oscillate and upwinding would add a numerical viscosity larger than the real
     /// one. The blend is there for faster flows outside the bed.
     double upwind_fraction = 0;
+    /// Hybrid differencing (Spalding 1972; Patankar 1980, 5.2-5.3): per face, the upwind fraction rises to
+    /// max(upwind_fraction, 1 - 2/Pe) with the cell Peclet number Pe = |u| h / nu of the transporting
+    /// velocity. Central (second order) where Pe <= 2, where it needs no help; where Pe > 2 the numerical
+    /// diffusion it adds is what keeps forward Euler stable at a Courant number below 1, instead of the
+    /// central limit dt <= 2 nu / |u|^2 (for water at 1 m/s: 2 microseconds). The runs' default (the case
+    /// key fluid.advection); off here so that the verification tests see the plain central scheme.
+    bool hybrid_advection = false;
     double pressure_tolerance = 1e-10;  ///< relative, see PressureSolver::solve
     int pressure_max_iterations = 2000;
 };

@@ -216,6 +216,9 @@ struct GravityIncreaseSection {
 /// p_d = p - rho_f g.x (DESIGN.md), so gravity never enters the fluid's keys.
 enum class FluidFormulation { model_a, model_b };  ///< PHYSICS.md 6.1: -eps grad p (A) or -grad p (B)
 enum class DragLaw { di_felice, gidaspow, koch_hill, beetstra };  ///< PHYSICS.md 7.1-7.2
+/// The momentum advection: hybrid (central where the cell Peclet number is <= 2, blended towards upwind above:
+/// cfd::FluidSettings::hybrid_advection), central, or first-order upwind.
+enum class FluidAdvection { hybrid, central, upwind };
 /// A face of the fluid box (PHYSICS.md 6.4). velocity: the superficial velocity through the face, positive into
 /// the box, reached linearly over ramp_time; pressure: the outlet's dynamic pressure.
 enum class FluidBoundaryType { wall, slip, velocity_inlet, pressure_outlet, zero_gradient };
@@ -233,6 +236,7 @@ struct FluidSection {
     double viscosity = 1e-3;          ///< mu [Pa s] (water; Table 5's "1e-6" is nu in m2/s, DESIGN.md)
     FluidFormulation formulation = FluidFormulation::model_a;
     DragLaw drag = DragLaw::di_felice;
+    FluidAdvection advection = FluidAdvection::hybrid;
     Vec3 min, max;                    ///< the fluid box [m] (default: the domain)
     std::array<long long, 3> cells{1, 1, 1};  ///< nx, ny, nz
     long long coupling_interval = 100;  ///< DEM steps per exchange (PHYSICS.md 9)

@@ -806,7 +806,7 @@ GravityIncreaseSection read_gravity_increase(const TableReader& t) {
 
 /// [fluid] and its [fluid.boundary.<face>] tables (issue 12; PHYSICS.md 6-9).
 FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
-    t.refuse_unknown({"density", "viscosity", "formulation", "drag", "min", "max", "cells", "coupling_interval",
+    t.refuse_unknown({"density", "viscosity", "formulation", "drag", "advection", "min", "max", "cells", "coupling_interval",
                       "max_courant", "void_fraction_min", "pressure_tolerance", "pressure_max_iterations", "boundary"});
     FluidSection f;
     f.enabled = true;
@@ -819,6 +819,10 @@ FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
              : drag == "gidaspow" ? DragLaw::gidaspow
              : drag == "koch_hill" ? DragLaw::koch_hill
                                    : DragLaw::beetstra;
+    const std::string advection = t.choice("advection", {"hybrid", "central", "upwind"}, "hybrid");
+    f.advection = advection == "hybrid"    ? FluidAdvection::hybrid
+                  : advection == "central" ? FluidAdvection::central
+                                           : FluidAdvection::upwind;
     f.min = t.vec3("min", domain.min);
     f.max = t.vec3("max", domain.max);
     static const char* const axis[3] = {"x", "y", "z"};

@@ -299,6 +299,8 @@ std::string resolved_toml(const Case& c) {
         w.string("formulation", f.formulation == FluidFormulation::model_a ? "A" : "B");
         static const char* const drags[] = {"di_felice", "gidaspow", "koch_hill", "beetstra"};
         w.string("drag", drags[static_cast<int>(f.drag)]);
+        static const char* const advections[] = {"hybrid", "central", "upwind"};
+        w.string("advection", advections[static_cast<int>(f.advection)]);
         w.vec3("min", f.min);
         w.vec3("max", f.max);
         w.int3("cells", f.cells);

@@ -326,14 +326,15 @@ bool attribute(std::string_view tag, std::string_view name, std::string& value) 
 
 }  // namespace
 
-void PvdIndex::add(double time, const std::string& file_relative) {
+void PvdIndex::add(double time, const std::string& file_relative, int part) {
     for (Entry& e : entries_) {
         if (e.file == file_relative) {
             e.time = time;
+            e.part = part;
             return;
         }
     }
-    entries_.push_back({time, file_relative});
+    entries_.push_back({time, file_relative, part});
 }
 
 void PvdIndex::truncate_after(double time) {
@@ -348,10 +349,38 @@ std::string PvdIndex::text() const {
                    "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
                    "  <Collection>\n");
     for (const Entry& e : entries_)
-        fmt::format_to(it, "    <DataSet timestep=\"{:.17g}\" group=\"\" part=\"0\" file=\"{}\"/>\n", e.time,
-                       xml_escape(e.file));
+        fmt::format_to(it, "    <DataSet timestep=\"{:.17g}\" group=\"\" part=\"{}\" file=\"{}\"/>\n", e.time,
+                       e.part, xml_escape(e.file));
     fmt::format_to(it, "  </Collection>\n</VTKFile>\n");
     return fmt::to_string(out);
+}
+
+std::string cells_vti(const CellGrid& grid, const std::vector<CellArray>& arrays, double time, long long step) {
+    AppendedXml f;
+    const auto& n = grid.cells;
+    fmt::format_to(std::back_inserter(f.xml),
+                   "<?xml version=\"1.0\"?>\n"
+                   "<VTKFile type=\"ImageData\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n"
+                   "  <ImageData WholeExtent=\"0 {} 0 {} 0 {}\" Origin=\"{:.17g} {:.17g} {:.17g}\" "
+                   "Spacing=\"{:.17g} {:.17g} {:.17g}\">\n"
+                   "    <FieldData>\n"
+                   "      <DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">"
+                   "{:.17g}</DataArray>\n"
+                   "      <DataArray type=\"Int64\" Name=\"Step\" NumberOfTuples=\"1\" format=\"ascii\">"
+                   "{}</DataArray>\n"
+                   "    </FieldData>\n"
+                   "    <Piece Extent=\"0 {} 0 {} 0 {}\">\n"
+                   "      <CellData>\n",
+                   n[0], n[1], n[2], grid.origin.x, grid.origin.y, grid.origin.z, grid.spacing.x, grid.spacing.y,
+                   grid.spacing.z, time, step, n[0], n[1], n[2]);
+    for (const CellArray& a : arrays) f.data_array("        ", "Float64", a.name, a.components, a.values);
+    f.xml += "      </CellData>\n    </Piece>\n  </ImageData>\n";
+    return f.finish();
+}
+
+void write_cells_vti(const std::string& path, const CellGrid& grid, const std::vector<CellArray>& arrays, double time,
+                     long long step) {
+    write_file_atomic(path, cells_vti(grid, arrays, time, step));
 }
 
 void PvdIndex::write(const std::string& path) const { write_file_atomic(path, text()); }
@@ -375,7 +404,10 @@ PvdIndex PvdIndex::read(const std::string& path) {
         const double time = std::strtod(t.c_str(), &stop);
         if (t.empty() || stop != t.c_str() + t.size())
             throw std::runtime_error(path + ": <DataSet> timestep \"" + t + "\" is not a number");
-        index.entries_.push_back({time, file});
+        std::string part_text;
+        int part = 0;
+        if (attribute(tag, "part", part_text)) part = std::atoi(part_text.c_str());
+        index.entries_.push_back({time, file, part});
         pos = end + 1;
     }
     return index;

@@ -6,6 +6,7 @@
 // Points are written sorted by ball id, never in array order, so two runs that differ only by the
 // internal order of the balls write the same bytes. Each file carries its time and step as FieldData
 // (TimeValue, Step), which ParaView reads as the time of the data set.
+#include <array>
 #include <string>
 #include <vector>
 
@@ -33,6 +34,22 @@ std::string contacts_vtp(const dem::DemSystem& sys);
 void write_cracks_vtp(const std::string& path, const dem::DemSystem& sys);
 std::string cracks_vtp(const dem::DemSystem& sys);
 
+/// A field on a uniform grid of cells (the fluid): VTK XML ImageData (.vti) with CellData, appended raw.
+/// Each array has one value per cell (components = 1) or three (a vector, interleaved x, y, z), in the grid's
+/// order (i fastest, then j, then k). FieldData TimeValue and Step as the particle files.
+struct CellArray {
+    std::string name;
+    int components = 1;
+    std::vector<double> values;       ///< cells x components
+};
+struct CellGrid {
+    Vec3 origin{}, spacing{1, 1, 1};
+    std::array<int, 3> cells{1, 1, 1};
+};
+void write_cells_vti(const std::string& path, const CellGrid& grid, const std::vector<CellArray>& arrays, double time,
+                     long long step);
+std::string cells_vti(const CellGrid& grid, const std::vector<CellArray>& arrays, double time, long long step);
+
 /// The .pvd collection file: one DataSet per snapshot, with its time and its path relative to the
 /// .pvd file. A resumed run rebuilds it with read(), drops the entries after the checkpoint time
 /// with truncate_after(), then goes on adding.
@@ -41,10 +58,12 @@ public:
     struct Entry {
         double time = 0;
         std::string file;
+        int part = 0;                 ///< data sets of one time with different parts are shown together
     };
 
     /// Adds a snapshot. A file already listed is replaced (the snapshot was rewritten), not repeated.
-    void add(double time, const std::string& file_relative);
+    /// `part` 0 is the balls; the fluid's grid of the same time is part 1, so ParaView shows both at once.
+    void add(double time, const std::string& file_relative, int part = 0);
     /// Writes the collection atomically; times are printed with %.17g (read() gives the same bits).
     void write(const std::string& path) const;
     /// Drops every entry whose time is > `time` (an entry at exactly `time` stays).

@@ -17,6 +17,8 @@ cfd::FluidSettings fluid_settings(const FluidSection& f) {
     s.fluid.density = f.density;
     s.fluid.viscosity = f.viscosity;
     s.formulation = f.formulation == FluidFormulation::model_a ? cfd::Formulation::model_a : cfd::Formulation::model_b;
+    s.hybrid_advection = f.advection == FluidAdvection::hybrid;
+    s.upwind_fraction = f.advection == FluidAdvection::upwind ? 1.0 : 0.0;
     s.pressure_tolerance = f.pressure_tolerance;
     s.pressure_max_iterations = static_cast<int>(f.pressure_max_iterations);
     for (std::size_t k = 0; k < 6; ++k) {

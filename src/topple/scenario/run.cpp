@@ -194,6 +194,40 @@ void write_snapshot(RunContext& r) {
     io::write_particles_vtp(r.dir + "/" + name, r.sys);
     r.pvd.add(r.sys.time, name);
     r.pvd.write(r.dir + "/particles.pvd");
+    if (r.fluid) {
+        // The fluid's cells beside the balls, as part 1 of the same time in particles.pvd.
+        const coupling::FluidCoupling& f = *r.fluid;
+        const cfd::GridGeometry& g = f.grid();
+        io::CellGrid grid{g.origin, g.spacing, g.cells};
+        const std::size_t n = g.cell_count();
+        const auto u = f.fluid().cell_velocity_field();
+        std::vector<double> velocity(3 * n), gradient(3 * n), force(3 * n), total_pressure(n);
+        const coupling::CellVector& fd = f.particle_force_density();
+        for (int k = 0; k < g.cells[2]; ++k)
+            for (int j = 0; j < g.cells[1]; ++j)
+                for (int i = 0; i < g.cells[0]; ++i) {
+                    const std::size_t c = g.cell_index(i, j, k);
+                    const Vec3 gp = f.fluid().pressure_gradient(i, j, k);
+                    for (int a = 0; a < 3; ++a) {
+                        velocity[3 * c + a] = u[a][c];
+                        gradient[3 * c + a] = gp[a];
+                        force[3 * c + a] = fd.x.empty() ? 0.0 : (a == 0 ? fd.x[c] : a == 1 ? fd.y[c] : fd.z[c]);
+                    }
+                    // Total pressure with the water surface at the top of the fluid box.
+                    total_pressure[c] = f.fluid().total_pressure(i, j, k, r.sys.settings.gravity, g.upper());
+                }
+        const std::string name = fmt::format("snapshots/fluid_{:09}.vti", r.sys.step_index);
+        io::write_cells_vti(r.dir + "/" + name, grid,
+                            {{"velocity", 3, velocity},
+                             {"dynamic_pressure", 1, f.fluid().dynamic_pressure()},
+                             {"pressure", 1, total_pressure},
+                             {"pressure_gradient", 3, gradient},
+                             {"void_fraction", 1, f.void_fraction()},
+                             {"particle_force_density", 3, force}},
+                            r.sys.time, r.sys.step_index);
+        r.pvd.add(r.sys.time, name, 1);
+        r.pvd.write(r.dir + "/particles.pvd");
+    }
     if (has_bonds_or_joints(r)) {
         // The cracks so far, beside each particle snapshot (cracks.pvd opens them as a time series).
         const std::string cracks = fmt::format("snapshots/cracks_{:09}.vtp", r.sys.step_index);
