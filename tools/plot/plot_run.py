@@ -845,6 +845,30 @@ def plot_slope(run, out, summary, case):
     return True
 
 
+def plot_ergun(run, out, summary, case):
+    """The Ergun test (seed Figure 3): pressure drop against superficial velocity, with the Ergun equation for the
+    bed's measured porosity, Ergun per cell column (the bed's void-fraction field) and the drag law per cell column."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+    rows = read_csv(os.path.join(run, "ergun.csv"))
+    if not rows or rows.get("superficial_velocity") is None or rows["superficial_velocity"].size == 0:
+        return False
+    u = 1e3 * rows["superficial_velocity"]
+    order = np.argsort(u)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    ax.plot(u[order], rows["ergun_pressure_drop"][order], "k-", label="Ergun, bed porosity %.3f" % rows["bed_porosity"][0])
+    ax.plot(u[order], rows["ergun_columns_pressure_drop"][order], "k--", label="Ergun per cell column")
+    ax.plot(u[order], rows["law_columns_pressure_drop"][order], "b:", label="drag law per cell column")
+    ax.plot(u[order], rows["pressure_drop"][order], "ro", label="CFD-DEM (%s)" % ((summary or {}).get("ergun", {}).get("drag", "")))
+    ax.set_xlabel("superficial velocity [mm/s]")
+    ax.set_ylabel("pressure drop between the planes [Pa]")
+    ax.set_title(f"{case}: Ergun test (seed Fig. 3)")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    save(fig, os.path.join(out, "ergun.png"))
+    return True
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description="Plots of one Topple run directory.")
     parser.add_argument("run_dir", help="the run directory (holds series.csv, particles.csv)")
@@ -927,6 +951,12 @@ def main(argv=None):
                     written.append(name)
             except Exception as e:
                 warn(f"{name}.png failed: {type(e).__name__}: {e}")
+    if os.path.exists(os.path.join(run, "ergun.csv")):
+        try:
+            if plot_ergun(run, out, summary, case):
+                written.append("ergun")
+        except Exception as e:
+            warn(f"ergun.png failed: {type(e).__name__}: {e}")
     if os.path.exists(os.path.join(run, "heap_profile.csv")):
         try:
             if plot_heap(run, out, summary, case):

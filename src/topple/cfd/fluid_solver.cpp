@@ -204,6 +204,13 @@ double FluidSolver::momentum_rate(int a, const Index3& n) const {
     return viscous - advection;
 }
 
+void FluidSolver::set_face_boundary(int face, const FaceBoundary& boundary) {
+    if (face < 0 || face > 5) throw std::invalid_argument("fluid: a face number is 0 to 5");
+    FaceBoundary& b = settings_.faces[static_cast<std::size_t>(face)];
+    if (boundary.kind != b.kind) throw std::invalid_argument("fluid: set_face_boundary keeps the face's kind");
+    b = boundary;
+}
+
 // ---------------------------------------------------------------- one step
 
 StepReport FluidSolver::step(double dt, const ExchangeFields& ex) {

@@ -134,6 +134,11 @@ public:
     /// normal velocity are reset from their condition). For initial fields and manufactured solutions.
     void set_velocity(const std::function<double(int axis, Vec3 x)>& velocity);
 
+    /// Changes the condition of one face (face_number(axis, side)) from the next step on, keeping its kind: an
+    /// inlet's velocity between the points of a sweep (the Ergun test). Throws std::invalid_argument for
+    /// another kind (the pressure system's structure follows the kinds).
+    void set_face_boundary(int face, const FaceBoundary& boundary);
+
     /// Advances by dt. Never throws for a failed solve: the report says so and the state is unchanged.
     StepReport step(double dt, const ExchangeFields& exchange = {});
 

@@ -247,6 +247,18 @@ struct FluidSection {
     std::array<FluidBoundarySpec, 6> boundary{};  ///< per face (kFluidFaceNames)
 };
 
+/// [ergun]: the Ergun test of the coupling (issue 12; seed 2.6 and Table 1, PHYSICS.md 10a): the balls, all fixed,
+/// under a flow entering through the fluid box's z_min face (a velocity inlet) at each superficial velocity in
+/// turn until the fluid is steady; the pressure drop between two planes z = planes[0], planes[1] beside the Ergun
+/// equation with the bed's measured porosity between them.
+struct ErgunSection {
+    bool enabled = false;             ///< true when the case has an [ergun] table
+    std::vector<double> velocities;   ///< superficial velocities [m/s], in the order run
+    double plane_low = 0, plane_high = 0;  ///< the pressure planes z [m]
+    double steady_tolerance = 1e-3;   ///< steady when the fluid's velocity changes by less than this per second [1/s]
+    double max_time = 10;             ///< at most this much fluid time per velocity [s]
+};
+
 /// A case after parsing, defaults and validation: everything a run needs, nothing of TOML.
 struct Case {
     std::string file;                 ///< the case file as given
@@ -268,6 +280,7 @@ struct Case {
     SlopeSection slope;
     GravityIncreaseSection gravity_increase;
     FluidSection fluid;
+    ErgunSection ergun;
     std::vector<std::string> includes;  ///< fragments merged in, resolved paths, in order
     std::vector<std::string> warnings;  ///< what the check found doubtful but allowed ("file:line: key: ...")
 };

@@ -868,6 +868,23 @@ FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
     return f;
 }
 
+/// [ergun] (after [fluid]): the Ergun test's velocities and pressure planes.
+ErgunSection read_ergun(const TableReader& t, const FluidSection& f) {
+    t.refuse_unknown({"velocities", "planes", "steady_tolerance", "max_time"});
+    ErgunSection e;
+    e.enabled = true;
+    e.velocities = t.reals("velocities", Range{0.0, 100.0, true, false, "m/s", "superficial, through the z_min inlet"});
+    const std::vector<double> planes =
+        t.reals("planes", Range{f.min.z, f.max.z, false, false, "m", "inside the fluid box in z"}, 2);
+    if (planes.size() != 2 || !(planes[1] > planes[0])) {
+        t.fail("planes", "expected two heights [z_low, z_high] with z_high > z_low");
+    }
+    e.plane_low = planes[0], e.plane_high = planes[1];
+    e.steady_tolerance = t.real("steady_tolerance", positive("1/s", "relative velocity change per second"), 1e-3);
+    e.max_time = t.real("max_time", positive("s", "fluid time per velocity"), 10.0);
+    return e;
+}
+
 /// A case file that the calibration refers to: the path resolved against the case file's folder, and there.
 std::string resolve_case_path(const TableReader& t, const std::string& key, const std::string& written,
                               const fs::path& case_dir) {
@@ -1079,7 +1096,7 @@ void resolve_includes(TomlValue& tree, const std::string& name, IncludeState& st
 /// The sections a case file may have; which of them apply depends on the kind of case.
 const std::vector<std::string> root_keys = {"run",   "domain", "materials", "particles", "contact", "walls",
                                             "bonds", "joints", "dem",       "output",    "lab",     "calibration",
-                                            "fixed", "repose", "slope", "gravity_increase", "fluid"};
+                                            "fixed", "repose", "slope", "gravity_increase", "fluid", "ergun"};
 
 Case load_calibration_case(Case c, const TableReader& root, const fs::path& case_dir) {
     root.refuse_other_keys({"run", "calibration"},
@@ -1119,7 +1136,8 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
         root.fail("gravity_increase", "applies only to a slope case: add a [slope] table");
     }
     // A lab test and a slope run until their own stop criterion: run.steps is then at most that many.
-    c.run = read_run(root.table("run"), c.stem, lab || slope ? CaseKind::lab : CaseKind::plain);
+    // An Ergun test runs until each velocity is steady: like a lab test, run.steps is optional there.
+    c.run = read_run(root.table("run"), c.stem, lab || slope || root.has("ergun") ? CaseKind::lab : CaseKind::plain);
     std::optional<TableReader> lab_table;
     std::optional<LabBox> lab_box;
     if (slope) {
@@ -1194,6 +1212,15 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
     if (const auto fluid = root.optional_table("fluid")) {
         if (lab) root.fail("fluid", "not applicable in a lab test: the lab tests are dry");
         c.fluid = read_fluid(*fluid, c.domain);
+    }
+    if (const auto ergun = root.optional_table("ergun")) {
+        if (!c.fluid.enabled) root.fail("ergun", "needs a [fluid] table: the Ergun test is a flow through the bed");
+        if (slope) root.fail("ergun", "not applicable in a slope case");
+        if (c.fluid.boundary[4].type != FluidBoundaryType::velocity_inlet) {
+            ergun->fail("", "needs [fluid.boundary.z_min] type = \"velocity_inlet\": the flow enters there (its velocity "
+                            "is replaced by each of ergun.velocities in turn)");
+        }
+        c.ergun = read_ergun(*ergun, c.fluid);
     }
 
     // A resumed run takes its balls from the checkpoint and was checked when it started.

@@ -26,6 +26,7 @@ class TomlWriter {
     void vec3(const std::string& key, const Vec3& v) {
         line(key, fmt::format("[{}, {}, {}]", toml_float(v.x), toml_float(v.y), toml_float(v.z)));
     }
+    void raw(const std::string& key, const std::string& value) { line(key, value); }
     void int3(const std::string& key, const std::array<long long, 3>& v) {
         line(key, fmt::format("[{}, {}, {}]", v[0], v[1], v[2]));
     }
@@ -321,6 +322,16 @@ std::string resolved_toml(const Case& c) {
                 w.real("pressure", b.pressure);
             }
         }
+    }
+    if (c.ergun.enabled) {
+        const ErgunSection& e = c.ergun;
+        w.section("[ergun]");
+        std::string list;
+        for (double v : e.velocities) list += (list.empty() ? "" : ", ") + toml_float(v);
+        w.raw("velocities", "[" + list + "]");
+        w.raw("planes", "[" + toml_float(e.plane_low) + ", " + toml_float(e.plane_high) + "]");
+        w.real("steady_tolerance", e.steady_tolerance);
+        w.real("max_time", e.max_time);
     }
     return w.text();
 }

@@ -356,6 +356,30 @@ Vec3 TableReader::vec3(const std::string& key, std::optional<Vec3> fallback) con
     return out;
 }
 
+std::vector<double> TableReader::reals(const std::string& key, const Range& range, std::size_t max_count) const {
+    const TomlValue* v = required(key, false);
+    if (!v->is_array() || v->as_array().empty() || v->as_array().size() > max_count) {
+        fail(key, fmt::format("expected an array of 1 to {} numbers, found {}", max_count, describe_value(*v)));
+    }
+    std::vector<double> out;
+    for (std::size_t k = 0; k < v->as_array().size(); ++k) {
+        const TomlValue& e = v->as_array()[k];
+        double x = 0;
+        if (e.is_integer()) {
+            x = static_cast<double>(e.as_integer());
+        } else if (e.is_floating()) {
+            x = e.as_floating();
+        } else {
+            fail(key, fmt::format("element {}: expected a number, found {}", k, describe_value(e)));
+        }
+        if (!std::isfinite(x) || !range.contains(x)) {
+            fail(key, fmt::format("element {}: value {} is out of range: allowed {}", k, format_number(x), range.describe()));
+        }
+        out.push_back(x);
+    }
+    return out;
+}
+
 std::array<long long, 3> TableReader::int3(const std::string& key, const IntRange& range) const {
     const TomlValue* v = required(key, false);
     if (!v->is_array() || v->as_array().size() != 3) {

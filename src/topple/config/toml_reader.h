@@ -129,6 +129,8 @@ class TableReader {
                        std::optional<std::string> fallback = std::nullopt) const;
     /// An array of exactly 3 finite numbers.
     Vec3 vec3(const std::string& key, std::optional<Vec3> fallback = std::nullopt) const;
+    /// A non-empty array of at most max_count finite numbers, each within range (an integer is accepted).
+    std::vector<double> reals(const std::string& key, const Range& range, std::size_t max_count = 1000) const;
     /// An array of exactly 3 integers, each within range (a grid's cell counts).
     std::array<long long, 3> int3(const std::string& key, const IntRange& range) const;
 

@@ -1,6 +1,7 @@
 #include "topple/coupling/fluid_coupling.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -13,6 +14,19 @@ namespace {
 
 constexpr double kStateTag = 7.0e7 + 3;  // "coupling state", then a version
 constexpr double kStateVersion = 1;
+
+/// Adds the wall-clock seconds of its lifetime to `sum`.
+class Timer {
+public:
+    explicit Timer(double& sum) : sum_(sum), t0_(std::chrono::steady_clock::now()) {}
+    ~Timer() { sum_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
+    Timer(const Timer&) = delete;
+    Timer& operator=(const Timer&) = delete;
+
+private:
+    double& sum_;
+    std::chrono::steady_clock::time_point t0_;
+};
 
 Formulation drag_formulation(cfd::Formulation f) {
     return f == cfd::Formulation::model_a ? Formulation::model_a : Formulation::model_b;
@@ -28,6 +42,7 @@ FluidCoupling::FluidCoupling(const cfd::GridGeometry& grid, const cfd::FluidSett
 }
 
 void FluidCoupling::map_balls(const dem::DemSystem& s) {
+    const Timer timer(times_.map);
     const dem::Particles& p = s.balls;
     weights_ = build_cell_weights(grid_, p.x, p.y, p.z, p.radius);
     floor_ = coupling::void_fraction(grid_, weights_, sphere_volumes(p.radius), settings_.void_fraction_min);
@@ -43,6 +58,7 @@ ExchangeReport FluidCoupling::initialize(dem::DemSystem& s) {
 }
 
 cfd::StepReport FluidCoupling::advance_to(double t, int& steps) {
+    const Timer timer(times_.fluid);
     steps = 0;
     cfd::StepReport last;
     last.step = fluid_.step_count();
@@ -88,6 +104,11 @@ ExchangeReport FluidCoupling::exchange(dem::DemSystem& s) {
     return r;
 }
 
+ExchangeReport FluidCoupling::advance_fixed(dem::DemSystem& s, double duration) {
+    time_offset_ -= duration;  // the fluid is now `duration` behind the DEM's clock: exchange() catches up
+    return exchange(s);
+}
+
 ExchangeReport FluidCoupling::refresh_loads(dem::DemSystem& s) {
     map_balls(s);
     eps_new_ = eps_;  // the fluid's void fraction stays that of the last exchange
@@ -95,6 +116,7 @@ ExchangeReport FluidCoupling::refresh_loads(dem::DemSystem& s) {
 }
 
 ExchangeReport FluidCoupling::loads_and_exchange_fields(dem::DemSystem& s) {
+    const Timer timer(times_.loads);
     const dem::Particles& p = s.balls;
     const std::size_t n = p.size();
     const std::size_t cells = grid_.cell_count();

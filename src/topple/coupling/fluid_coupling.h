@@ -48,6 +48,13 @@ struct ExchangeReport {
     Vec3 drag{}, pressure_gradient{}, buoyancy{};
 };
 
+/// Wall-clock seconds of the exchanges by phase (benchmarks and summary.json's phase_seconds only; never in
+/// compared outputs): mapping the balls to the cells (weights, void fraction), the fluid's steps, and the loads
+/// and exchange fields.
+struct CouplingTimes {
+    double map = 0, fluid = 0, loads = 0;
+};
+
 class FluidCoupling {
 public:
     FluidCoupling(const cfd::GridGeometry& grid, const cfd::FluidSettings& fluid, const CouplingSettings& settings);
@@ -58,6 +65,10 @@ public:
     /// One exchange at the DEM's present state (steps 1-4 above). A fluid sub-step that fails leaves the
     /// fluid as it was and returns its report (status not ok); the balls' loads are then not changed.
     ExchangeReport exchange(dem::DemSystem& s);
+    /// A bed of fixed balls, where the DEM has nothing to integrate (the Ergun test): the fluid advances by
+    /// `duration` with the balls where they are, then the loads and K_sl are exchanged again; the DEM's clock
+    /// does not move.
+    ExchangeReport advance_fixed(dem::DemSystem& s, double duration);
     /// The loads from the fluid as it is now, for the DEM's present state (step 3 only): after a change of
     /// gravity (the buoyancy is -rho_f V g with the new g), or to refresh the loads without advancing.
     ExchangeReport refresh_loads(dem::DemSystem& s);
@@ -67,6 +78,7 @@ public:
     [[nodiscard]] const cfd::FluidSolver& fluid() const { return fluid_; }
     cfd::FluidSolver& fluid() { return fluid_; }
     [[nodiscard]] const CouplingSettings& settings() const { return settings_; }
+    [[nodiscard]] const CouplingTimes& times() const { return times_; }
     [[nodiscard]] const cfd::GridGeometry& grid() const { return grid_; }
     /// Void fraction of the last exchange per cell.
     [[nodiscard]] const std::vector<double>& void_fraction() const { return eps_; }
@@ -95,6 +107,7 @@ private:
     MomentumExchange exchange_fields_;
     CellVector force_density_;
     double time_offset_ = 0;          ///< DEM time minus fluid time (the fluid's clock starts at 0)
+    CouplingTimes times_;
 };
 
 }  // namespace topple::coupling

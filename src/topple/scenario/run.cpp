@@ -25,6 +25,7 @@
 #include "topple/io/particles_csv.h"
 #include "topple/io/vtk.h"
 #include "topple/scenario/build_system.h"
+#include "topple/scenario/ergun.h"
 #include "topple/scenario/failure_surface.h"
 #include "topple/scenario/fluid_setup.h"
 #include "topple/scenario/gravity_protocol.h"
@@ -77,6 +78,8 @@ struct RunContext {
     coupling::ExchangeReport fluid_report;          ///< the last exchange
     long long fluid_exchanges = 0;                  ///< exchanges of this process (outputs only)
     long long fluid_steps = 0;                      ///< fluid steps of this process (outputs only)
+    std::vector<ErgunPoint> ergun;                  ///< an Ergun test's points so far
+    ErgunBed ergun_bed;
 };
 
 /// The fluid coupling's state as checkpoint values (empty without a fluid).
@@ -178,6 +181,11 @@ std::string series_row(const RunContext& rc) {
     if (rc.fluid) r += fluid_series(rc);
     return r + "\n";
 }
+
+void append(const std::string& path, const std::string& text);
+
+/// A series row of the present state, for loops without RunServices (the Ergun test).
+void write_series_row_now(const RunContext& r) { append(r.dir + "/series.csv", series_row(r)); }
 
 void append(const std::string& path, const std::string& text) {
     std::FILE* f = std::fopen(path.c_str(), "a");
@@ -455,6 +463,50 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
     j["phase_seconds"] = {{"kick_drift", t.kick_drift}, {"rebuild", t.rebuild}, {"pack", t.pack},
                           {"ball_contacts", t.ball_contacts}, {"wall_contacts", t.wall_contacts},
                           {"gather_kick", t.gather_kick}, {"checks", t.checks}};
+    if (r.fluid) {
+        // The fluid's phases apart from the DEM's (issue 12: fluid + coupling under 10 % of a run).
+        const coupling::CouplingTimes& ft = r.fluid->times();
+        j["phase_seconds"]["coupling_map"] = ft.map;
+        j["phase_seconds"]["fluid"] = ft.fluid;
+        j["phase_seconds"]["coupling_loads"] = ft.loads;
+        const coupling::FluidCoupling& f = *r.fluid;
+        const cfd::GridGeometry& g = f.grid();
+        const coupling::ExchangeReport& rep = r.fluid_report;
+        const std::vector<double>& eps = f.void_fraction();
+        j["fluid"] = {{"cells", {g.cells[0], g.cells[1], g.cells[2]}},
+                      {"cell_size", {g.spacing.x, g.spacing.y, g.spacing.z}},
+                      {"coupling_interval", r.c.fluid.coupling_interval},
+                      {"fluid_time", f.fluid().time()},
+                      {"fluid_steps", f.fluid().step_count()},
+                      {"exchanges_this_session", r.fluid_exchanges},
+                      {"min_void_fraction", eps.empty() ? 1.0 : *std::min_element(eps.begin(), eps.end())},
+                      {"lost_volume", rep.lost_volume},
+                      {"last_courant", rep.fluid.courant},
+                      {"last_pressure_iterations", rep.fluid.pressure_iterations},
+                      {"drag", {rep.drag.x, rep.drag.y, rep.drag.z}},
+                      {"pressure_gradient_force", {rep.pressure_gradient.x, rep.pressure_gradient.y, rep.pressure_gradient.z}},
+                      {"buoyancy", {rep.buoyancy.x, rep.buoyancy.y, rep.buoyancy.z}},
+                      {"fluid_work", e.fluid_work}};
+    }
+    if (r.c.ergun.enabled) {
+        nlohmann::ordered_json points = nlohmann::ordered_json::array();
+        double worst = 0;
+        for (const ErgunPoint& p : r.ergun) {
+            points.push_back({{"superficial_velocity", p.superficial_velocity}, {"pressure_drop", p.pressure_drop},
+                              {"ergun_pressure_drop", p.ergun_pressure_drop}, {"ratio", p.ratio},
+                              {"ergun_columns_pressure_drop", p.ergun_columns_pressure_drop},
+                              {"ratio_columns", p.ratio_columns},
+                              {"law_columns_pressure_drop", p.law_columns_pressure_drop}, {"ratio_law", p.ratio_law},
+                              {"reynolds", p.reynolds}, {"steady", p.steady}, {"fluid_time", p.fluid_time}});
+            worst = std::max(worst, std::fabs(p.ratio - 1));
+        }
+        j["ergun"] = {{"bed_porosity", r.ergun_bed.porosity}, {"sauter_diameter", r.ergun_bed.sauter_diameter},
+                      {"length", r.ergun_bed.length}, {"planes", {r.c.ergun.plane_low, r.c.ergun.plane_high}},
+                      {"drag", r.c.fluid.drag == DragLaw::di_felice ? "di_felice"
+                               : r.c.fluid.drag == DragLaw::gidaspow ? "gidaspow"
+                               : r.c.fluid.drag == DragLaw::koch_hill ? "koch_hill" : "beetstra"},
+                      {"max_relative_deviation", worst}, {"points", points}};
+    }
     double weight = 0;
     for (std::size_t b = 0; b < s.balls.size(); ++b) weight += s.balls.mass[b] * norm(s.settings.gravity);
     j["weight"] = weight;
@@ -714,7 +766,96 @@ int slope_loop(RunContext& r) {
     return services.finish();
 }
 
+// The Ergun test: the balls are fixed and the DEM does not step; the fluid runs to a steady state at each
+// superficial velocity in turn, starting from the last one's (scenario/ergun.h). Short (minutes): it has no
+// periodic checkpoints, and a stopped test is run again from the start.
+int ergun_loop(RunContext& r) {
+    dem::DemSystem& s = r.sys;
+    coupling::FluidCoupling& f = *r.fluid;
+    const ErgunSection& e = r.c.ergun;
+    const FluidSection& fs = r.c.fluid;
+    const auto t0 = std::chrono::steady_clock::now();
+    r.ergun_bed = measure_ergun_bed(s.balls, f.grid(), e.plane_low, e.plane_high);
+    r.log.info("ergun: bed porosity {:.4f} between z = {:.5g} and {:.5g} m (over the fluid box's section), Sauter "
+               "diameter {:.4g} mm; {} velocities, {} drag",
+               r.ergun_bed.porosity, e.plane_low, e.plane_high, 1e3 * r.ergun_bed.sauter_diameter, e.velocities.size(),
+               nlohmann::json(fs.drag == DragLaw::di_felice ? "Di Felice" : fs.drag == DragLaw::gidaspow ? "Gidaspow"
+                                                            : fs.drag == DragLaw::koch_hill ? "Koch-Hill" : "Beetstra")
+                   .get<std::string>());
+    const std::string csv = r.dir + "/ergun.csv";
+    io::write_file_atomic(csv, "superficial_velocity,pressure_drop,ergun_pressure_drop,ratio,bed_porosity,reynolds,"
+                               "ergun_columns_pressure_drop,ratio_columns,law_columns_pressure_drop,ratio_law,fluid_time,fluid_steps,"
+                               "steady\n");
+    install_stop_handlers();
+    for (double u : e.velocities) {
+        cfd::FaceBoundary inlet = f.fluid().settings().faces[4];
+        inlet.velocity = u;
+        f.fluid().set_face_boundary(4, inlet);
+        const double start = f.fluid().time();
+        const long long first = f.fluid().step_count();
+        ErgunPoint p;
+        p.superficial_velocity = u;
+        while (true) {
+            if (const int sig = stop_requested()) {
+                r.log.info("stopped by signal {} at U = {:.4g} m/s; an Ergun test has no checkpoint: run it again", sig, u);
+                return kExitInterrupted;
+            }
+            const coupling::ExchangeReport rep = f.advance_fixed(s, f.fluid().stable_time_step(fs.max_courant));
+            ++r.fluid_exchanges;
+            r.fluid_steps += rep.fluid_steps;
+            if (rep.fluid.status != cfd::StepStatus::ok) {
+                r.log.info("error: the fluid failed at U = {:.4g} m/s, fluid step {} (t = {:.6g} s): {} (cell {}, {} "
+                           "pressure iterations, relative residual {:.3g})",
+                           u, rep.fluid.step, rep.fluid.time,
+                           rep.fluid.status == cfd::StepStatus::pressure_not_converged ? "the pressure solve did not converge"
+                                                                                        : "a value is not finite",
+                           rep.fluid.worst_cell, rep.fluid.pressure_iterations, rep.fluid.pressure_residual);
+                return kExitDiverged;
+            }
+            r.fluid_report = rep;
+            const long long steps = f.fluid().step_count() - first;
+            p.steady = steps >= 10 && f.fluid().is_steady(e.steady_tolerance);
+            if (p.steady || f.fluid().time() - start >= e.max_time) break;
+        }
+        p.fluid_time = f.fluid().time() - start;
+        p.fluid_steps = f.fluid().step_count() - first;
+        p.pressure_drop = f.fluid().mean_pressure(2, e.plane_low) - f.fluid().mean_pressure(2, e.plane_high);
+        p.ergun_pressure_drop = ergun_pressure_drop(r.ergun_bed, u, fs.density, fs.viscosity);
+        p.ratio = p.pressure_drop / p.ergun_pressure_drop;
+        p.ergun_columns_pressure_drop = ergun_columns_pressure_drop(f.grid(), f.void_fraction(), e.plane_low, e.plane_high,
+                                                                    r.ergun_bed.sauter_diameter, u, fs.density,
+                                                                    fs.viscosity);
+        p.ratio_columns = p.pressure_drop / p.ergun_columns_pressure_drop;
+        p.law_columns_pressure_drop = law_columns_pressure_drop(
+            f.grid(), f.void_fraction(), e.plane_low, e.plane_high, r.ergun_bed.sauter_diameter, u, fs.density,
+            fs.viscosity, static_cast<int>(f.settings().drag), fs.formulation == FluidFormulation::model_b);
+        p.ratio_law = p.pressure_drop / p.law_columns_pressure_drop;
+        p.bed_porosity = r.ergun_bed.porosity;
+        p.reynolds = fs.density * u * r.ergun_bed.sauter_diameter / fs.viscosity;
+        r.ergun.push_back(p);
+        append(csv, fmt::format("{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},"
+                                "{},{}\n",
+                                u, p.pressure_drop, p.ergun_pressure_drop, p.ratio, p.bed_porosity, p.reynolds,
+                                p.ergun_columns_pressure_drop, p.ratio_columns, p.law_columns_pressure_drop, p.ratio_law,
+                                p.fluid_time, p.fluid_steps, p.steady ? 1 : 0));
+        r.log.info("ergun: U = {:.4g} m/s (Re {:.3g}): pressure drop {:.5g} Pa; Ergun {:.5g} Pa (ratio {:.4f}), Ergun "
+                   "per cell column {:.5g} Pa (ratio {:.4f}), the drag law per cell column {:.5g} Pa (ratio {:.4f}); "
+                   "{} after {:.3g} s of fluid time ({} steps)",
+                   u, p.reynolds, p.pressure_drop, p.ergun_pressure_drop, p.ratio, p.ergun_columns_pressure_drop,
+                   p.ratio_columns, p.law_columns_pressure_drop, p.ratio_law, p.steady ? "steady" : "NOT steady", p.fluid_time, p.fluid_steps);
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    write_series_row_now(r);
+    write_snapshot(r);
+    io::write_particles_csv(r.dir + "/particles.csv", s.balls);
+    write_summary(r, wall, 0, resident_bytes());
+    r.log.info("done: the Ergun test in {:.2f} s ({} fluid steps); results in {}", wall, r.fluid_steps, r.dir);
+    write_plots(r);
+    return kExitOk;
+}
+
 int step_loop(RunContext& r) {
+    if (r.c.ergun.enabled) return ergun_loop(r);
     if (r.slope) return slope_loop(r);
     if (r.lab) return lab_loop(r);
     return plain_loop(r);
@@ -796,6 +937,9 @@ int run_case(Case c, const RunOptions& options) {
         } else {
             r.sys = build_system(r.c, packing);
             bonds = install_bonds(r.c, r.sys);
+            // The Ergun bed is held fixed (seed 2.6: a packed bed the flow does not move).
+            if (r.c.ergun.enabled)
+                for (std::size_t b = 0; b < r.sys.balls.size(); ++b) r.sys.balls.fix(b);
         }
     } catch (const InputError& e) {
         r.log.info("error: {}", e.what());
@@ -854,7 +998,7 @@ int run_case(Case c, const RunOptions& options) {
                    r.c.fluid.void_fraction_min);
     }
     for (const std::string& w : r.c.warnings) r.log.info("{}", w);
-    r.counters.checkpoint_every = r.c.output.checkpoint_every;
+    r.counters.checkpoint_every = r.c.ergun.enabled ? 0 : r.c.output.checkpoint_every;
     r.counters.packing_porosity = packing.porosity;
     r.counters.packing_coordination = packing.coordination;
     if (packing.porosity >= 0)
