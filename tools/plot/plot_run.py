@@ -845,6 +845,59 @@ def plot_slope(run, out, summary, case):
     return True
 
 
+def read_vti_cells(path):
+    """A Topple .vti (ImageData, appended raw, UInt64 headers, Float64 cell arrays): (cells (nx, ny, nz), origin,
+    spacing, {name: array of shape (nz, ny, nx) or (nz, ny, nx, 3)})."""
+    import numpy as np
+    data = open(path, "rb").read()
+    start = data.index(b"<AppendedData")
+    header = data[:start].decode()
+    raw = data[data.index(b"_", start) + 1:]
+    m = re.search(r'WholeExtent="0 (\d+) 0 (\d+) 0 (\d+)" Origin="([^"]+)" Spacing="([^"]+)"', header)
+    nx, ny, nz = (int(m.group(k)) for k in (1, 2, 3))
+    origin = [float(v) for v in m.group(4).split()]
+    spacing = [float(v) for v in m.group(5).split()]
+    arrays = {}
+    for a in re.finditer(r'Name="(\w+)"(?: NumberOfComponents="(\d)")? format="appended" offset="(\d+)"', header):
+        name, comps, offset = a.group(1), int(a.group(2) or 1), int(a.group(3))
+        count = int(np.frombuffer(raw[offset:offset + 8], dtype="<u8")[0])
+        values = np.frombuffer(raw[offset + 8:offset + 8 + count], dtype="<f8")
+        arrays[name] = values.reshape((nz, ny, nx, comps)) if comps > 1 else values.reshape((nz, ny, nx))
+    return (nx, ny, nz), origin, spacing, arrays
+
+
+def plot_fluid(run, out, summary, case):
+    """The fluid of the last snapshot in the x-z plane through the middle of y: the void fraction, the dynamic
+    pressure and the velocity (arrows) (the seed's Figure 10 draws the same over the slope)."""
+    import glob
+    import matplotlib.pyplot as plt
+    import numpy as np
+    files = sorted(glob.glob(os.path.join(run, "snapshots", "fluid_*.vti")))
+    if not files:
+        return False
+    (nx, ny, nz), origin, spacing, a = read_vti_cells(files[-1])
+    j = ny // 2
+    extent = [1e3 * origin[0], 1e3 * (origin[0] + nx * spacing[0]), 1e3 * origin[2], 1e3 * (origin[2] + nz * spacing[2])]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.2))
+    im = axes[0].imshow(a["void_fraction"][:, j, :], origin="lower", extent=extent, cmap="viridis", vmin=0, vmax=1,
+                        aspect="auto")
+    fig.colorbar(im, ax=axes[0], label="void fraction")
+    axes[0].set_title("void fraction")
+    im = axes[1].imshow(a["dynamic_pressure"][:, j, :], origin="lower", extent=extent, cmap="coolwarm", aspect="auto")
+    fig.colorbar(im, ax=axes[1], label="dynamic pressure p_d [Pa]")
+    xc = 1e3 * (origin[0] + (np.arange(nx) + 0.5) * spacing[0])
+    zc = 1e3 * (origin[2] + (np.arange(nz) + 0.5) * spacing[2])
+    u = a["velocity"][:, j, :, :]
+    axes[1].quiver(xc, zc, u[:, :, 0], u[:, :, 2], color="k", scale_units="xy", angles="xy")
+    axes[1].set_title("dynamic pressure, interstitial velocity")
+    for ax in axes:
+        ax.set_xlabel("x [mm]")
+        ax.set_ylabel("z [mm]")
+    fig.suptitle(f"{case}: fluid at the last snapshot (y cell {j} of {ny})")
+    save(fig, os.path.join(out, "fluid.png"))
+    return True
+
+
 def plot_ergun(run, out, summary, case):
     """The Ergun test (seed Figure 3): pressure drop against superficial velocity, with the Ergun equation for the
     bed's measured porosity, Ergun per cell column (the bed's void-fraction field) and the drag law per cell column."""
@@ -951,6 +1004,11 @@ def main(argv=None):
                     written.append(name)
             except Exception as e:
                 warn(f"{name}.png failed: {type(e).__name__}: {e}")
+    try:
+        if plot_fluid(run, out, summary, case):
+            written.append("fluid")
+    except Exception as e:
+        warn(f"fluid.png failed: {type(e).__name__}: {e}")
     if os.path.exists(os.path.join(run, "ergun.csv")):
         try:
             if plot_ergun(run, out, summary, case):

@@ -1,0 +1,87 @@
+// Google Benchmark of the fluid (issue 12, docs/BENCHMARKS.md): the time of one fluid step and of one exchange.
+// - BM_FluidStepErgun: one FluidSolver::step on the Ergun grid (8 x 8 x 30 cells, cases/ergun.toml) with the
+//   bed's void fraction and K_sl of the Ergun test at 5 mm/s;
+// - BM_FluidStepSlope: the same on the slope cases' grid (30 x 1 x 26 cells of 40 x 44.25 mm, seed Table 5) with
+//   a porous block in its lower half and an inflow of 0.75 m/s;
+// - BM_ExchangeErgun: one FluidCoupling::advance_fixed of the Ergun bed (15,802 balls: weights, void fraction,
+//   one fluid step, loads and K_sl).
+// At the thread count OMP_NUM_THREADS gives.   build/bin/bench_fluid [--benchmark_repetitions=5]
+#include <benchmark/benchmark.h>
+
+#include "topple/cfd/fluid_solver.h"
+#include "topple/config/load_case.h"
+#include "topple/scenario/build_system.h"
+#include "topple/scenario/fluid_setup.h"
+
+#ifndef TOPPLE_SOURCE_DIR
+#define TOPPLE_SOURCE_DIR "."
+#endif
+
+namespace {
+
+topple::Case ergun_case() { return topple::load_case(std::string(TOPPLE_SOURCE_DIR) + "/cases/ergun.toml"); }
+
+void BM_FluidStepErgun(benchmark::State& state) {
+    topple::Case c = ergun_case();
+    c.fluid.boundary[4].velocity = 0.005;
+    topple::scenario::PackingReport packing;
+    topple::dem::DemSystem s = topple::scenario::build_system(c, packing);
+    for (std::size_t b = 0; b < s.balls.size(); ++b) s.balls.fix(b);
+    topple::coupling::FluidCoupling f = topple::scenario::make_fluid_coupling(c);
+    f.initialize(s);
+    for (int k = 0; k < 20; ++k) f.advance_fixed(s, f.fluid().stable_time_step(0.5));
+    // The exchange fields of the last exchange, held fixed: the fluid's own step only.
+    topple::cfd::FluidSolver& fluid = f.fluid();
+    const double dt = fluid.stable_time_step(0.5);
+    topple::cfd::ExchangeFields none;
+    for (auto _ : state) benchmark::DoNotOptimize(fluid.step(dt, none));
+    state.counters["cells"] = static_cast<double>(f.grid().cell_count());
+    state.counters["pressure_iterations"] = fluid.last_report().pressure_iterations;
+}
+BENCHMARK(BM_FluidStepErgun)->Unit(benchmark::kMillisecond);
+
+void BM_FluidStepSlope(benchmark::State& state) {
+    topple::cfd::GridGeometry g;
+    g.origin = {0, 0, 0};
+    g.spacing = {0.040, 0.04425, 0.04425};  // Table 5 read as Table 1: 40 x 44.25 mm in x-z; one cell in y
+    g.spacing.y = 0.01;                      // the wall gap of the slope (pseudo-3-D)
+    g.cells = {30, 1, 26};
+    topple::cfd::FluidSettings fs;
+    fs.hybrid_advection = true;
+    fs.faces[0].kind = topple::cfd::BoundaryKind::velocity_inlet;
+    fs.faces[0].velocity = 0.75;
+    fs.faces[1].kind = topple::cfd::BoundaryKind::pressure_outlet;
+    fs.faces[2].kind = fs.faces[3].kind = topple::cfd::BoundaryKind::slip;
+    fs.faces[5].kind = topple::cfd::BoundaryKind::slip;
+    topple::cfd::FluidSolver fluid(g, fs);
+    std::vector<double> eps(g.cell_count(), 1.0);
+    topple::cfd::ExchangeFields ex;
+    ex.k_sl.assign(g.cell_count(), 0.0);
+    for (int k = 0; k < 10; ++k)
+        for (int i = 10; i < 20; ++i) eps[g.cell_index(i, 0, k)] = 0.44, ex.k_sl[g.cell_index(i, 0, k)] = 5e3;
+    fluid.set_void_fraction(eps);
+    for (int k = 0; k < 50; ++k) fluid.step(fluid.stable_time_step(0.5), ex);
+    const double dt = fluid.stable_time_step(0.5);
+    for (auto _ : state) benchmark::DoNotOptimize(fluid.step(dt, ex));
+    state.counters["cells"] = static_cast<double>(g.cell_count());
+    state.counters["pressure_iterations"] = fluid.last_report().pressure_iterations;
+}
+BENCHMARK(BM_FluidStepSlope)->Unit(benchmark::kMillisecond);
+
+void BM_ExchangeErgun(benchmark::State& state) {
+    topple::Case c = ergun_case();
+    c.fluid.boundary[4].velocity = 0.005;
+    topple::scenario::PackingReport packing;
+    topple::dem::DemSystem s = topple::scenario::build_system(c, packing);
+    for (std::size_t b = 0; b < s.balls.size(); ++b) s.balls.fix(b);
+    topple::coupling::FluidCoupling f = topple::scenario::make_fluid_coupling(c);
+    f.initialize(s);
+    for (int k = 0; k < 20; ++k) f.advance_fixed(s, f.fluid().stable_time_step(0.5));
+    for (auto _ : state) benchmark::DoNotOptimize(f.advance_fixed(s, f.fluid().stable_time_step(0.5)));
+    state.counters["balls"] = static_cast<double>(s.balls.size());
+}
+BENCHMARK(BM_ExchangeErgun)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
