@@ -8,7 +8,7 @@ CASE="$SRC/tests/determinism/fluid_small.toml"
 "$TOPPLE" run "$CASE" --out "$WORK/t1" --threads 1 --quiet > /dev/null
 "$TOPPLE" run "$CASE" --out "$WORK/t2" --threads 2 --quiet > /dev/null
 same_outputs "$WORK/t1" "$WORK/t2"
-cmp -s "$WORK/t1/snapshots/fluid_000001200.vti" "$WORK/t2/snapshots/fluid_000001200.vti" ||
+cmp -s "$WORK/t1/snapshots/fluid_000000600.vti" "$WORK/t2/snapshots/fluid_000000600.vti" ||
   { echo "FAIL: the fluid snapshot differs between 1 and 2 threads"; exit 1; }
 awk -F, 'NR == 1 { for (k = 1; k <= NF; ++k) if ($k == "fluid_steps") c = k } END { if (!c || $c <= 0) exit 1 }' \
   "$WORK/t1/series.csv" || { echo "FAIL: no fluid steps in series.csv"; exit 1; }
@@ -17,6 +17,6 @@ pid=$!
 kill_after_first_checkpoint "$WORK/killed" "$pid"
 "$TOPPLE" resume "$WORK/killed" --threads 2 --quiet > "$WORK/resume.log"
 same_outputs "$WORK/t1" "$WORK/killed"
-cmp -s "$WORK/t1/snapshots/fluid_000001200.vti" "$WORK/killed/snapshots/fluid_000001200.vti" ||
+cmp -s "$WORK/t1/snapshots/fluid_000000600.vti" "$WORK/killed/snapshots/fluid_000000600.vti" ||
   { echo "FAIL: the resumed fluid snapshot differs"; exit 1; }
 echo "3 passed, 0 failed"

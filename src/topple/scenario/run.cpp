@@ -408,6 +408,7 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
         j["ball_density"] = rep.ball_density;
         j["bulk_density"] = rep.bulk_density;
         j["bulk_unit_weight"] = rep.bulk_density * gi.g0 * 1e-3;  // kN/m3 at 1 g (Table 2: 23.8)
+        j["joint_bonded_area_fraction"] = rep.joint_bonded_area_fraction;
         j["slope"] = {{"height", g.height()},
                       {"face_angle_deg", g.face_angle * 180 / std::numbers::pi},
                       {"x_crest", g.x_crest},
@@ -985,6 +986,12 @@ int run_case(Case c, const RunOptions& options) {
                            names += fmt::format("{}{} ({} balls)", names.empty() ? "" : ", ", g.name, g.balls.size());
                        return names;
                    }());
+        if (!r.c.joints.empty())
+            r.log.info("slope: joints[0]: bonded contact area {:.4f} of the joint planes' area, so the planes' macro "
+                       "cohesion and tension are at most {:.4g} and {:.4g} Pa (micro {:.4g} and {:.4g} Pa)",
+                       rep.joint_bonded_area_fraction, rep.joint_bonded_area_fraction * r.c.joints[0].cohesion,
+                       rep.joint_bonded_area_fraction * r.c.joints[0].tensile_strength, r.c.joints[0].cohesion,
+                       r.c.joints[0].tensile_strength);
         io::write_file_atomic(r.dir + "/stages.csv", stages_header(*r.slope));
     }
     if (r.c.fluid.enabled) {

@@ -144,6 +144,12 @@ dem::DemSystem build_slope(const Case& c, SlopeReport& report) {
     report.equilibrium_ratio = s.unbalanced_force_ratio();
     report.equilibrium_cracks = static_cast<long long>(s.cracks.size());
     s.settings.local_damping = alpha;
+    if (!c.joints.empty() && c.joints.front().spacing > 0 && volume > 0) {
+        double bonded_area = 0;
+        for (std::size_t k = 0; k < s.joints.size(); ++k)
+            if (s.joints.set[k] == 0 && s.joints.active[k] && s.joints.state[k].bonded) bonded_area += s.joints.area[k];
+        report.joint_bonded_area_fraction = bonded_area * c.joints.front().spacing / volume;
+    }
 
     // 5. Step 0 of the loading: at rest, x0 = the equilibrium at g_start (the gauges' reference).
     s.restart_at_rest();

@@ -64,6 +64,11 @@ struct SlopeReport {
     long long equilibrium_cycles = 0;   ///< cycles to the 1 g equilibrium
     double equilibrium_ratio = 0;       ///< the unbalanced-force ratio reached
     long long equilibrium_cracks = 0;   ///< bonds that broke on the way (dropped with the restart at rest)
+    /// The first joint set's bonded contact area per unit joint-plane area, after the equilibrium: the sum of
+    /// its bonded rows' areas A times the spacing over the rock's volume (the planes' total area is V / s).
+    /// A joint plane's macro cohesion and tension are at most this times the joints' micro values (issue 10:
+    /// the micro cohesion must be calibrated, not taken as Table 2's plane value). 0 without a joint set.
+    double joint_bonded_area_fraction = 0;
 };
 
 /// Builds the slope of a slope case: packs the block (radius expansion, reference law, overlaps reduced:
