@@ -19,22 +19,34 @@
 
 namespace {
 
-topple::Case ergun_case() { return topple::load_case(std::string(TOPPLE_SOURCE_DIR) + "/cases/ergun.toml"); }
-
-void BM_FluidStepErgun(benchmark::State& state) {
-    topple::Case c = ergun_case();
+/// The Ergun bed (fixed) and its coupling at 5 mm/s after 20 exchanges.
+struct ErgunBed {
+    topple::dem::DemSystem balls;
+    topple::coupling::FluidCoupling fluid;
+};
+ErgunBed ergun_bed() {
+    topple::Case c = topple::load_case(std::string(TOPPLE_SOURCE_DIR) + "/cases/ergun.toml");
     c.fluid.boundary[4].velocity = 0.005;
     topple::scenario::PackingReport packing;
-    topple::dem::DemSystem s = topple::scenario::build_system(c, packing);
-    for (std::size_t b = 0; b < s.balls.size(); ++b) s.balls.fix(b);
-    topple::coupling::FluidCoupling f = topple::scenario::make_fluid_coupling(c);
-    f.initialize(s);
-    for (int k = 0; k < 20; ++k) f.advance_fixed(s, f.fluid().stable_time_step(0.5));
-    // The exchange fields of the last exchange, held fixed: the fluid's own step only.
+    ErgunBed bed{topple::scenario::build_system(c, packing), topple::scenario::make_fluid_coupling(c)};
+    for (std::size_t b = 0; b < bed.balls.balls.size(); ++b) bed.balls.balls.fix(b);
+    bed.fluid.initialize(bed.balls);
+    for (int k = 0; k < 20; ++k) bed.fluid.advance_fixed(bed.balls, bed.fluid.fluid().stable_time_step(0.5));
+    return bed;
+}
+
+void BM_FluidStepErgun(benchmark::State& state) {
+    ErgunBed bed = ergun_bed();
+    topple::coupling::FluidCoupling& f = bed.fluid;
+    // The fluid's own step, with the last exchange's K_sl held.
     topple::cfd::FluidSolver& fluid = f.fluid();
     const double dt = fluid.stable_time_step(0.5);
-    topple::cfd::ExchangeFields none;
-    for (auto _ : state) benchmark::DoNotOptimize(fluid.step(dt, none));
+    topple::cfd::ExchangeFields ex;
+    ex.k_sl = f.exchange_fields().ksl;
+    ex.k_sl_us_x = f.exchange_fields().ksl_us_x;
+    ex.k_sl_us_y = f.exchange_fields().ksl_us_y;
+    ex.k_sl_us_z = f.exchange_fields().ksl_us_z;
+    for (auto _ : state) benchmark::DoNotOptimize(fluid.step(dt, ex));
     state.counters["cells"] = static_cast<double>(f.grid().cell_count());
     state.counters["pressure_iterations"] = fluid.last_report().pressure_iterations;
 }
@@ -69,16 +81,10 @@ void BM_FluidStepSlope(benchmark::State& state) {
 BENCHMARK(BM_FluidStepSlope)->Unit(benchmark::kMillisecond);
 
 void BM_ExchangeErgun(benchmark::State& state) {
-    topple::Case c = ergun_case();
-    c.fluid.boundary[4].velocity = 0.005;
-    topple::scenario::PackingReport packing;
-    topple::dem::DemSystem s = topple::scenario::build_system(c, packing);
-    for (std::size_t b = 0; b < s.balls.size(); ++b) s.balls.fix(b);
-    topple::coupling::FluidCoupling f = topple::scenario::make_fluid_coupling(c);
-    f.initialize(s);
-    for (int k = 0; k < 20; ++k) f.advance_fixed(s, f.fluid().stable_time_step(0.5));
-    for (auto _ : state) benchmark::DoNotOptimize(f.advance_fixed(s, f.fluid().stable_time_step(0.5)));
-    state.counters["balls"] = static_cast<double>(s.balls.size());
+    ErgunBed bed = ergun_bed();
+    for (auto _ : state)
+        benchmark::DoNotOptimize(bed.fluid.advance_fixed(bed.balls, bed.fluid.fluid().stable_time_step(0.5)));
+    state.counters["balls"] = static_cast<double>(bed.balls.balls.size());
 }
 BENCHMARK(BM_ExchangeErgun)->Unit(benchmark::kMillisecond);
 

@@ -80,6 +80,8 @@ public:
     [[nodiscard]] const CouplingSettings& settings() const { return settings_; }
     [[nodiscard]] const CouplingTimes& times() const { return times_; }
     [[nodiscard]] const cfd::GridGeometry& grid() const { return grid_; }
+    /// K_sl and K_sl U_s of the last exchange per cell (what the fluid's next advance uses).
+    [[nodiscard]] const MomentumExchange& exchange_fields() const { return exchange_fields_; }
     /// Void fraction of the last exchange per cell.
     [[nodiscard]] const std::vector<double>& void_fraction() const { return eps_; }
     /// The fluid's force on the balls per unit volume of each cell at the last exchange [N/m^3]: the drag,

@@ -10,6 +10,16 @@
 
 namespace topple::scenario {
 
+namespace {
+
+/// The length of cell layer k's z-extent inside the slab [z_low, z_high] (0 outside it).
+double layer_overlap(const cfd::GridGeometry& grid, int k, double z_low, double z_high) {
+    const double z0 = grid.origin.z + k * grid.spacing.z, z1 = z0 + grid.spacing.z;
+    return std::max(0.0, std::min(z1, z_high) - std::max(z0, z_low));
+}
+
+}  // namespace
+
 ErgunBed measure_ergun_bed(const dem::Particles& balls, const cfd::GridGeometry& grid, double z_low, double z_high) {
     // The slab [z_low, z_high] over the box's section; a ball sticking out of the box sideways counts whole in
     // the slab (the coupling gives the part outside to the nearest cell: the fluid sees it so).
@@ -42,8 +52,7 @@ double ergun_columns_pressure_drop(const cfd::GridGeometry& grid, const std::vec
     const int nx = grid.cells[0], ny = grid.cells[1], nz = grid.cells[2];
     std::vector<double> a(static_cast<std::size_t>(nx) * ny, 0.0), b(a.size(), 0.0);
     for (int k = 0; k < nz; ++k) {
-        const double z0 = grid.origin.z + k * grid.spacing.z, z1 = z0 + grid.spacing.z;
-        const double overlap = std::max(0.0, std::min(z1, z_high) - std::max(z0, z_low));
+        const double overlap = layer_overlap(grid, k, z_low, z_high);
         if (overlap <= 0) continue;
         for (int j = 0; j < ny; ++j)
             for (int i = 0; i < nx; ++i) {
@@ -79,8 +88,7 @@ double law_columns_pressure_drop(const cfd::GridGeometry& grid, const std::vecto
     auto column_drop = [&](int i, int j, double uc) {
         double dp = 0;
         for (int k = 0; k < nz; ++k) {
-            const double z0 = grid.origin.z + k * grid.spacing.z, z1 = z0 + grid.spacing.z;
-            const double overlap = std::max(0.0, std::min(z1, z_high) - std::max(z0, z_low));
+            const double overlap = layer_overlap(grid, k, z_low, z_high);
             if (overlap <= 0) continue;
             const double e = eps[grid.cell_index(i, j, k)];
             const double slip = uc / e;
