@@ -174,15 +174,7 @@ ExchangeReport FluidCoupling::loads_and_exchange_fields(dem::DemSystem& s) {
         return Sums{loads.drag(b, p.velocity(b)), fp, buoyancy_force(rho_f, volume, g)};
     });
 
-    // The fluid's force on the balls per unit cell volume (an output), and K_sl, K_sl U_s for the next advance.
-    std::vector<double> fx(n), fy(n), fz(n);
-    for (std::size_t b = 0; b < n; ++b) {
-        const Vec3 f = loads.drag(b, p.velocity(b)) + Vec3{loads.fx[b], loads.fy[b], loads.fz[b]};
-        fx[b] = f.x, fy[b] = f.y, fz[b] = f.z;
-    }
-    force_density_ = reaction_force_density(grid_, weights_, fx, fy, fz);
-    for (std::vector<double>* v : {&force_density_.x, &force_density_.y, &force_density_.z})
-        for (double& q : *v) q = -q;  // reaction_force_density gives the fluid's side: minus the balls'
+    // K_sl, K_sl U_s for the next advance.
     exchange_fields_ = momentum_exchange(grid_, weights_, loads.beta, p.vx, p.vy, p.vz);
 
     s.set_external_loads(std::move(loads));
@@ -195,6 +187,24 @@ ExchangeReport FluidCoupling::loads_and_exchange_fields(dem::DemSystem& s) {
     r.fluid.step = fluid_.step_count();
     r.fluid.time = fluid_.time();
     return r;
+}
+
+CellVector FluidCoupling::particle_force_density(const dem::DemSystem& s) {
+    const dem::Particles& p = s.balls;
+    const std::size_t n = p.size();
+    if (weights_.particle_count() != n) {  // a resumed run before its first exchange
+        weights_ = build_cell_weights(grid_, p.x, p.y, p.z, p.radius);
+    }
+    std::vector<double> fx(n, 0.0), fy(n, 0.0), fz(n, 0.0);
+    if (s.external.active())
+        for (std::size_t b = 0; b < n; ++b) {
+            const Vec3 f = s.external.drag(b, p.velocity(b)) + Vec3{s.external.fx[b], s.external.fy[b], s.external.fz[b]};
+            fx[b] = f.x, fy[b] = f.y, fz[b] = f.z;
+        }
+    CellVector d = reaction_force_density(grid_, weights_, fx, fy, fz);
+    for (std::vector<double>* v : {&d.x, &d.y, &d.z})
+        for (double& q : *v) q = -q;  // reaction_force_density gives the fluid's side: minus the balls'
+    return d;
 }
 
 std::vector<double> FluidCoupling::save_state() const {

@@ -84,9 +84,10 @@ public:
     [[nodiscard]] const MomentumExchange& exchange_fields() const { return exchange_fields_; }
     /// Void fraction of the last exchange per cell.
     [[nodiscard]] const std::vector<double>& void_fraction() const { return eps_; }
-    /// The fluid's force on the balls per unit volume of each cell at the last exchange [N/m^3]: the drag,
-    /// pressure-gradient and buoyancy forces spread back with the weights (for outputs).
-    [[nodiscard]] const CellVector& particle_force_density() const { return force_density_; }
+    /// The fluid's force on the balls per unit volume of each cell [N/m^3]: the explicit loads and the drag at
+    /// the balls' present velocities, spread with the last exchange's weights (an output, for the snapshots:
+    /// computed when asked, not at every exchange).
+    [[nodiscard]] CellVector particle_force_density(const dem::DemSystem& s);
 
     /// The coupling's whole state (the fluid's, eps and K_sl of the last exchange) as one flat buffer:
     /// restore_state continues bitwise. Throws std::invalid_argument for a buffer of another grid.
@@ -107,7 +108,6 @@ private:
     std::vector<double> eps_, eps_new_;
     VoidFractionField floor_;
     MomentumExchange exchange_fields_;
-    CellVector force_density_;
     double time_offset_ = 0;          ///< DEM time minus fluid time (the fluid's clock starts at 0)
     CouplingTimes times_;
 };

@@ -204,13 +204,13 @@ void write_snapshot(RunContext& r) {
     r.pvd.write(r.dir + "/particles.pvd");
     if (r.fluid) {
         // The fluid's cells beside the balls, as part 1 of the same time in particles.pvd.
-        const coupling::FluidCoupling& f = *r.fluid;
+        coupling::FluidCoupling& f = *r.fluid;
         const cfd::GridGeometry& g = f.grid();
         io::CellGrid grid{g.origin, g.spacing, g.cells};
         const std::size_t n = g.cell_count();
         const auto u = f.fluid().cell_velocity_field();
         std::vector<double> velocity(3 * n), gradient(3 * n), force(3 * n), total_pressure(n);
-        const coupling::CellVector& fd = f.particle_force_density();
+        const coupling::CellVector fd = f.particle_force_density(r.sys);
         for (int k = 0; k < g.cells[2]; ++k)
             for (int j = 0; j < g.cells[1]; ++j)
                 for (int i = 0; i < g.cells[0]; ++i) {
