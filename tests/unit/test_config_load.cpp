@@ -1450,3 +1450,38 @@ TEST(ConfigLoad, SlopeCaseResolvesAndWarns) {
     ASSERT_EQ(wrong_way.warnings.size(), 1u);
     EXPECT_NE(wrong_way.warnings[0].find("is anti-dip"), std::string::npos) << wrong_way.warnings[0];
 }
+
+TEST(ConfigLoad, FluidAndErgunCaseResolvesAndRoundTrips) {
+    // cases/ergun.toml: [fluid] with two face tables and [ergun]; the resolved text loads back to the same case.
+    const std::string path = (fs::path(TOPPLE_SOURCE_DIR) / "cases/ergun.toml").string();
+    const Case c = load_case(path);
+    ASSERT_TRUE(c.fluid.enabled);
+    ASSERT_TRUE(c.ergun.enabled);
+    EXPECT_EQ(c.fluid.cells[0], 8);
+    EXPECT_EQ(c.fluid.cells[2], 30);
+    EXPECT_DOUBLE_EQ(c.fluid.viscosity, 1.5e-3);
+    EXPECT_EQ(c.fluid.drag, topple::DragLaw::di_felice);
+    EXPECT_EQ(c.fluid.advection, topple::FluidAdvection::hybrid);
+    EXPECT_EQ(c.fluid.boundary[4].type, topple::FluidBoundaryType::velocity_inlet);
+    EXPECT_EQ(c.fluid.boundary[5].type, topple::FluidBoundaryType::pressure_outlet);
+    EXPECT_EQ(c.fluid.boundary[0].type, topple::FluidBoundaryType::wall);
+    EXPECT_DOUBLE_EQ(c.fluid.pressure_plane_low, 0.0);  // default: the box's bottom and top
+    EXPECT_DOUBLE_EQ(c.fluid.pressure_plane_high, 0.1);
+    EXPECT_EQ(c.ergun.velocities.size(), 6u);
+    EXPECT_DOUBLE_EQ(c.ergun.plane_high, 0.03166666666666667);
+    const fs::path dir = fresh_dir("fluid");
+    write_text(dir / "resolved.toml", resolved_toml(c));
+    // The resolved case names the particle CSV by its resolved path, so it loads from anywhere.
+    const Case again = load_case((dir / "resolved.toml").string());
+    auto body = [](const std::string& text) {  // without the comments (they say how the case named its CSV)
+        std::string out, line;
+        std::istringstream in(text);
+        while (std::getline(in, line))
+            if (line.empty() || line[0] != '#') out += line + "\n";
+        return out;
+    };
+    EXPECT_EQ(body(resolved_toml(again)), body(resolved_toml(c)));
+    const Case drag = load_case(path, {"fluid.drag=\"koch_hill\"", "fluid.pressure_planes=[0.02, 0.04]"});
+    EXPECT_EQ(drag.fluid.drag, topple::DragLaw::koch_hill);
+    EXPECT_DOUBLE_EQ(drag.fluid.pressure_plane_low, 0.02);
+}

@@ -242,6 +242,9 @@ struct FluidSection {
     long long coupling_interval = 100;  ///< DEM steps per exchange (PHYSICS.md 9)
     double max_courant = 0.5;         ///< fluid steps per exchange: enough for |u| dt / dx <= this
     double void_fraction_min = 0.1;   ///< floor on the void fraction (PHYSICS.md 8)
+    /// series.csv's pressure_drop_z: the mean p_d at z = pressure_planes[0] minus at [1] [m] (default: the box's
+    /// bottom and top, each read at its nearest cell layer or the outlet's fixed pressure)
+    double pressure_plane_low = 0, pressure_plane_high = 0;
     double pressure_tolerance = 1e-8; ///< the pressure solve's relative residual
     long long pressure_max_iterations = 2000;
     std::array<FluidBoundarySpec, 6> boundary{};  ///< per face (kFluidFaceNames)

@@ -807,7 +807,8 @@ GravityIncreaseSection read_gravity_increase(const TableReader& t) {
 /// [fluid] and its [fluid.boundary.<face>] tables (issue 12; PHYSICS.md 6-9).
 FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
     t.refuse_unknown({"density", "viscosity", "formulation", "drag", "advection", "min", "max", "cells", "coupling_interval",
-                      "max_courant", "void_fraction_min", "pressure_tolerance", "pressure_max_iterations", "boundary"});
+                      "max_courant", "void_fraction_min", "pressure_planes", "pressure_tolerance",
+                      "pressure_max_iterations", "boundary"});
     FluidSection f;
     f.enabled = true;
     f.density = t.real("density", positive("kg/m3", "rho_f"), 1000.0);
@@ -837,6 +838,15 @@ FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
     f.coupling_interval = t.integer("coupling_interval", IntRange{1, 1000000}, 100);
     f.max_courant = t.real("max_courant", Range{0.0, 1.0, true, false, "", "|u| dt / dx of a fluid step"}, 0.5);
     f.void_fraction_min = t.real("void_fraction_min", Range{0.0, 1.0, true, true, "", "floor on eps"}, 0.1);
+    f.pressure_plane_low = f.min.z, f.pressure_plane_high = f.max.z;
+    if (t.has("pressure_planes")) {
+        const std::vector<double> planes =
+            t.reals("pressure_planes", Range{f.min.z, f.max.z, false, false, "m", "inside the fluid box in z"}, 2);
+        if (planes.size() != 2 || !(planes[1] > planes[0])) {
+            t.fail("pressure_planes", "expected two heights [z_low, z_high] with z_high > z_low");
+        }
+        f.pressure_plane_low = planes[0], f.pressure_plane_high = planes[1];
+    }
     f.pressure_tolerance = t.real("pressure_tolerance", Range{0.0, 1.0, true, true, "", "relative residual"}, 1e-8);
     f.pressure_max_iterations = t.integer("pressure_max_iterations", IntRange{1, 1000000}, 2000);
     const TomlValue empty(TomlValue::table_type{});

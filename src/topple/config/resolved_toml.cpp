@@ -308,6 +308,7 @@ std::string resolved_toml(const Case& c) {
         w.integer("coupling_interval", f.coupling_interval);
         w.real("max_courant", f.max_courant);
         w.real("void_fraction_min", f.void_fraction_min);
+        w.raw("pressure_planes", "[" + toml_float(f.pressure_plane_low) + ", " + toml_float(f.pressure_plane_high) + "]");
         w.real("pressure_tolerance", f.pressure_tolerance);
         w.integer("pressure_max_iterations", f.pressure_max_iterations);
         static const char* const types[] = {"wall", "slip", "velocity_inlet", "pressure_outlet", "zero_gradient"};

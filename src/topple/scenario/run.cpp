@@ -122,7 +122,7 @@ std::string checkpoint_path(const std::string& dir) { return dir + "/checkpoint/
 /// The fluid's columns of series.csv, from the state only (so that a resumed run writes the same rows): the
 /// fluid's clock and step count, the smallest void fraction of the last exchange, the fluid's force on the balls
 /// (drag + pressure gradient + buoyancy) and its drag part, the flow rate out through the top of the box and the
-/// mean dynamic pressure drop from its bottom to its top.
+/// mean dynamic pressure drop between fluid.pressure_planes (the box's bottom and top by default).
 const char* const kFluidSeriesColumns =
     ",fluid_time,fluid_steps,min_void_fraction,fluid_force_x,fluid_force_y,fluid_force_z,drag_x,drag_y,drag_z,"
     "flow_rate_top,pressure_drop_z";
@@ -142,7 +142,8 @@ std::string fluid_series(const RunContext& r) {
     const std::vector<double>& eps = f.void_fraction();
     const double min_eps = eps.empty() ? 1.0 : *std::min_element(eps.begin(), eps.end());
     const cfd::GridGeometry& g = f.grid();
-    const double drop = f.fluid().mean_pressure(2, g.origin.z) - f.fluid().mean_pressure(2, g.upper().z);
+    const double drop = f.fluid().mean_pressure(2, r.c.fluid.pressure_plane_low) -
+                        f.fluid().mean_pressure(2, r.c.fluid.pressure_plane_high);
     return fmt::format(",{:.12g},{},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g}",
                        f.fluid().time(), f.fluid().step_count(), min_eps, sum.total.x, sum.total.y, sum.total.z,
                        sum.drag.x, sum.drag.y, sum.drag.z, f.fluid().flow_rate(2, g.cells[2]), drop);
