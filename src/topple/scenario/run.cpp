@@ -1039,6 +1039,15 @@ int resume_run(const std::string& run_dir, int threads, bool quiet) {
         std::fprintf(stderr, "error: the case stored in the checkpoint does not load: %s\n", e.what());
         return kExitInputError;
     }
+    // The case's name is that of the file the run was started from, which the resolved text's first line
+    // names (`# Topple case "cases/x.toml", resolved: ...`): the summary and the plots keep it.
+    if (const std::size_t q0 = ck.case_toml.find('"'); q0 != std::string::npos && q0 < ck.case_toml.find('\n')) {
+        const std::size_t q1 = ck.case_toml.find('"', q0 + 1);
+        if (q1 != std::string::npos) {
+            r.c.file = ck.case_toml.substr(q0 + 1, q1 - q0 - 1);
+            r.c.stem = fs::path(r.c.file).stem().string();
+        }
+    }
     r.case_toml = ck.case_toml;
     r.counters = ck.counters;
     r.log.open(run_dir + "/log.txt");
