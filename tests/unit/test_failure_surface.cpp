@@ -367,3 +367,32 @@ TEST(FailureSurface, DebrisIsLeftOut) {
     keep_all.min_segment_balls = 1;
     EXPECT_GT(measure(slope, keep_all).columns_toppled, after.columns_toppled);
 }
+
+TEST(FailureSurface, FitsTheRotatedColumnsNotTheRockThatCreptBehindThem) {
+    // The paper-scale slope at the early stop (results/slope_dry_g5): the columns near the face have toppled
+    // about their basal breaks (7-14 degrees) while the rock behind them has crept a few mm, its columns bent
+    // a little and separated low down, by 1-3 degrees. Here: the front columns (slabs 0-14) rotated by
+    // kRotationDeg on the 12.95 degree plane, the ones behind bent by 0.03 h^2 on the plane normal to the
+    // joints (0 degrees, deeper). The surface is the front's plane (rotated_fraction 0.5); fitting every
+    // displaced column instead mixes in the deeper separations and flattens it.
+    Slope slope = build_slope(-0.400);
+    topple_on_plane(slope, 12.95, Motion::rigid, 0, [](long long slab) { return slab < 15; });
+    topple_on_plane(slope, 0.0, Motion::bent, 0.03, [](long long slab) { return slab >= 15; });
+    const scenario::FailureSurface fit = measure(slope);
+    scenario::FailureSurfaceSettings all;
+    all.rotated_fraction = 0;
+    const scenario::FailureSurface mixed = measure(slope, all);
+    print_fit("rotated columns", fit);
+    print_fit("every toppled column", mixed);
+    std::printf("rotation threshold %.3f deg; angle over every toppled column %.3f deg\n", fit.rotation_threshold_deg,
+                fit.angle_all_toppled_deg);
+    ASSERT_TRUE(fit.ok) << fit.reason;
+    ASSERT_TRUE(mixed.ok) << mixed.reason;
+    EXPECT_NEAR(fit.angle_deg, 12.95, 0.5);
+    EXPECT_GE(fit.columns_used, 10);
+    EXPECT_LT(fit.columns_used, mixed.columns_used);
+    EXPECT_LT(mixed.angle_deg, 11.0);  // the creeping rock's deeper separations pull the line down
+    EXPECT_DOUBLE_EQ(fit.angle_all_toppled_deg, mixed.angle_deg);
+    for (const scenario::ColumnFailure& c : fit.columns)
+        if (c.on_surface) EXPECT_NEAR(c.basal_rotation_deg, kRotationDeg, 1e-9);
+}

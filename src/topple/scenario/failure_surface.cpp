@@ -321,12 +321,23 @@ FailureSurface measure_failure_surface(const FailureSurfaceInput& input, const F
         }
         result.columns.push_back(column);
     }
+    // The columns on the surface: rotated about their basal break by at least rotated_fraction of the most.
+    double most = 0;
+    for (const ColumnFailure& c : result.columns)
+        if (c.toppled && c.basal_sites > 0) most = std::max(most, c.basal_rotation_deg);
+    result.rotation_threshold_deg = settings.rotated_fraction * most;
+    std::vector<line_fit::Point> surface_points;
+    for (ColumnFailure& c : result.columns) {
+        c.on_surface = c.toppled && c.basal_sites > 0 && c.basal_rotation_deg >= result.rotation_threshold_deg;
+        if (c.on_surface) surface_points.push_back({c.basal_x, c.basal_z});
+    }
 
     result.columns_total = static_cast<int>(result.columns.size());
     for (const ColumnFailure& c : result.columns) {
         if (!c.toppled) continue;
         ++result.columns_toppled;
-        result.columns_used += c.basal_sites > 0;
+        result.columns_with_basal_point += c.basal_sites > 0;
+        result.columns_used += c.on_surface;
         result.columns_flexural += c.mode == FailureMode::flexural;
         result.columns_block += c.mode == FailureMode::block;
         result.columns_block_flexure += c.mode == FailureMode::block_flexure;
@@ -340,12 +351,16 @@ FailureSurface measure_failure_surface(const FailureSurfaceInput& input, const F
 
     if (result.columns_used < kMinBasalPoints) {
         result.reason = fmt::format(
-            "only {} of the {} columns toppled with a basal break (of {} toppled: mean x - x0 above the root "
-            "> {:.4g} m); the fit needs {}",
-            result.columns_used, result.columns_total, result.columns_toppled, result.toppled_displacement,
-            kMinBasalPoints);
+            "only {} of the {} columns toppled with a basal break rotated by at least {:.3g} degrees (of {} toppled: "
+            "mean x - x0 above the root > {:.4g} m; {} with a basal break); the fit needs {}",
+            result.columns_used, result.columns_total, result.rotation_threshold_deg, result.columns_toppled,
+            result.toppled_displacement, result.columns_with_basal_point, kMinBasalPoints);
         return result;
     }
+    if (basal_points.size() >= 2)
+        result.angle_all_toppled_deg =
+            line_fit::degrees_of_descent(line_fit::least_squares(basal_points).slope) - (90 - geo.dip_deg);
+    basal_points = std::move(surface_points);
     const line_fit::Line line = line_fit::least_squares(basal_points);
     result.intercept = line.intercept, result.slope = line.slope, result.r_squared = line.r_squared;
     result.rise_deg = line_fit::degrees_of_descent(line.slope);

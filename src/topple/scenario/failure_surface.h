@@ -39,7 +39,15 @@
 //   segments above do not touch the root) gives no basal point, nor does one whose root moved (its mean
 //   |x - x0| exceeds toppled_displacement): without fixed balls, e.g. a column cut off by the back
 //   boundary, the root is only its lowest piece, and a break above a moving root is not on the surface.
-// - The fit. Least squares z = a + b x through the basal points of the toppled columns, and Theil-Sen
+// - The columns on the surface. Of the toppled columns with a basal point, those whose segment on the basal
+//   break has rotated by at least rotated_fraction of the largest such rotation. When the fit is taken (the
+//   early stop: the crest has moved 5 % of H) the columns near the face have toppled about their basal
+//   breaks, by 7-14 degrees at paper scale, while the rock behind them has leaned and crept as a whole by a
+//   few mm and 1-3 degrees; that rock passes the displacement test but has no basal surface yet, and its
+//   "breaks" (the lowest separations of its columns) lie deep and flatten the line (paper scale: 3.4 degrees
+//   over all 52 toppled columns, 16.7 over the 13 rotated ones; the seed's figures draw the surface under the
+//   toppled zone). rotated_fraction = 0 uses every toppled column.
+// - The fit. Least squares z = a + b x through the basal points of the columns on the surface, and Theil-Sen
 //   (line_fit.h). rise = atan(-b), measured going into the slope from the toe; the failure-surface angle
 //   is rise - (90 - dip): the angle between the basal surface and the joints' normal (0 when the surface
 //   is normal to the joints). z_at_toe = a + b x_toe says whether the surface emanates from the toe.
@@ -109,6 +117,7 @@ struct FailureSurfaceSettings {
     double block_max_length_ratio = 4;        ///< L / t of a short (block) segment, at most
     double rigid_max_residual_ratio = 0.005;  ///< RMS rigid-fit residual / L of a rigid segment, at most
     double mode_majority = 2.0 / 3.0;         ///< share that decides a column's and the slope's mode
+    double rotated_fraction = 0.5;            ///< columns on the surface: basal rotation >= this x the largest [-]
 };
 
 enum class FailureMode { none, flexural, block, block_flexure };
@@ -125,6 +134,7 @@ struct ColumnFailure {
     bool toppled = false;
     double root_displacement = 0;     ///< mean |x - x0| of the root's balls (toppled columns only) [m]
     int basal_sites = 0;              ///< pairs that touched at 1 g across the basal break (0: no basal point)
+    bool on_surface = false;          ///< its basal point is in the fit (rotated_fraction)
     double basal_x = 0, basal_z = 0;  ///< the basal point, in 1 g coordinates [m]
     // The segment on the basal break (the one with the most basal sites; ties to the lower least id).
     double basal_length_ratio = 0;    ///< its L / t [-]
@@ -145,7 +155,11 @@ struct FailureSurface {
     double intercept = 0, slope = 0;  ///< z = intercept + slope x of the least-squares line [m], [-]
     double z_at_toe = 0;              ///< the line at x_toe [m]
     std::string ends_on;              ///< "crest", "back" or "face" (definitions above)
-    int columns_total = 0, columns_toppled = 0, columns_used = 0;  ///< used: toppled with a basal point
+    int columns_total = 0, columns_toppled = 0;
+    int columns_used = 0;             ///< in the fit: toppled, with a basal point, rotated enough
+    int columns_with_basal_point = 0; ///< toppled with a basal point
+    double rotation_threshold_deg = 0;  ///< rotated_fraction x the largest basal rotation [deg]
+    double angle_all_toppled_deg = 0;   ///< the least-squares angle over every toppled column with a basal point
     int columns_flexural = 0, columns_block = 0, columns_block_flexure = 0;
     FailureMode mode = FailureMode::none;
     double toppled_displacement = 0;     ///< the threshold used [m]

@@ -390,16 +390,19 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
                                     {"columns_flexural", f.columns_flexural},
                                     {"columns_block", f.columns_block},
                                     {"columns_block_flexure", f.columns_block_flexure},
-                                    {"toppled_displacement", f.toppled_displacement}};
+                                    {"toppled_displacement", f.toppled_displacement},
+                                    {"columns_with_basal_point", f.columns_with_basal_point},
+                                    {"rotation_threshold_deg", f.rotation_threshold_deg},
+                                    {"angle_all_toppled_deg", f.angle_all_toppled_deg}};
             std::string csv =
                 "slab,balls,toppled,mode,segments_above_root,debris_balls,mean_displacement,root_displacement,"
-                "basal_sites,basal_x,basal_z,basal_length_ratio,basal_residual_ratio,basal_rotation_deg\n";
+                "basal_sites,basal_x,basal_z,basal_length_ratio,basal_residual_ratio,basal_rotation_deg,on_surface\n";
             for (const ColumnFailure& col : f.columns)
-                csv += fmt::format("{},{},{},{},{},{},{:.9g},{:.9g},{},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g}\n", col.slab,
+                csv += fmt::format("{},{},{},{},{},{},{:.9g},{:.9g},{},{:.9g},{:.9g},{:.6g},{:.6g},{:.6g},{}\n", col.slab,
                                    col.balls, col.toppled ? 1 : 0, failure_mode_name(col.mode), col.segments_above_root,
                                    col.debris_balls, col.mean_displacement, col.root_displacement, col.basal_sites,
                                    col.basal_x, col.basal_z, col.basal_length_ratio, col.basal_residual_ratio,
-                                   col.basal_rotation_deg);
+                                   col.basal_rotation_deg, col.on_surface ? 1 : 0);
             io::write_file_atomic(r.dir + "/failure_columns.csv", csv);
         } else {
             j["failure_surface_angle_deg"] = nullptr;
