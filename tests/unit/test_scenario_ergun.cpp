@@ -40,8 +40,10 @@ TEST(Ergun, ReferencesReproducePhysics10a) {
     for (int p = 0; p < 6; ++p) {
         const double ergun = ergun_pressure_drop(bed, u[p], rho, mu);
         const double columns = ergun_columns_pressure_drop(g, eps, z0, z1, d, u[p], rho, mu);
-        const double gidaspow = law_columns_pressure_drop(g, eps, z0, z1, d, u[p], rho, mu, 1, false);
-        const double df = law_columns_pressure_drop(g, eps, z0, z1, d, u[p], rho, mu, 0, false);
+        const double gidaspow = law_columns_pressure_drop(g, eps, z0, z1, d, u[p], rho, mu, coupling::DragLaw::gidaspow,
+                                                          coupling::Formulation::model_a);
+        const double df = law_columns_pressure_drop(g, eps, z0, z1, d, u[p], rho, mu, coupling::DragLaw::di_felice,
+                                                    coupling::Formulation::model_a);
         std::printf("U %.4f: Ergun %.4f Pa (table %.4g), per column %.4f, Gidaspow per column %.4f, Di Felice per column "
                     "%.4f (table %.4g, %+.2f %%)\n",
                     u[p], ergun, table_ergun[p], columns, gidaspow, df, table_df[p], 100 * (df / table_df[p] - 1));

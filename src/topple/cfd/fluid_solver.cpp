@@ -28,6 +28,22 @@ void for_each_index(const Index3& n, F&& f) {
             for (int i = 0; i < n[0]; ++i) f(i, j, k);
 }
 
+/// Calls fn(f) for each face f of the faces normal to axis a that lie on the box's side `side` (0: the minus
+/// side), in a fixed serial order (the sums over them are thread-independent).
+template <class F>
+void for_each_boundary_face(const GridGeometry& grid, int a, int side, F&& fn) {
+    const Index3 nf = grid.face_cells(a);
+    const int p = (a + 1) % 3, q = (a + 2) % 3;
+    for (int s = 0; s < nf[q]; ++s)
+        for (int r = 0; r < nf[p]; ++r) {
+            Index3 f{};
+            f[a] = side == 0 ? 0 : grid.cells[a];
+            f[p] = r;
+            f[q] = s;
+            fn(f);
+        }
+}
+
 }  // namespace
 
 double TimeStepLimits::smallest() const { return std::min({advection, diffusion, central}); }
@@ -120,22 +136,15 @@ bool FluidSolver::solved_face(int a, int index_along_a) const {
 
 void FluidSolver::apply_fixed_normal_velocity(std::array<PaddedField, 3>& u, double t) const {
     for (int a = 0; a < 3; ++a) {
-        const Index3 n = grid_.face_cells(a);
-        const int p = (a + 1) % 3, q = (a + 2) % 3;
         for (int side = 0; side < 2; ++side) {
             const FaceBoundary& b = settings_.faces[face_number(a, side)];
             if (!fixes_normal_velocity(b.kind)) continue;
             const double inflow = b.kind == BoundaryKind::velocity_inlet ? inlet_velocity(b, t) : 0.0;
             const double sign = side == 0 ? 1.0 : -1.0;  // into the box
-            for (int s = 0; s < n[q]; ++s)
-                for (int r = 0; r < n[p]; ++r) {
-                    Index3 f{};
-                    f[a] = side == 0 ? 0 : grid_.cells[a];
-                    f[p] = r;
-                    f[q] = s;
-                    // superficial inflow -> interstitial velocity with the face's (the cell's) eps
-                    u[a](f) = inflow == 0 ? 0.0 : sign * inflow / face_void_fraction(eps_next_, a, f);
-                }
+            for_each_boundary_face(grid_, a, side, [&](const Index3& f) {
+                // superficial inflow -> interstitial velocity with the face's (the cell's) eps
+                u[a](f) = inflow == 0 ? 0.0 : sign * inflow / face_void_fraction(eps_next_, a, f);
+            });
         }
     }
 }
@@ -290,25 +299,18 @@ StepReport FluidSolver::step(double dt, const ExchangeFields& ex) {
     // boundary faces: the condition's normal velocity, or the zero-gradient value from the face inside
     apply_fixed_normal_velocity(new_velocity_, t_new);
     for (int a = 0; a < 3; ++a) {
-        const Index3 nf = grid_.face_cells(a);
-        const int p = (a + 1) % 3, q = (a + 2) % 3;
         for (int side = 0; side < 2; ++side) {
             const BoundaryKind kind = settings_.faces[face_number(a, side)].kind;
-            for (int s = 0; s < nf[q]; ++s)
-                for (int r = 0; r < nf[p]; ++r) {
-                    Index3 f{};
-                    f[a] = side == 0 ? 0 : grid_.cells[a];
-                    f[p] = r;
-                    f[q] = s;
-                    const double eps_f = face_void_fraction(eps_next_, a, f);
-                    if (!fixes_normal_velocity(kind)) {
-                        const Index3 nb = shifted(f, a, side == 0 ? 1 : -1);
-                        new_velocity_[a](f) = solved_face(a, nb[a])
-                                                  ? flux_star_[a](nb) / face_void_fraction(eps_next_, a, nb)
-                                                  : velocity_[a](f);
-                    }
-                    flux_star_[a](f) = eps_f * new_velocity_[a](f);
+            for_each_boundary_face(grid_, a, side, [&](const Index3& f) {
+                const double eps_f = face_void_fraction(eps_next_, a, f);
+                if (!fixes_normal_velocity(kind)) {
+                    const Index3 nb = shifted(f, a, side == 0 ? 1 : -1);
+                    new_velocity_[a](f) = solved_face(a, nb[a])
+                                              ? flux_star_[a](nb) / face_void_fraction(eps_next_, a, nb)
+                                              : velocity_[a](f);
                 }
+                flux_star_[a](f) = eps_f * new_velocity_[a](f);
+            });
         }
     }
 
@@ -323,40 +325,25 @@ StepReport FluidSolver::step(double dt, const ExchangeFields& ex) {
                 for (int i = 0; i < grid_.cells[0]; ++i)
                     imbalance += (eps_next_(i, j, k) - eps_(i, j, k)) / dt * grid_.cell_volume();
         for (int a = 0; a < 3; ++a) {
-            const Index3 nf = grid_.face_cells(a);
-            const int p = (a + 1) % 3, q = (a + 2) % 3;
             const double area = grid_.cell_volume() / grid_.spacing[a];
             for (int side = 0; side < 2; ++side) {
                 const bool open = settings_.faces[face_number(a, side)].kind == BoundaryKind::zero_gradient;
-                for (int t = 0; t < nf[q]; ++t)
-                    for (int r = 0; r < nf[p]; ++r) {
-                        Index3 f{};
-                        f[a] = side == 0 ? 0 : grid_.cells[a];
-                        f[p] = r;
-                        f[q] = t;
-                        imbalance += (side == 0 ? -1.0 : 1.0) * flux_star_[a](f) * area;
-                        if (open) open_area += area;
-                    }
+                for_each_boundary_face(grid_, a, side, [&](const Index3& f) {
+                    imbalance += (side == 0 ? -1.0 : 1.0) * flux_star_[a](f) * area;
+                    if (open) open_area += area;
+                });
             }
         }
         if (open_area > 0) {
             const double shift = -imbalance / open_area;  // outward superficial velocity added
-            for (int a = 0; a < 3; ++a) {
-                const Index3 nf = grid_.face_cells(a);
-                const int p = (a + 1) % 3, q = (a + 2) % 3;
+            for (int a = 0; a < 3; ++a)
                 for (int side = 0; side < 2; ++side) {
                     if (settings_.faces[face_number(a, side)].kind != BoundaryKind::zero_gradient) continue;
-                    for (int t = 0; t < nf[q]; ++t)
-                        for (int r = 0; r < nf[p]; ++r) {
-                            Index3 f{};
-                            f[a] = side == 0 ? 0 : grid_.cells[a];
-                            f[p] = r;
-                            f[q] = t;
-                            flux_star_[a](f) += side == 0 ? -shift : shift;
-                            new_velocity_[a](f) = flux_star_[a](f) / face_void_fraction(eps_next_, a, f);
-                        }
+                    for_each_boundary_face(grid_, a, side, [&](const Index3& f) {
+                        flux_star_[a](f) += side == 0 ? -shift : shift;
+                        new_velocity_[a](f) = flux_star_[a](f) / face_void_fraction(eps_next_, a, f);
+                    });
                 }
-            }
         }
     }
 

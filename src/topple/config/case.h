@@ -216,6 +216,11 @@ struct GravityIncreaseSection {
 /// p_d = p - rho_f g.x (DESIGN.md), so gravity never enters the fluid's keys.
 enum class FluidFormulation { model_a, model_b };  ///< PHYSICS.md 6.1: -eps grad p (A) or -grad p (B)
 enum class DragLaw { di_felice, gidaspow, koch_hill, beetstra };  ///< PHYSICS.md 7.1-7.2
+/// The case file's name of a drag law ("di_felice", "gidaspow", "koch_hill", "beetstra").
+inline const char* drag_law_name(DragLaw law) {
+    static const char* const names[] = {"di_felice", "gidaspow", "koch_hill", "beetstra"};
+    return names[static_cast<int>(law)];
+}
 /// The momentum advection: hybrid (central where the cell Peclet number is <= 2, blended towards upwind above:
 /// cfd::FluidSettings::hybrid_advection), central, or first-order upwind.
 enum class FluidAdvection { hybrid, central, upwind };

@@ -804,6 +804,15 @@ GravityIncreaseSection read_gravity_increase(const TableReader& t) {
     return g;
 }
 
+/// Two heights [z_low, z_high] inside the fluid box [z_min, z_max], z_high > z_low (pressure planes).
+std::pair<double, double> read_z_planes(const TableReader& t, const std::string& key, double z_min, double z_max) {
+    const std::vector<double> planes = t.reals(key, Range{z_min, z_max, false, false, "m", "inside the fluid box in z"}, 2);
+    if (planes.size() != 2 || !(planes[1] > planes[0])) {
+        t.fail(key, "expected two heights [z_low, z_high] with z_high > z_low");
+    }
+    return {planes[0], planes[1]};
+}
+
 /// [fluid] and its [fluid.boundary.<face>] tables (issue 12; PHYSICS.md 6-9).
 FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
     t.refuse_unknown({"density", "viscosity", "formulation", "drag", "advection", "min", "max", "cells", "coupling_interval",
@@ -840,12 +849,7 @@ FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
     f.void_fraction_min = t.real("void_fraction_min", Range{0.0, 1.0, true, true, "", "floor on eps"}, 0.1);
     f.pressure_plane_low = f.min.z, f.pressure_plane_high = f.max.z;
     if (t.has("pressure_planes")) {
-        const std::vector<double> planes =
-            t.reals("pressure_planes", Range{f.min.z, f.max.z, false, false, "m", "inside the fluid box in z"}, 2);
-        if (planes.size() != 2 || !(planes[1] > planes[0])) {
-            t.fail("pressure_planes", "expected two heights [z_low, z_high] with z_high > z_low");
-        }
-        f.pressure_plane_low = planes[0], f.pressure_plane_high = planes[1];
+        std::tie(f.pressure_plane_low, f.pressure_plane_high) = read_z_planes(t, "pressure_planes", f.min.z, f.max.z);
     }
     f.pressure_tolerance = t.real("pressure_tolerance", Range{0.0, 1.0, true, true, "", "relative residual"}, 1e-8);
     f.pressure_max_iterations = t.integer("pressure_max_iterations", IntRange{1, 1000000}, 2000);
@@ -884,12 +888,7 @@ ErgunSection read_ergun(const TableReader& t, const FluidSection& f) {
     ErgunSection e;
     e.enabled = true;
     e.velocities = t.reals("velocities", Range{0.0, 100.0, true, false, "m/s", "superficial, through the z_min inlet"});
-    const std::vector<double> planes =
-        t.reals("planes", Range{f.min.z, f.max.z, false, false, "m", "inside the fluid box in z"}, 2);
-    if (planes.size() != 2 || !(planes[1] > planes[0])) {
-        t.fail("planes", "expected two heights [z_low, z_high] with z_high > z_low");
-    }
-    e.plane_low = planes[0], e.plane_high = planes[1];
+    std::tie(e.plane_low, e.plane_high) = read_z_planes(t, "planes", f.min.z, f.max.z);
     e.steady_tolerance = t.real("steady_tolerance", positive("1/s", "relative velocity change per second"), 1e-3);
     e.max_time = t.real("max_time", positive("s", "fluid time per velocity"), 10.0);
     return e;

@@ -26,7 +26,12 @@ class TomlWriter {
     void vec3(const std::string& key, const Vec3& v) {
         line(key, fmt::format("[{}, {}, {}]", toml_float(v.x), toml_float(v.y), toml_float(v.z)));
     }
-    void raw(const std::string& key, const std::string& value) { line(key, value); }
+    /// An array of floats, "[a, b, ...]".
+    void reals(const std::string& key, const std::vector<double>& values) {
+        std::string list;
+        for (double v : values) list += fmt::format("{}{}", list.empty() ? "" : ", ", toml_float(v));
+        line(key, fmt::format("[{}]", list));
+    }
     void int3(const std::string& key, const std::array<long long, 3>& v) {
         line(key, fmt::format("[{}, {}, {}]", v[0], v[1], v[2]));
     }
@@ -298,8 +303,7 @@ std::string resolved_toml(const Case& c) {
         w.real("density", f.density);
         w.real("viscosity", f.viscosity);
         w.string("formulation", f.formulation == FluidFormulation::model_a ? "A" : "B");
-        static const char* const drags[] = {"di_felice", "gidaspow", "koch_hill", "beetstra"};
-        w.string("drag", drags[static_cast<int>(f.drag)]);
+        w.string("drag", drag_law_name(f.drag));
         static const char* const advections[] = {"hybrid", "central", "upwind"};
         w.string("advection", advections[static_cast<int>(f.advection)]);
         w.vec3("min", f.min);
@@ -308,7 +312,7 @@ std::string resolved_toml(const Case& c) {
         w.integer("coupling_interval", f.coupling_interval);
         w.real("max_courant", f.max_courant);
         w.real("void_fraction_min", f.void_fraction_min);
-        w.raw("pressure_planes", "[" + toml_float(f.pressure_plane_low) + ", " + toml_float(f.pressure_plane_high) + "]");
+        w.reals("pressure_planes", {f.pressure_plane_low, f.pressure_plane_high});
         w.real("pressure_tolerance", f.pressure_tolerance);
         w.integer("pressure_max_iterations", f.pressure_max_iterations);
         static const char* const types[] = {"wall", "slip", "velocity_inlet", "pressure_outlet", "zero_gradient"};
@@ -327,10 +331,8 @@ std::string resolved_toml(const Case& c) {
     if (c.ergun.enabled) {
         const ErgunSection& e = c.ergun;
         w.section("[ergun]");
-        std::string list;
-        for (double v : e.velocities) list += (list.empty() ? "" : ", ") + toml_float(v);
-        w.raw("velocities", "[" + list + "]");
-        w.raw("planes", "[" + toml_float(e.plane_low) + ", " + toml_float(e.plane_high) + "]");
+        w.reals("velocities", e.velocities);
+        w.reals("planes", {e.plane_low, e.plane_high});
         w.real("steady_tolerance", e.steady_tolerance);
         w.real("max_time", e.max_time);
     }

@@ -78,10 +78,9 @@ double ergun_columns_pressure_drop(const cfd::GridGeometry& grid, const std::vec
 }
 
 double law_columns_pressure_drop(const cfd::GridGeometry& grid, const std::vector<double>& eps, double z_low,
-                                 double z_high, double d, double u, double density, double viscosity, int drag_law,
-                                 bool model_b) {
-    const auto law = static_cast<coupling::DragLaw>(drag_law);
-    const auto form = model_b ? coupling::Formulation::model_b : coupling::Formulation::model_a;
+                                 double z_high, double d, double u, double density, double viscosity,
+                                 coupling::DragLaw law, coupling::Formulation form) {
+    const bool model_b = form == coupling::Formulation::model_b;
     const double volume = std::numbers::pi / 6 * d * d * d;
     const int nx = grid.cells[0], ny = grid.cells[1], nz = grid.cells[2];
     // The drop over one column at superficial velocity uc.

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "topple/cfd/grid.h"
+#include "topple/coupling/drag.h"
 #include "topple/dem/particles.h"
 
 namespace topple::scenario {
@@ -40,7 +41,7 @@ double ergun_columns_pressure_drop(const cfd::GridGeometry& grid, const std::vec
 /// law on this void-fraction field; with Gidaspow it is ergun_columns_pressure_drop. [Pa]
 double law_columns_pressure_drop(const cfd::GridGeometry& grid, const std::vector<double>& eps, double z_low,
                                  double z_high, double sauter_diameter, double superficial_velocity, double density,
-                                 double viscosity, int drag_law, bool model_b);
+                                 double viscosity, coupling::DragLaw law, coupling::Formulation formulation);
 
 struct ErgunPoint {
     double superficial_velocity = 0;  ///< U [m/s]

@@ -507,9 +507,7 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
         }
         j["ergun"] = {{"bed_porosity", r.ergun_bed.porosity}, {"sauter_diameter", r.ergun_bed.sauter_diameter},
                       {"length", r.ergun_bed.length}, {"planes", {r.c.ergun.plane_low, r.c.ergun.plane_high}},
-                      {"drag", r.c.fluid.drag == DragLaw::di_felice ? "di_felice"
-                               : r.c.fluid.drag == DragLaw::gidaspow ? "gidaspow"
-                               : r.c.fluid.drag == DragLaw::koch_hill ? "koch_hill" : "beetstra"},
+                      {"drag", drag_law_name(r.c.fluid.drag)},
                       {"max_relative_deviation", worst}, {"points", points}};
     }
     double weight = 0;
@@ -784,9 +782,7 @@ int ergun_loop(RunContext& r) {
     r.log.info("ergun: bed porosity {:.4f} between z = {:.5g} and {:.5g} m (over the fluid box's section), Sauter "
                "diameter {:.4g} mm; {} velocities, {} drag",
                r.ergun_bed.porosity, e.plane_low, e.plane_high, 1e3 * r.ergun_bed.sauter_diameter, e.velocities.size(),
-               nlohmann::json(fs.drag == DragLaw::di_felice ? "Di Felice" : fs.drag == DragLaw::gidaspow ? "Gidaspow"
-                                                            : fs.drag == DragLaw::koch_hill ? "Koch-Hill" : "Beetstra")
-                   .get<std::string>());
+               drag_law_name(fs.drag));
     const std::string csv = r.dir + "/ergun.csv";
     io::write_file_atomic(csv, "superficial_velocity,pressure_drop,ergun_pressure_drop,ratio,bed_porosity,reynolds,"
                                "ergun_columns_pressure_drop,ratio_columns,law_columns_pressure_drop,ratio_law,fluid_time,fluid_steps,"
@@ -833,7 +829,8 @@ int ergun_loop(RunContext& r) {
         p.ratio_columns = p.pressure_drop / p.ergun_columns_pressure_drop;
         p.law_columns_pressure_drop = law_columns_pressure_drop(
             f.grid(), f.void_fraction(), e.plane_low, e.plane_high, r.ergun_bed.sauter_diameter, u, fs.density,
-            fs.viscosity, static_cast<int>(f.settings().drag), fs.formulation == FluidFormulation::model_b);
+            fs.viscosity, f.settings().drag,
+            fs.formulation == FluidFormulation::model_b ? coupling::Formulation::model_b : coupling::Formulation::model_a);
         p.ratio_law = p.pressure_drop / p.law_columns_pressure_drop;
         p.bed_porosity = r.ergun_bed.porosity;
         p.reynolds = fs.density * u * r.ergun_bed.sauter_diameter / fs.viscosity;
