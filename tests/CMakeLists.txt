@@ -73,3 +73,5 @@ endforeach()
 # COST: start it first; PROCESSORS 2: it runs with 2 threads, so ctest runs nothing beside it (an OpenMP run
 # sharing its cores with another test slows down more than its share: 16 min instead of 6 on 2026-12-17).
 set_tests_properties(cli.slope_quick PROPERTIES LABELS validation TIMEOUT 1800 COST 10000 PROCESSORS 2)
+# The quick submerged slope under a flow to collapse (issue 14), likewise alone on both cores.
+set_tests_properties(cli.slope_flow_quick PROPERTIES LABELS validation TIMEOUT 1800 COST 9000 PROCESSORS 2)

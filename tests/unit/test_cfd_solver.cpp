@@ -324,7 +324,8 @@ TEST(CfdSolver, TimeStepLimitsRampAndSteadyState) {
     const double nu = 1.5e-6;
     const double inv_h2 = 1 / (0.01 * 0.01) + 1 / (0.02 * 0.02) + 1 / (0.005 * 0.005);
     EXPECT_DOUBLE_EQ(f.time_step_limits(0.5).diffusion, 1 / (2 * nu * inv_h2));
-    EXPECT_TRUE(std::isinf(f.time_step_limits(0.5).advection));  // at rest
+    // At rest the inlet's full velocity sets the Courant limit (without it the first step could span the ramp).
+    EXPECT_DOUBLE_EQ(f.time_step_limits(0.5).advection, 0.5 * 0.005 / 0.01);
     EXPECT_FALSE(f.is_steady(1.0));
 
     const double dt = 0.01;
@@ -336,7 +337,7 @@ TEST(CfdSolver, TimeStepLimitsRampAndSteadyState) {
     EXPECT_NEAR(f.flow_rate(2, 10), 0.5 * 0.01 * 0.02 * 0.02, 1e-12);
     EXPECT_NEAR(r.courant, dt * 0.005 / 0.005, 1e-12);
     const TimeStepLimits lim = f.time_step_limits(0.5);
-    EXPECT_NEAR(lim.advection, 0.5 * 0.005 / 0.005, 1e-9);
+    EXPECT_NEAR(lim.advection, 0.5 * 0.005 / 0.01, 1e-9);  // the inlet's full 0.01 m/s, not the ramp's 0.005
     EXPECT_NEAR(lim.central, 2 * nu / (0.005 * 0.005), 1e-12);
     EXPECT_DOUBLE_EQ(f.stable_time_step(0.5), lim.smallest());
     EXPECT_FALSE(f.is_steady(1e-6));

@@ -898,6 +898,54 @@ def plot_fluid(run, out, summary, case):
     return True
 
 
+def plot_flow(run, out, summary, case):
+    """A submerged slope under a flow (seed Figure 10, issue 14): the developed flow around the frozen slope at
+    the first snapshot (step 0, before the loading), its speed with the velocity's direction, and the dynamic
+    pressure, with the slope's outline drawn over both."""
+    import glob
+    import matplotlib.pyplot as plt
+    import numpy as np
+    flow = (summary or {}).get("flow")
+    if not isinstance(flow, dict) or not flow.get("inflow"):
+        return False
+    files = sorted(glob.glob(os.path.join(run, "snapshots", "fluid_*.vti")))
+    if not files:
+        return False
+    (nx, ny, nz), origin, spacing, a = read_vti_cells(files[0])
+    j = ny // 2
+    extent = [origin[0], origin[0] + nx * spacing[0], origin[2], origin[2] + nz * spacing[2]]
+    xc = origin[0] + (np.arange(nx) + 0.5) * spacing[0]
+    zc = origin[2] + (np.arange(nz) + 0.5) * spacing[2]
+    u = a["velocity"][:, j, :, :]
+    eps = a["void_fraction"][:, j, :]
+    # superficial velocity eps u: what crosses a face per unit area (inside the rock the interstitial u is larger)
+    sx, sz = eps * u[:, :, 0], eps * u[:, :, 2]
+    speed = np.hypot(sx, sz)
+    sl = summary.get("slope", {})
+    outline = None
+    if all(k in sl for k in ("x_crest", "x_toe", "x_front", "z_base", "z_top")):
+        outline = ([0, 0, sl["x_crest"], sl["x_toe"], sl["x_front"], sl["x_front"], 0],
+                   [0, sl["z_top"], sl["z_top"], sl["z_base"], sl["z_base"], 0, 0])
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.2))
+    im = axes[0].imshow(speed, origin="lower", extent=extent, cmap="viridis", aspect="equal")
+    fig.colorbar(im, ax=axes[0], label="superficial speed |eps u| [m/s]", shrink=0.8)
+    norm = np.where(speed > 0, speed, 1)
+    axes[0].quiver(xc, zc, sx / norm, sz / norm, color="w", scale=40, width=0.003)
+    axes[0].set_title("flow: speed and direction")
+    im = axes[1].imshow(a["dynamic_pressure"][:, j, :], origin="lower", extent=extent, cmap="coolwarm", aspect="equal")
+    fig.colorbar(im, ax=axes[1], label="dynamic pressure p_d [Pa]", shrink=0.8)
+    axes[1].set_title("dynamic pressure (hydrostatic part removed)")
+    for ax in axes:
+        if outline:
+            ax.plot(outline[0], outline[1], "k-", lw=1.2)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("z [m]")
+    fig.suptitle(f"{case}: the developed flow around the frozen slope at 1 g "
+                 f"({number(flow, 'developed_time') or 0:.3g} s of fluid time, {'steady' if flow.get('steady') else 'not steady'})")
+    save(fig, os.path.join(out, "flow.png"))
+    return True
+
+
 def plot_ergun(run, out, summary, case):
     """The Ergun test (seed Figure 3): pressure drop against superficial velocity, with the Ergun equation for the
     bed's measured porosity, Ergun per cell column (the bed's void-fraction field) and the drag law per cell column."""
@@ -1004,6 +1052,11 @@ def main(argv=None):
                     written.append(name)
             except Exception as e:
                 warn(f"{name}.png failed: {type(e).__name__}: {e}")
+    try:
+        if plot_flow(run, out, summary, case):
+            written.append("flow")
+    except Exception as e:
+        warn(f"flow.png failed: {type(e).__name__}: {e}")
     try:
         if plot_fluid(run, out, summary, case):
             written.append("fluid")

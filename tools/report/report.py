@@ -22,13 +22,38 @@ PAPER_SLOPE = {
     "failure_surface_angle_deg": ("12.95°", 12.95, "12-20°", (12.0, 20.0)),
     "failure_mode": ("flexural (10 mm joints)", "flexural", "flexural", "flexural"),
 }
+# The submerged cases (seed sections 3.2 and 4.1, Figure 11): still water 72 g with the softened rock; a flow
+# "decreases the stability" (Figure 11A; the text gives no value) and cracks start earlier.
+PAPER_STILL_G = 72.0
+
+
+def condition(s):
+    """'dry', 'still' or 'flow (1 m/s)' from a slope summary's flow block."""
+    flow = s.get("flow")
+    if not isinstance(flow, dict):
+        return "dry"
+    if not flow.get("inflow"):
+        return "still"
+    v = flow.get("inlet_velocity")
+    return f"flow ({fmt(v)} m/s)" if isinstance(v, (int, float)) else "flow"
+
+
+def paper_collapse(cond):
+    """The seed's collapse load for a condition and what the text says: (text, value or None, test text, range)."""
+    if cond == "dry":
+        return "92 g", 92.0, "80-85 g", (80.0, 85.0)
+    if cond == "still":
+        return "72 g (softened rock, Table 5)", PAPER_STILL_G, "–", None
+    return "below still water's 72 g (Fig. 11A, no value given)", None, "–", None
+
+
 PAPER_LAB = {  # Table 3: target (actual rock) and the paper's numerical value
     "young_modulus": ("E", 2.4e9, 2.44e9, 1e-9, "GPa"),
     "poisson_ratio": ("ν", 0.16, 0.163, 1.0, ""),
     "ucs": ("UCS", 5.6e6, 5.604e6, 1e-6, "MPa"),
     "tensile_strength": ("σt (Brazilian)", 1.4e6, 1.432e6, 1e-6, "MPa"),
 }
-PLOTS = ["slope.png", "slope_gauges.png", "slope_stages.png", "stress_strain.png", "specimen.png", "heap.png",
+PLOTS = ["slope.png", "slope_gauges.png", "slope_stages.png", "flow.png", "stress_strain.png", "specimen.png", "heap.png",
          "cracks.png", "energies.png"]
 
 
@@ -119,17 +144,24 @@ class Page:
 
 
 def slope_section(page, s):
-    page.heading("Against the paper and the centrifuge test")
+    cond = condition(s)
+    page.heading(f"Against the paper and the centrifuge test ({cond})")
     rows = []
     for key, label in (("collapse_g", "collapse load"), ("failure_surface_angle_deg", "failure surface to the joints' normal"),
                        ("failure_mode", "failure mode")):
         ours = s.get(key)
         pd, pv, td, tv = PAPER_SLOPE[key]
+        if key == "collapse_g":
+            pd, pv, td, tv = paper_collapse(cond)
+        elif cond != "dry" and key == "failure_surface_angle_deg":
+            # seed 4.1: in water the angle "becomes small", the flow speed has no clear effect; no value given
+            pd, pv, td, tv = "smaller than dry (Fig. 12, no value given)", None, "–", None
         if key == "failure_mode":
             rows.append([label, fmt(ours), pd, td, "same" if ours == pv else "differs", "same" if ours == tv else "differs"])
         else:
             unit = " g" if key == "collapse_g" else "°"
-            rows.append([label, fmt(ours) + (unit if ours is not None else ""), pd, td, differ(ours, pv), differ(ours, tv)])
+            rows.append([label, fmt(ours) + (unit if ours is not None else ""), pd, td,
+                         differ(ours, pv) if pv is not None else "–", differ(ours, tv) if tv is not None else "–"])
     page.table(["quantity", "this run", "seed's PFC3D", "centrifuge test", "vs PFC3D", "vs test"], rows)
     sl = s.get("slope", {}) if isinstance(s.get("slope"), dict) else {}
     fs = s.get("failure_surface", {}) if isinstance(s.get("failure_surface"), dict) else {}
@@ -159,6 +191,17 @@ def slope_section(page, s):
          f"{fmt(fs.get('ends_on'))}"],
         ["wall time (this session), threads", f"{fmt(s.get('wall_seconds'))} s, {fmt(s.get('threads'))}"],
     ])
+    flow = s.get("flow")
+    if isinstance(flow, dict):
+        page.heading("Water")
+        page.table(["item", "value"], [
+            ["condition; inlet velocity", f"{cond}; {fmt(flow.get('inlet_velocity'))} m/s"],
+            ["solid fraction; submerged unit weight",
+             f"{fmt(s.get('solid_fraction'))}; {fmt(s.get('submerged_unit_weight'))} kN/m3 (the rock's gamma - gamma_w: 13.99)"],
+            ["flow developed around the frozen slope at 1 g",
+             f"{fmt(flow.get('developed_time'))} s of fluid time, {fmt(flow.get('developed_steps'))} steps, "
+             f"{'steady' if flow.get('steady') else 'not steady'} (change {fmt(flow.get('velocity_change_rate'))} /s)"],
+        ])
 
 
 def lab_section(page, s):
@@ -220,9 +263,129 @@ def sweep_report(folder):
     return True
 
 
+def read_stages(folder):
+    """stages.csv as {column: [float or str]} (None when absent)."""
+    path = os.path.join(folder, "stages.csv")
+    if not os.path.exists(path):
+        return None
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    out = {}
+    for r in rows:
+        for k, v in r.items():
+            try:
+                out.setdefault(k, []).append(float(v))
+            except (TypeError, ValueError):
+                out.setdefault(k, []).append(v)
+    return out
+
+
+def study_figure(runs, path):
+    """The seed's Figure 11 from our runs: (A) collapse load per run, (B) cracks, (C) A and (D) B against g."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except Exception:
+        return False
+    fig, ax = plt.subplots(2, 2, figsize=(11, 8))
+    names = [name for name, _, _ in runs]
+    collapse = [s.get("collapse_g") if isinstance(s.get("collapse_g"), (int, float)) else 0 for _, s, _ in runs]
+    ax[0, 0].bar(range(len(runs)), collapse, color="tab:blue")
+    for i, (_, s, _) in enumerate(runs):
+        _, pv, _, tv = paper_collapse(condition(s))
+        if pv is not None:
+            ax[0, 0].plot([i - 0.4, i + 0.4], [pv, pv], "k--", lw=1.5)
+        if tv is not None:
+            ax[0, 0].fill_between([i - 0.4, i + 0.4], tv[0], tv[1], color="0.8", zorder=0)
+    ax[0, 0].set_xticks(range(len(runs)))
+    ax[0, 0].set_xticklabels(names, rotation=15, fontsize=8)
+    ax[0, 0].set_ylabel("collapse load [g]")
+    ax[0, 0].set_title("(A) collapse load (dashed: the seed's PFC3D; grey: the centrifuge test)", fontsize=9)
+    for name, s, st in runs:
+        if not st or "g" not in st:
+            continue
+        ax[0, 1].plot(st["g"], st["cracks"], "o-", ms=3, label=name)
+        for panel, key in ((ax[1, 0], "disp_A"), (ax[1, 1], "disp_B")):
+            if key in st:
+                panel.plot(st["g"], [1e3 * v for v in st[key]], "o-", ms=3, label=name)
+    ax[0, 1].set_title("(B) cracks against g (stage ends)", fontsize=9)
+    ax[0, 1].set_ylabel("cracks")
+    ax[1, 0].set_title("(C) horizontal displacement of A (crest edge)", fontsize=9)
+    ax[1, 1].set_title("(D) horizontal displacement of B (face, mid-height)", fontsize=9)
+    for panel in (ax[0, 1], ax[1, 0], ax[1, 1]):
+        panel.set_xlabel("g")
+        panel.grid(True, alpha=0.3)
+        panel.legend(fontsize=8)
+    ax[1, 0].set_ylabel("mm")
+    ax[1, 1].set_ylabel("mm")
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+def study_report(out, folders):
+    """One page over several slope runs (dry, still water, flows): the seed's Figure 11 redrawn and one table
+    beside the paper."""
+    runs = []
+    for folder in folders:
+        s = read_json(os.path.join(folder, "summary.json"))
+        if isinstance(s, dict) and "collapse_g" in s:
+            runs.append((s.get("case", os.path.basename(folder)), s, read_stages(folder)))
+    if not runs:
+        return False
+    os.makedirs(out, exist_ok=True)
+    title = "Topple study: the anti-dip slope dry, in still water and under a flow"
+    page = Page(title)
+    page.para("Runs: " + ", ".join(os.path.abspath(f) for f in folders) + ".")
+    page.heading("Side by side with the seed paper")
+    rows = []
+    for name, s, st in runs:
+        cond = condition(s)
+        pd, pv, _, _ = paper_collapse(cond)
+        rows.append([name, cond, fmt(s.get("particles")), fmt(s.get("collapse_g")), pd,
+                     differ(s.get("collapse_g"), pv) if pv is not None else "–", fmt(s.get("first_crack_g")),
+                     fmt(s.get("failure_surface_angle_deg")), fmt(s.get("failure_mode")),
+                     fmt(s.get("submerged_unit_weight", s.get("bulk_unit_weight")))])
+    page.table(["run", "condition", "balls", "collapse g", "seed's PFC3D", "vs seed", "first crack g",
+                "failure surface [deg]", "mode", "(submerged) unit weight kN/m3"], rows)
+    page.para("The seed: dry 92 g (the centrifuge test 80-85 g), failure surface 12.95° (test 12-20°), flexural at "
+              "10 mm joints; still water 72 g with the rock softened by 0.49; a flow lowers the collapse load "
+              "below still water's and cracks start earlier (Figure 11); the failure-surface angle is smaller in "
+              "water and not clearly changed by the flow speed (Figure 12). Runs of another size (the quick cases: "
+              "balls and columns twice as coarse) are compared by their ratios, not their values "
+              "(docs/VALIDATION.md \"The submerged slope\").")
+    dry = [s for _, s, _ in runs if condition(s) == "dry" and isinstance(s.get("collapse_g"), (int, float))]
+    if dry:
+        base = dry[0]["collapse_g"]
+        page.table(["run", "collapse g / dry", "seed's ratio"],
+                   [[name, fmt(s["collapse_g"] / base) if isinstance(s.get("collapse_g"), (int, float)) else "–",
+                     {"dry": "1", "still": f"{PAPER_STILL_G / 92.0:.3f} (72 / 92)"}.get(condition(s), "below still's")]
+                    for name, s, _ in runs])
+    if study_figure(runs, os.path.join(out, "plots", "study.png")):
+        page.image(out, os.path.join("plots", "study.png"), "the seed's Figure 11 from these runs")
+    for folder in folders:
+        for p in ("slope.png", "flow.png"):
+            rel = os.path.relpath(os.path.join(folder, "plots", p), out)
+            page.image(out, rel, f"{os.path.basename(os.path.abspath(folder))}: {p}")
+    page.write(out, title)
+    return True
+
+
 def main(argv):
     if not argv:
         print(__doc__.strip().splitlines()[0], file=sys.stderr)
+        return 2
+    if argv[0] == "--study":
+        if len(argv) < 3:
+            print("usage: report.py --study OUT DIR [DIR ...]", file=sys.stderr)
+            return 2
+        if study_report(argv[1], argv[2:]):
+            print(f"report: {os.path.join(argv[1], 'report.html')} and report.md")
+            return 0
+        print("report: no slope run among " + " ".join(argv[2:]), file=sys.stderr)
         return 2
     status = 0
     for folder in argv:

@@ -58,11 +58,17 @@ int main(int argc, char** argv) {
     sweep->add_option("--out", out_dir, "output folder (default runs/<sweep file stem>)");
     sweep->add_option("--jobs", jobs, "points run at once (default 1)")->check(CLI::Range(1, 4096));
     sweep->add_option("--point", point, "run only point K (0-based; for job arrays)")->check(CLI::NonNegativeNumber);
+    std::string results_dir;
+    sweep->add_option("--results", results_dir,
+                      "a results folder: points whose summary.json is there are done; finished points add theirs");
 
     CLI::App* report = app.add_subcommand(
         "report", "an HTML page and its Markdown twin per run or sweep folder, beside the paper's results");
     std::vector<std::string> report_dirs;
     report->add_option("dirs", report_dirs, "run directories or sweep folders")->required();
+    std::string study_dir;
+    report->add_option("--study", study_dir,
+                       "also one page over all the slope runs given (dry, still water, flows) in this folder");
 
     CLI::App* resume = app.add_subcommand("resume", "continue a run from its checkpoint to its end");
     resume->add_option("run_dir", run_dir, "run directory")->required();
@@ -113,13 +119,14 @@ int main(int argc, char** argv) {
             return scenario::run_case(std::move(c), o);
         }
         if (*resume) return scenario::resume_run(run_dir, threads, quiet);
-        if (*report) return scenario::write_reports(report_dirs);
+        if (*report) return scenario::write_reports(report_dirs, study_dir);
         if (*sweep) {
             const SweepSpec spec = load_sweep(sweep_file);
             scenario::SweepOptions o;
             o.out_dir = out_dir;
             o.jobs = jobs;
             o.point = point;
+            o.results_dir = results_dir;
             return scenario::run_sweep(spec, o);
         }
     } catch (const InputError& e) {

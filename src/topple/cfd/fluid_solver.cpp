@@ -498,6 +498,12 @@ TimeStepLimits FluidSolver::time_step_limits(double target_courant) const {
                 rate = std::max(rate, r);
                 speed2 = std::max(speed2, s2);
             }
+    // A velocity inlet brings its full speed into its cells whatever the fluid is doing now: at rest at the
+    // start, or during the inlet's ramp, the cells alone would allow one step across the whole ramp.
+    for (std::size_t f = 0; f < settings_.faces.size(); ++f) {
+        const FaceBoundary& face = settings_.faces[f];
+        if (face.kind == BoundaryKind::velocity_inlet) rate = std::max(rate, std::fabs(face.velocity) / grid_.spacing[f / 2]);
+    }
     double inv_h2 = 0;
     for (int a = 0; a < 3; ++a) inv_h2 += 1.0 / (grid_.spacing[a] * grid_.spacing[a]);
     lim.advection = rate > 0 ? target_courant / rate : kInfinity;

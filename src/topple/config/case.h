@@ -196,6 +196,10 @@ struct SlopeSection {
     double gauge_radius = 0;          ///< a gauge is the mean of the balls this close to its point in x-z [m]
     double equilibrium_ratio = 1e-4;  ///< the 1 g equilibrium: unbalanced-force ratio below this [-]
     long long equilibrium_cycles = 200000;  ///< at most this many cycles for it
+    /// Submerged ([fluid]): before the loading, the fluid runs around the frozen balls until its velocity
+    /// changes by less than this per second (FluidSolver::is_steady) [1/s] ...
+    double flow_steady_tolerance = 1e-2;
+    double flow_max_time = 10;        ///< ... or for at most this fluid time [s]
 };
 
 /// The gravity-increase protocol (seed 3.1.3, DESIGN.md; scenario/gravity_protocol.h).

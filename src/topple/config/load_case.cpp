@@ -704,7 +704,7 @@ LabSection read_lab(const TableReader& t) {
 SlopeSection read_slope(const TableReader& t) {
     t.refuse_unknown({"height", "face_angle", "crest_length", "toe_apron", "base_thickness", "base",
                       "fixed_thickness", "thickness", "bulk_density", "joints_through_toe", "gauge_radius",
-                      "equilibrium_ratio", "equilibrium_cycles"});
+                      "equilibrium_ratio", "equilibrium_cycles", "flow_steady_tolerance", "flow_max_time"});
     SlopeSection s;
     s.enabled = true;
     s.height = t.real("height", positive("m", "crest above toe"), 0.33);
@@ -726,6 +726,9 @@ SlopeSection read_slope(const TableReader& t) {
     s.gauge_radius = t.real("gauge_radius", non_negative("m", "0 = 2 * particles.radius_max"), 0.0);
     s.equilibrium_ratio = t.real("equilibrium_ratio", Range{0.0, 1.0, true, false, "", ""}, 1e-4);
     s.equilibrium_cycles = t.integer("equilibrium_cycles", IntRange{100}, 200000);
+    s.flow_steady_tolerance =
+        t.real("flow_steady_tolerance", positive("1/s", "relative velocity change per second"), 1e-2);
+    s.flow_max_time = t.real("flow_max_time", non_negative("s", "fluid time around the frozen slope"), 10.0);
     return s;
 }
 
@@ -880,6 +883,29 @@ FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
         }
     }
     return f;
+}
+
+/// A submerged slope's fluid box (seed 3.2, Table 5): the rock must lie in the water. In y the box holds the
+/// side walls' gap (one cell of the gap's width by default, or wider, as the seed's 40 mm cell); in x and z
+/// it holds the block from the back wall to the apron's end and from the floor to the crest.
+void check_submerged_slope(const TableReader& t, const FluidSection& f, const SlopeSection& s) {
+    const double length = s.crest_length + s.height / std::tan(s.face_angle) + s.toe_apron;
+    const Vec3 lo{0, 0, 0}, hi{length, s.thickness, s.base_thickness + s.height};
+    static const char* const axis[3] = {"x", "y", "z"};
+    static const char* const what[3] = {"the block from the back wall (x = 0) to the apron's end",
+                                        "the side walls' gap (y from 0 to slope.thickness)",
+                                        "the block from the floor (z = 0) to the crest"};
+    const double tol = 1e-12 * std::max(1.0, length);
+    for (int k = 0; k < 3; ++k) {
+        if (f.min[k] > lo[k] + tol) {
+            t.fail("min", fmt::format("component {}: value {} is out of range: allowed <= {} m (the fluid box must hold {})",
+                                      axis[k], format_number(f.min[k]), format_number(lo[k]), what[k]));
+        }
+        if (f.max[k] < hi[k] - tol) {
+            t.fail("max", fmt::format("component {}: value {} is out of range: allowed >= {} m (the fluid box must hold {})",
+                                      axis[k], format_number(f.max[k]), format_number(hi[k]), what[k]));
+        }
+    }
 }
 
 /// [ergun] (after [fluid]): the Ergun test's velocities and pressure planes.
@@ -1221,6 +1247,12 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
     if (const auto fluid = root.optional_table("fluid")) {
         if (lab) root.fail("fluid", "not applicable in a lab test: the lab tests are dry");
         c.fluid = read_fluid(*fluid, c.domain);
+        if (slope) check_submerged_slope(*fluid, c.fluid, c.slope);
+    }
+    if (slope && !c.fluid.enabled) {
+        for (const char* k : {"flow_steady_tolerance", "flow_max_time"}) {
+            if (lab_table->has(k)) lab_table->fail(k, "applies only to a submerged slope: add a [fluid] table");
+        }
     }
     if (const auto ergun = root.optional_table("ergun")) {
         if (!c.fluid.enabled) root.fail("ergun", "needs a [fluid] table: the Ergun test is a flow through the bed");

@@ -129,6 +129,10 @@ std::string resolved_toml(const Case& c) {
         w.real("gauge_radius", sl.gauge_radius);
         w.real("equilibrium_ratio", sl.equilibrium_ratio);
         w.integer("equilibrium_cycles", sl.equilibrium_cycles);
+        if (c.fluid.enabled) {
+            w.real("flow_steady_tolerance", sl.flow_steady_tolerance);
+            w.real("flow_max_time", sl.flow_max_time);
+        }
         w.comment(fmt::format("block [0, 0, 0] to {}, domain {} to {}, walls: made from the slope",
                               config_detail::format_vec3(c.particles.region_max),
                               config_detail::format_vec3(c.domain.min), config_detail::format_vec3(c.domain.max)));

@@ -34,6 +34,17 @@ Formulation drag_formulation(cfd::Formulation f) {
 
 }  // namespace
 
+dem::ExternalLoads still_water_loads(const dem::Particles& balls, double rho_f, Vec3 g) {
+    dem::ExternalLoads loads;
+    loads.reset(balls.size());
+    for (std::size_t b = 0; b < balls.size(); ++b) {
+        const double d = 2 * balls.radius[b];
+        const Vec3 f = buoyancy_force(rho_f, std::numbers::pi / 6 * d * d * d, g);
+        loads.fx[b] = f.x, loads.fy[b] = f.y, loads.fz[b] = f.z;
+    }
+    return loads;
+}
+
 FluidCoupling::FluidCoupling(const cfd::GridGeometry& grid, const cfd::FluidSettings& fluid,
                              const CouplingSettings& settings)
     : grid_(grid), settings_(settings), fluid_(grid, fluid) {

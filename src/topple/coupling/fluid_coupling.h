@@ -55,6 +55,11 @@ struct CouplingTimes {
     double map = 0, fluid = 0, loads = 0;
 };
 
+/// The loads of balls at rest in still water: the buoyancy -rho_f V g on each, nothing else (DESIGN.md: with
+/// the dynamic pressure, the exact fluid force on a ball at rest in still water). What a submerged set-up
+/// brings to rest under before the fluid runs.
+dem::ExternalLoads still_water_loads(const dem::Particles& balls, double rho_f, Vec3 g);
+
 class FluidCoupling {
 public:
     FluidCoupling(const cfd::GridGeometry& grid, const cfd::FluidSettings& fluid, const CouplingSettings& settings);

@@ -12,7 +12,7 @@
 
 namespace topple::scenario {
 
-int write_reports(const std::vector<std::string>& folders) {
+int write_reports(const std::vector<std::string>& folders, const std::string& study) {
     namespace fs = std::filesystem;
     const std::string script = std::string(TOPPLE_SOURCE_DIR) + "/tools/report/report.py";
     if (!fs::exists(script)) {
@@ -30,7 +30,15 @@ int write_reports(const std::vector<std::string>& folders) {
         cmd += fmt::format(" '{}'", f);
     }
     const int rc = std::system(cmd.c_str());
-    return rc == 0 ? 0 : 2;
+    if (rc != 0) return 2;
+    if (study.empty()) return 0;
+    if (study.find('\'') != std::string::npos) {
+        std::fprintf(stderr, "error: a folder name with a quote is not supported: %s\n", study.c_str());
+        return 2;
+    }
+    std::string study_cmd = fmt::format("'{}' '{}' --study '{}'", python, script, study);
+    for (const std::string& f : folders) study_cmd += fmt::format(" '{}'", f);
+    return std::system(study_cmd.c_str()) == 0 ? 0 : 2;
 }
 
 }  // namespace topple::scenario

@@ -127,18 +127,38 @@ const char* const kFluidSeriesColumns =
     ",fluid_time,fluid_steps,min_void_fraction,fluid_force_x,fluid_force_y,fluid_force_z,drag_x,drag_y,drag_z,"
     "flow_rate_top,pressure_drop_z";
 
+/// Whether a face lets water in (a velocity inlet with a velocity): the fluid then has a flow to develop.
+bool has_inflow(const FluidSection& f) {
+    return std::any_of(f.boundary.begin(), f.boundary.end(), [](const FluidBoundarySpec& b) {
+        return b.type == FluidBoundaryType::velocity_inlet && b.velocity != 0;
+    });
+}
+
+/// The fluid's force on all the balls now, from the state only (the loads held since the last exchange and
+/// the balls' present velocities): the total (drag + pressure gradient + buoyancy), the drag beta (u - v), and
+/// the buoyancy -rho_f V g with the present g; the pressure-gradient part is the rest.
+struct FluidResultants {
+    Vec3 total, drag, buoyancy;
+    FluidResultants& operator+=(const FluidResultants& o) {
+        total += o.total, drag += o.drag, buoyancy += o.buoyancy;
+        return *this;
+    }
+};
+
+FluidResultants fluid_resultants(const dem::DemSystem& s, double rho_f) {
+    const dem::ExternalLoads& ext = s.external;
+    if (!ext.active()) return {};
+    return deterministic_sum<FluidResultants>(s.balls.size(), [&](std::size_t b) {
+        const Vec3 drag = ext.drag(b, s.balls.velocity(b));
+        const double d = 2 * s.balls.radius[b];
+        return FluidResultants{drag + Vec3{ext.fx[b], ext.fy[b], ext.fz[b]}, drag,
+                               coupling::buoyancy_force(rho_f, std::numbers::pi / 6 * d * d * d, s.settings.gravity)};
+    });
+}
+
 std::string fluid_series(const RunContext& r) {
     const coupling::FluidCoupling& f = *r.fluid;
-    const dem::DemSystem& s = r.sys;
-    const dem::ExternalLoads& ext = s.external;
-    struct Sum {
-        Vec3 total, drag;
-        Sum& operator+=(const Sum& o) { total += o.total, drag += o.drag; return *this; }
-    };
-    const Sum sum = ext.active() ? deterministic_sum<Sum>(s.balls.size(), [&](std::size_t b) {
-        const Vec3 drag = ext.drag(b, s.balls.velocity(b));
-        return Sum{drag + Vec3{ext.fx[b], ext.fy[b], ext.fz[b]}, drag};
-    }) : Sum{};
+    const FluidResultants sum = fluid_resultants(r.sys, r.c.fluid.density);
     const std::vector<double>& eps = f.void_fraction();
     const double min_eps = eps.empty() ? 1.0 : *std::min_element(eps.begin(), eps.end());
     const cfd::GridGeometry& g = f.grid();
@@ -413,6 +433,23 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
         j["bulk_density"] = rep.bulk_density;
         j["bulk_unit_weight"] = rep.bulk_density * gi.g0 * 1e-3;  // kN/m3 at 1 g (Table 2: 23.8)
         j["joint_bonded_area_fraction"] = rep.joint_bonded_area_fraction;
+        if (r.fluid) {
+            // Submerged (seed 3.2): the buoyancy acts on the balls' volume alone (PHYSICS.md 10d.6 asks the
+            // rock's gamma - gamma_w, 13.99 kN/m3: met when the balls are as dense as the rock).
+            j["solid_fraction"] = rep.solid_fraction;
+            j["submerged_unit_weight"] = (rep.bulk_density - r.c.fluid.density * rep.solid_fraction) * gi.g0 * 1e-3;
+            double inlet = 0;  // the fastest inlet's superficial velocity [m/s] (the study's flow speed)
+            for (const FluidBoundarySpec& b : r.c.fluid.boundary)
+                if (b.type == FluidBoundaryType::velocity_inlet) inlet = std::max(inlet, std::fabs(b.velocity));
+            j["flow"] = {{"inflow", has_inflow(r.c.fluid)},
+                         {"inlet_velocity", inlet},
+                         {"developed_time", rep.flow_time},
+                         {"developed_steps", rep.flow_steps},
+                         {"steady", rep.flow_steady},
+                         {"velocity_change_rate", rep.flow_change_rate},
+                         {"steady_tolerance", r.c.slope.flow_steady_tolerance},
+                         {"stages_start_from_it", true}};
+        }
         j["slope"] = {{"height", g.height()},
                       {"face_angle_deg", g.face_angle * 180 / std::numbers::pi},
                       {"x_crest", g.x_crest},
@@ -518,17 +555,23 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
 
 // stages.csv (a slope): one row per stage of the gravity-increase protocol, written when the stage ends
 // (finished, or the run's end in it). Simulation quantities only, so that a resumed run writes the same bytes.
-std::string stages_header(const SlopeRun& slope) {
+/// A submerged slope's stage columns (issue 14): the fluid's work on the balls since step 0 and the fluid's
+/// force on the slope at the stage's end (fluid_resultants): total, drag and buoyancy, x and z.
+const char* const kFluidStageColumns =
+    ",e_fluid_work,fluid_force_x,fluid_force_z,drag_x,drag_z,buoyancy_z,pressure_force_x,pressure_force_z";
+
+std::string stages_header(const SlopeRun& slope, bool fluid) {
     std::string h =
         "g,cycles,stage,restarts,status,step,time,cracks_tension,cracks_shear,cracks_matrix,cracks_joint,cracks,"
         "cracks_in_stage,e_kinetic,e_strain,e_bond_strain,e_joint_strain,e_slip,e_local_damping,e_breakage,"
         "e_body_work,e_residual";
     for (const SlopeGauge& g : slope.gauges) h += ",disp_" + g.name;
+    if (fluid) h += kFluidStageColumns;
     return h + "\n";
 }
 
 std::string stages_row(const dem::DemSystem& s, const SlopeRun& slope, const GravityProtocolState& stage,
-                       const char* status) {
+                       const char* status, const FluidSection& fluid) {
     const dem::EnergyReport e = s.energy();
     const CrackCounts k = count_cracks(s.cracks);
     const long long cracks = static_cast<long long>(s.cracks.size());
@@ -539,6 +582,12 @@ std::string stages_row(const dem::DemSystem& s, const SlopeRun& slope, const Gra
                      e.kinetic_translation + e.kinetic_rotation, e.strain, e.bond_strain, e.joint_strain, e.slip,
                      e.local_damping, e.breakage, e.body_work, e.residual);
     for (const SlopeGauge& g : slope.gauges) r += fmt::format(",{:.12g}", gauge_displacement(g, s.balls));
+    if (fluid.enabled) {
+        const FluidResultants f = fluid_resultants(s, fluid.density);
+        const Vec3 pressure = f.total - f.drag - f.buoyancy;
+        r += fmt::format(",{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g},{:.12g}", e.fluid_work,
+                         f.total.x, f.total.z, f.drag.x, f.drag.z, f.buoyancy.z, pressure.x, pressure.z);
+    }
     return r + "\n";
 }
 
@@ -736,7 +785,7 @@ int slope_loop(RunContext& r) {
         if (event == ProtocolEvent::stage_finished) {
             GravityProtocolState finished = before;
             finished.stage_cycles += 1;  // the cycle just taken completed it
-            append(stages, stages_row(s, slope, finished, "finished"));
+            append(stages, stages_row(s, slope, finished, "finished", r.c.fluid));
             // The balls at the end of the last finished stage: the slope just before the collapse, for the
             // pictures (overwritten stage by stage; a resumed run rewrites it identically).
             io::write_particles_csv(r.dir + "/stage_last.csv", s.balls);
@@ -755,7 +804,7 @@ int slope_loop(RunContext& r) {
     }
     // The last stage's row: how the run ended in it.
     const char* status = slope.protocol.running() ? "run_steps" : GravityProtocol::end_name(slope.protocol.end());
-    if (loading) append(stages, stages_row(s, slope, slope.protocol.state(), status));
+    if (loading) append(stages, stages_row(s, slope, slope.protocol.state(), status, r.c.fluid));
     const double collapse = slope.protocol.collapse_g();
     if (collapse > 0) {
         const bool cracking = slope.protocol.state().restarts > 0 && !slope.protocol.stage_complete();
@@ -854,6 +903,52 @@ int ergun_loop(RunContext& r) {
     r.log.info("done: the Ergun test in {:.2f} s ({} fluid steps); results in {}", wall, r.fluid_steps, r.dir);
     write_plots(r);
     return kExitOk;
+}
+
+/// A submerged slope under a flow (seed 4.1): before the loading, the flow develops around the slope at
+/// g_start with the balls frozen (the DEM does not step: FluidCoupling::advance_fixed), until the velocity
+/// changes by less than slope.flow_steady_tolerance per second or for slope.flow_max_time; the loading's
+/// stages then start from that flow, its loads on the balls. Still water has nothing to develop. Returns a
+/// nonzero exit code if the fluid failed (before step 0: nothing to checkpoint).
+int develop_flow(RunContext& r) {
+    SlopeReport& rep = r.slope->report;
+    if (!has_inflow(r.c.fluid)) return 0;
+    coupling::FluidCoupling& f = *r.fluid;
+    const auto t0 = std::chrono::steady_clock::now();
+    const double start = f.fluid().time();
+    const long long first = f.fluid().step_count();
+    rep.flow_steady = false;
+    while (f.fluid().time() - start < r.c.slope.flow_max_time) {
+        const coupling::ExchangeReport ex = f.advance_fixed(r.sys, f.fluid().stable_time_step(r.c.fluid.max_courant));
+        ++r.fluid_exchanges;
+        r.fluid_steps += ex.fluid_steps;
+        if (ex.fluid.status != cfd::StepStatus::ok) {
+            r.log.info("error: the flow around the slope failed to develop at fluid step {} (t = {:.6g} s): {} (cell {}, "
+                       "{} pressure iterations, relative residual {:.3g})",
+                       ex.fluid.step, ex.fluid.time,
+                       ex.fluid.status == cfd::StepStatus::pressure_not_converged ? "the pressure solve did not converge"
+                                                                                   : "a value is not finite",
+                       ex.fluid.worst_cell, ex.fluid.pressure_iterations, ex.fluid.pressure_residual);
+            return kExitDiverged;
+        }
+        r.fluid_report = ex;
+        rep.flow_change_rate = ex.fluid.velocity_change_rate;
+        if (f.fluid().step_count() - first >= 10 && f.fluid().is_steady(r.c.slope.flow_steady_tolerance)) {
+            rep.flow_steady = true;
+            break;
+        }
+    }
+    rep.flow_time = f.fluid().time() - start;
+    rep.flow_steps = f.fluid().step_count() - first;
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const FluidResultants sum = fluid_resultants(r.sys, r.c.fluid.density);
+    r.log.info("flow: developed around the frozen slope at {:.4g} g for {:.4g} s of fluid time ({} steps, {:.3g} s "
+               "wall): {} (velocity change {:.3g} /s, tolerance {:.3g} /s); drag on the slope ({:.4g}, {:.4g}) N, "
+               "fluid force ({:.4g}, {:.4g}) N; the stages start from this flow",
+               r.c.gravity_increase.g_start, rep.flow_time, rep.flow_steps, wall,
+               rep.flow_steady ? "steady" : "NOT steady at slope.flow_max_time", rep.flow_change_rate,
+               r.c.slope.flow_steady_tolerance, sum.drag.x, sum.drag.z, sum.total.x, sum.total.z);
+    return 0;
 }
 
 int step_loop(RunContext& r) {
@@ -993,7 +1088,7 @@ int run_case(Case c, const RunOptions& options) {
                        rep.joint_bonded_area_fraction, rep.joint_bonded_area_fraction * r.c.joints[0].cohesion,
                        rep.joint_bonded_area_fraction * r.c.joints[0].tensile_strength, r.c.joints[0].cohesion,
                        r.c.joints[0].tensile_strength);
-        io::write_file_atomic(r.dir + "/stages.csv", stages_header(*r.slope));
+        io::write_file_atomic(r.dir + "/stages.csv", stages_header(*r.slope, r.c.fluid.enabled));
     }
     if (r.c.fluid.enabled) {
         r.fluid.emplace(fluid_grid(r.c.fluid), fluid_settings(r.c.fluid), coupling_settings(r.c.fluid));
@@ -1004,6 +1099,9 @@ int run_case(Case c, const RunOptions& options) {
                    g.cells[0], g.cells[1], g.cells[2], g.spacing.x, g.spacing.y, g.spacing.z,
                    r.c.fluid.coupling_interval, r.fluid_report.min_void_fraction, r.fluid_report.floored_cells,
                    r.c.fluid.void_fraction_min);
+    }
+    if (r.slope && r.fluid) {
+        if (const int failed = develop_flow(r)) return failed;
     }
     for (const std::string& w : r.c.warnings) r.log.info("{}", w);
     r.counters.checkpoint_every = r.c.ergun.enabled ? 0 : r.c.output.checkpoint_every;
@@ -1108,7 +1206,7 @@ int resume_run(const std::string& run_dir, int threads, bool quiet) {
         r.slope->protocol.restore(st.protocol);
         r.slope->report = st.report;
         r.slope->stage_start_cracks = st.stage_start_cracks;
-        keep_rows_up_to(run_dir + "/stages.csv", s.step_index, 5, stages_header(*r.slope));
+        keep_rows_up_to(run_dir + "/stages.csv", s.step_index, 5, stages_header(*r.slope, r.c.fluid.enabled));
     }
     if (r.c.lab.test != LabTest::none) {
         r.lab.emplace(r.c.lab, lab_geometry(r.counters));

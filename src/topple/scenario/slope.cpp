@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "topple/coupling/fluid_coupling.h"
 #include "topple/scenario/lab_test.h"
 
 namespace topple::scenario {
@@ -122,6 +123,9 @@ dem::DemSystem build_slope(const Case& c, SlopeReport& report) {
     report.balls = static_cast<long long>(kept.size());
     report.ball_density = kept.empty() ? 0.0 : s.balls.density.front();
     report.bulk_density = volume > 0 ? mass / volume : 0.0;
+    double solid = 0;
+    for (std::size_t b : kept) solid += 4.0 / 3.0 * std::numbers::pi * p.radius[b] * p.radius[b] * p.radius[b];
+    report.solid_fraction = volume > 0 ? solid / volume : 0.0;
 
     // 3. Walls, and the fixed base: its bottom layer (bonded base) or all of it (a rigid shelf).
     s.walls = slope_walls(c);
@@ -140,6 +144,7 @@ dem::DemSystem build_slope(const Case& c, SlopeReport& report) {
     report.bonds = install_bonds(c, s);
     const double alpha = s.settings.local_damping;
     s.settings.local_damping = std::max(alpha, 0.7);
+    if (c.fluid.enabled) s.set_external_loads(coupling::still_water_loads(s.balls, c.fluid.density, s.settings.gravity));
     report.equilibrium_cycles = s.relax(sl.equilibrium_ratio, sl.equilibrium_cycles);
     report.equilibrium_ratio = s.unbalanced_force_ratio();
     report.equilibrium_cracks = static_cast<long long>(s.cracks.size());

@@ -69,6 +69,14 @@ struct SlopeReport {
     /// A joint plane's macro cohesion and tension are at most this times the joints' micro values (issue 10:
     /// the micro cohesion must be calibrated, not taken as Table 2's plane value). 0 without a joint set.
     double joint_bonded_area_fraction = 0;
+    /// Submerged: the solid volume of the balls over the outline's volume (1 - the assembly's porosity); the
+    /// buoyancy -rho_f V g acts on it alone, so the submerged bulk density is bulk_density - rho_f * this.
+    double solid_fraction = 0;
+    /// Flowing water: the fluid's development around the frozen slope at g_start before the loading.
+    double flow_time = 0;              ///< fluid time it ran [s] (0: still water, nothing to develop)
+    long long flow_steps = 0;          ///< fluid steps
+    double flow_change_rate = 0;       ///< the last step's relative velocity change per second [1/s]
+    bool flow_steady = true;           ///< it reached slope.flow_steady_tolerance (false: stopped at flow_max_time)
 };
 
 /// Builds the slope of a slope case: packs the block (radius expansion, reference law, overlaps reduced:
@@ -76,6 +84,8 @@ struct SlopeReport {
 /// (floor, back, two smooth side walls), fixes the base's bottom layer (or the whole base), installs the
 /// bonds and joints (a plane through the toe when slope.joints_through_toe), brings the slope to rest at
 /// g_start under local damping, and restarts it at rest: step 0 of the loading, x0 = the 1 g state.
+/// Submerged ([fluid]), the equilibrium is in still water: each ball carries its buoyancy -rho_f V g, the
+/// only fluid force on a ball at rest in still water (DESIGN.md).
 dem::DemSystem build_slope(const Case& c, SlopeReport& report);
 
 /// The slope's walls: "floor" (z = 0, the case's friction), "back" (x = 0), "side.near" (y = 0) and

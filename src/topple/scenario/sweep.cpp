@@ -37,6 +37,26 @@ std::string self_executable() {
 std::string point_dir(const std::string& out, int k) { return fmt::format("{}/point_{:03}", out, k); }
 
 bool point_done(const std::string& dir) { return fs::exists(dir + "/summary.json"); }
+
+/// The folder holding point k's summary.json: the run's own, else the results folder's copy (empty: neither).
+std::string point_summary_dir(const std::string& out, const std::string& results, int k) {
+    if (point_done(point_dir(out, k))) return point_dir(out, k);
+    if (!results.empty() && point_done(point_dir(results, k))) return point_dir(results, k);
+    return {};
+}
+
+/// Copies a finished point's small files into the results folder (atomically each).
+void keep_point_results(const std::string& out, const std::string& results, int k) {
+    const std::string from = point_dir(out, k), to = point_dir(results, k);
+    fs::create_directories(to);
+    for (const char* name : kSweepResultFiles) {
+        const fs::path src = fs::path(from) / name;
+        if (!fs::exists(src)) continue;
+        std::ifstream in(src, std::ios::binary);
+        const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        io::write_file_atomic((fs::path(to) / name).string(), bytes);
+    }
+}
 bool point_resumable(const std::string& dir) { return fs::exists(dir + "/checkpoint/checkpoint.bin"); }
 
 /// Starts `args` (args[0] the program) with stdout and stderr into `log`; returns the pid (-1 on failure).
@@ -101,8 +121,8 @@ struct Stats {
 };
 
 /// sweep.csv and summary.json from the points' own summaries (and the exit codes seen in this session).
-void write_tables(const std::string& out, const SweepSpec& spec, const std::vector<SweepPoint>& points,
-                  const std::map<int, int>& exit_codes) {
+void write_tables(const std::string& out, const std::string& results, const SweepSpec& spec,
+                  const std::vector<SweepPoint>& points, const std::map<int, int>& exit_codes) {
     std::string csv = "point";
     for (const std::string& k : spec.keys) csv += "," + csv_cell(k);
     csv += ",seed,status,collapse_g,failure_surface_angle_deg,failure_mode,wall_seconds\n";
@@ -116,7 +136,8 @@ void write_tables(const std::string& out, const SweepSpec& spec, const std::vect
     int done = 0;
     for (const SweepPoint& p : points) {
         const std::string dir = point_dir(out, p.index);
-        const nlohmann::json j = read_json(dir + "/summary.json");
+        const std::string done_dir = point_summary_dir(out, results, p.index);
+        const nlohmann::json j = done_dir.empty() ? nlohmann::json() : read_json(done_dir + "/summary.json");
         std::string status = "pending";
         if (j.is_object()) {
             status = "done";
@@ -129,7 +150,10 @@ void write_tables(const std::string& out, const SweepSpec& spec, const std::vect
             status = "resumable";
         }
         csv += fmt::format("{}", p.index);
-        for (const std::string& v : p.values) csv += "," + csv_cell(v);
+        for (const std::string& v : p.values) {
+            csv += ',';
+            csv += csv_cell(v);
+        }
         const std::string seed = p.overrides.back().substr(p.overrides.back().find('=') + 1);
         csv += fmt::format(",{},{},{},{},{},{}\n", seed, status, number_cell(j, "collapse_g"),
                            number_cell(j, "failure_surface_angle_deg"),
@@ -152,6 +176,7 @@ void write_tables(const std::string& out, const SweepSpec& spec, const std::vect
         if (j.contains("failure_mode") && j["failure_mode"].is_string()) ++g.modes[j["failure_mode"].get<std::string>()];
     }
     io::write_file_atomic(out + "/sweep.csv", csv);
+    if (!results.empty()) io::write_file_atomic(results + "/sweep.csv", csv);
 
     nlohmann::ordered_json s;
     s["sweep"] = spec.file;
@@ -175,6 +200,7 @@ void write_tables(const std::string& out, const SweepSpec& spec, const std::vect
     }
     s["groups"] = list;
     io::write_file_atomic(out + "/summary.json", s.dump(2) + "\n");
+    if (!results.empty()) io::write_file_atomic(results + "/summary.json", s.dump(2) + "\n");
 }
 
 }  // namespace
@@ -197,7 +223,7 @@ int run_sweep(const SweepSpec& spec, const SweepOptions& o) {
     std::vector<int> todo;
     for (const SweepPoint& p : points) {
         if (o.point >= 0 && p.index != o.point) continue;
-        if (point_done(point_dir(out, p.index))) continue;
+        if (!point_summary_dir(out, o.results_dir, p.index).empty()) continue;
         todo.push_back(p.index);
     }
     std::printf("sweep %s: %zu points (%zu to run now), %d at a time, %d threads each -> %s\n", spec.file.c_str(),
@@ -254,6 +280,7 @@ int run_sweep(const SweepSpec& spec, const SweepOptions& o) {
         const double seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - started[k]).count();
         const nlohmann::json j = read_json(point_dir(out, k) + "/summary.json");
+        if (!o.results_dir.empty() && j.is_object()) keep_point_results(out, o.results_dir, k);
         std::printf("point %d/%zu: exit %d after %.0f s%s\n", k, points.size(), code, seconds,
                     j.is_object() && j.contains("collapse_g")
                         ? fmt::format(": collapse_g {}, failure_surface_angle_deg {}, failure_mode {}",
@@ -263,8 +290,9 @@ int run_sweep(const SweepSpec& spec, const SweepOptions& o) {
                         : "");
         std::fflush(stdout);
     }
-    write_tables(out, spec, points, exit_codes);
-    std::printf("sweep: %s/sweep.csv and %s/summary.json written\n", out.c_str(), out.c_str());
+    write_tables(out, o.results_dir, spec, points, exit_codes);
+    std::printf("sweep: %s/sweep.csv and %s/summary.json written%s\n", out.c_str(), out.c_str(),
+                o.results_dir.empty() ? "" : fmt::format(" (and in {})", o.results_dir).c_str());
     if (stopping) return kExitInterrupted;
     for (const auto& [k, code] : exit_codes)
         if (code != 0) return 1;

@@ -7,7 +7,9 @@
 // crashes or diverges does not take the sweep with it. Running the same command again continues: a point
 // with a summary.json is done and is not rerun; a point with a checkpoint but no summary (killed midway)
 // is resumed from it (`topple resume`); any other is started afresh. `--point K` runs one point only, so a
-// scheduler's job array or GNU parallel can spread the points over machines.
+// scheduler's job array or GNU parallel can spread the points over machines. `--results RDIR` lets a study
+// grow commit by commit: the points whose small result files are in RDIR (kept in the repository) are done,
+// and every point finished now adds its own there.
 //
 // After the runs, DIR/sweep.csv has a row per point (the varied values, seed, status, collapse_g,
 // failure_surface_angle_deg, failure_mode, wall_seconds) and DIR/summary.json the mean, the standard
@@ -23,7 +25,15 @@ struct SweepOptions {
     std::string out_dir;     ///< default runs/<sweep file stem>
     int jobs = 1;            ///< points run at once
     int point = -1;          ///< >= 0: run only this point
+    /// A results folder kept with the project (e.g. results/<study>): a point whose RESULTS/point_KKK/summary.json
+    /// is there counts as done and is not run; each point finished here leaves its small files there
+    /// (kSweepResultFiles), and the tables are written there too. Empty: none.
+    std::string results_dir;
 };
+
+/// The small files of a finished point that a results folder keeps (no snapshots, no checkpoint).
+inline constexpr const char* kSweepResultFiles[] = {"summary.json", "stages.csv", "failure_columns.csv",
+                                                    "case.resolved.toml", "ergun.csv", "stress_strain.csv"};
 
 /// Runs (or continues) the sweep; returns an exit code: 0 when every point asked for is done, 1 when some
 /// failed or diverged, 130 when interrupted.
