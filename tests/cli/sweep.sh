@@ -39,9 +39,21 @@ cmp -s "$W/p5.csv" "$W/s/point_005/particles.csv" || fail "the rerun point diffe
 "$TOPPLE" sweep "$S" --out "$W/one" --point 3 > /dev/null
 [[ -f "$W/one/point_003/summary.json" && ! -e "$W/one/point_002" ]] || fail "--point 3 ran other points"
 [[ $(grep -c ",pending," "$W/one/sweep.csv") -eq 7 ]] || fail "--point: the other points should be pending"
+# --results R: a study growing over sessions. Points finished now leave their small files in R (no
+# snapshots, no checkpoint) and the tables there; a fresh run folder with R then has nothing to run, and
+# its tables count R's points as done.
+"$TOPPLE" sweep "$S" --out "$W/r1" --point 2 --results "$W/R" > /dev/null
+[[ -f "$W/R/point_002/summary.json" && -f "$W/R/point_002/case.resolved.toml" && ! -e "$W/R/point_002/snapshots" \
+   && ! -e "$W/R/point_002/checkpoint" ]] || fail "--results: point 2's small files are not in R: $(ls -R "$W/R")"
+[[ -f "$W/R/sweep.csv" && -f "$W/R/summary.json" ]] || fail "--results: no tables in R"
+"$TOPPLE" sweep "$S" --out "$W/r2" --results "$W/R" > "$W/r2.txt"
+grep -q "(7 to run now)" "$W/r2.txt" || fail "--results: R's point was rerun: $(cat "$W/r2.txt")"
+[[ ! -e "$W/r2/point_002" ]] || fail "--results: point 2 ran again"
+[[ $(grep -c ",done," "$W/R/sweep.csv") -eq 8 ]] || fail "--results: R's sweep.csv: $(cat "$W/R/sweep.csv")"
+cmp -s "$W/R/point_005/summary.json" "$W/r2/point_005/summary.json" || fail "--results: point 5 not kept in R"
 # A bad value: refused (exit 2), naming the key, before any folder is made.
 set +e; "$TOPPLE" sweep "$SRC/tests/cli/data/sweep_bad_value.toml" --out "$W/bad" > "$W/bad.txt" 2>&1; rc=$?; set -e
 [[ $rc -eq 2 ]] || fail "a bad sweep exited $rc"
 grep -q "local_damping" "$W/bad.txt" || fail "the refusal does not name the key: $(cat "$W/bad.txt")"
 [[ ! -e "$W/bad" ]] || fail "a refused sweep made its folder"
-echo "sweep: 8 points, continue, rerun of a lost point (bitwise), --point, refusal: passed"
+echo "sweep: 8 points, continue, rerun of a lost point (bitwise), --point, --results, refusal: passed"
