@@ -1,15 +1,16 @@
 #!/usr/bin/env bash
 # Minimum fluidization of a free bed (issue 12; PHYSICS.md 10c; cases/fluidized_bed.toml: 1,500 glass spheres of
-# d = 2 mm settled in water, a flow rising from 0 to 50 mm/s over 3 s), run with the Gidaspow law (Ergun's form in
-# the dense bed):
+# d = 2 mm poured through water without friction into a dense bed (cases/data/fluidized_bed.csv, porosity 0.421),
+# friction 0.3 restored, then a flow rising from 0 to 50 mm/s over 3 s), run with the Gidaspow law (Ergun's form
+# in the dense bed):
 # - the pressure drop's plateau carries the bed's buoyant weight per area, sum (m - rho_f V) g / A, within 2 %
-#   (the momentum balance of the whole column);
+#   (the momentum balance of the whole column; measured 2026-12-20: 0.989);
 # - the minimum fluidization velocity, where a fit a U + b U^2 of the fixed bed's drops (below 0.7 of the
-#   plateau, after the bed has settled: U > 8 mm/s) reaches the plateau, is within 10 % of the Ergun equation's for
-#   the bed's own porosity (measured on the snapshot at t = 0.9 s: about 0.46), solved for
-#   150 mu U (1-e)^2/(e^3 d^2) + 1.75 rho U^2 (1-e)/(e^3 d) = (1-e)(rho_p - rho_f) g.
-# Wen & Yu's correlation (23.2 mm/s for this bed) assumes eps_mf 0.40-0.42 (PHYSICS.md 10c); this bed, deposited
-# through water with friction 0.3, is looser and fluidizes later: the test prints it, docs/VALIDATION.md discusses it.
+#   plateau, U > 8 mm/s) reaches the plateau, is within 10 % of the Ergun equation's (Ergun 1952) for the bed's
+#   own porosity (measured on the snapshot at t = 0.9 s), solved for
+#   150 mu U (1-e)^2/(e^3 d^2) + 1.75 rho U^2 (1-e)/(e^3 d) = (1-e)(rho_p - rho_f) g (measured 1.030);
+# - and within 20 % of Wen & Yu's correlation (Wen & Yu 1966, PHYSICS.md 10c: 23.2 mm/s for this bed; it
+#   assumes eps_mf 0.40-0.42, which this bed has; measured 1.187).
 set -euo pipefail
 TOPPLE=$1
 SRC=$2
@@ -29,7 +30,7 @@ balls = list(csv.DictReader(open(f"{run}/particles.csv")))
 rho_f, mu, g, area = 1000.0, 1e-3, 9.81, 0.024 ** 2
 weight = sum((float(b["density"]) - rho_f) * 4 / 3 * math.pi * float(b["radius"]) ** 3 * g for b in balls) / area
 plateau = float(np.median(dp[u > 0.045]))
-# the bed's porosity at t = 0.9 s (a fixed bed): balls' volume under the 99th percentile of z + r
+# the bed's porosity at t = 0.9 s (a fixed bed): balls' volume under the 99th percentile of z + r, over the section
 def vtp(path):
     b = open(path, "rb").read()
     h = b[:b.index(b"<AppendedData")].decode()
@@ -65,6 +66,7 @@ print(f"bed porosity at t = 0.9 s {eps:.4f} (bed top {1e3 * top:.2f} mm); U_mf {
       f"points; Ergun at that porosity {1e3 * u_ergun:.2f} mm/s ({u_mf / u_ergun:.4f}); Wen & Yu {1e3 * u_wen_yu:.2f} mm/s "
       f"({u_mf / u_wen_yu:.4f})")
 ok = abs(plateau / weight - 1) < 0.02 and abs(u_mf / u_ergun - 1) < 0.10 and fit.sum() >= 5
-print("2 passed, 0 failed" if ok else "FAIL")
+ok = ok and abs(u_mf / u_wen_yu - 1) < 0.20
+print("3 passed, 0 failed" if ok else "FAIL")
 sys.exit(0 if ok else 1)
 PY
