@@ -3,8 +3,8 @@
 //   bed's void fraction and K_sl of the Ergun test at 5 mm/s;
 // - BM_FluidStepSlope: the same on the slope cases' grid (30 x 1 x 26 cells of 40 x 44.25 mm, seed Table 5) with
 //   a porous block in its lower half and an inflow of 0.75 m/s;
-// - BM_ExchangeErgun: one FluidCoupling::advance_fixed of the Ergun bed (15,802 balls: weights, void fraction,
-//   one fluid step, loads and K_sl).
+// - BM_ExchangeErgun: one FluidCoupling::advance_fixed of the Ergun bed (16,582 balls since 2026-12-20, 15,802
+//   before: weights, void fraction, one fluid step, loads and K_sl).
 // At the thread count OMP_NUM_THREADS gives.   build/bin/bench_fluid [--benchmark_repetitions=5]
 #include <benchmark/benchmark.h>
 
