@@ -428,6 +428,33 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
             j["failure_surface_angle_deg"] = nullptr;
             j["failure_mode"] = "none";
         }
+        // The damaged zone (seed 4.3: "the position of the damaged area becomes higher with the decreasing
+        // joint dip"): where the rock itself broke (matrix cracks; the joints' bonds break all over), its
+        // height above the toe as the median and the 10th and 90th percentiles, and how far behind the crest
+        // edge it reaches.
+        {
+            std::vector<double> heights, behind;
+            for (const dem::Crack& c : s.cracks)
+                if (c.site == dem::CrackSite::matrix) {
+                    heights.push_back(c.z - g.z_base);
+                    behind.push_back(g.x_crest - c.x);
+                }
+            auto percentile = [](std::vector<double> v, double q) {
+                if (v.empty()) return nlohmann::ordered_json();
+                std::sort(v.begin(), v.end());
+                const double at = q * static_cast<double>(v.size() - 1);
+                const std::size_t i = static_cast<std::size_t>(at);
+                const double f = at - static_cast<double>(i);
+                return nlohmann::ordered_json(i + 1 < v.size() ? v[i] + f * (v[i + 1] - v[i]) : v[i]);
+            };
+            j["damaged_zone"] = {{"matrix_cracks", heights.size()},
+                                 {"height_p10", percentile(heights, 0.1)},
+                                 {"height_median", percentile(heights, 0.5)},
+                                 {"height_p90", percentile(heights, 0.9)},
+                                 {"height_median_over_H", heights.empty() ? nlohmann::ordered_json()
+                                                                          : nlohmann::ordered_json(percentile(heights, 0.5).get<double>() / g.height())},
+                                 {"behind_crest_p90", percentile(behind, 0.9)}};
+        }
         const SlopeReport& rep = sl.report;
         j["ball_density"] = rep.ball_density;
         j["bulk_density"] = rep.bulk_density;

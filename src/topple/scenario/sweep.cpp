@@ -290,6 +290,11 @@ int run_sweep(const SweepSpec& spec, const SweepOptions& o) {
                         : "");
         std::fflush(stdout);
     }
+    // Points done in DIR before (by another command, or by hand) join the results folder too.
+    if (!o.results_dir.empty())
+        for (const SweepPoint& p : points)
+            if (point_done(point_dir(out, p.index)) && !point_done(point_dir(o.results_dir, p.index)))
+                keep_point_results(out, o.results_dir, p.index);
     write_tables(out, o.results_dir, spec, points, exit_codes);
     std::printf("sweep: %s/sweep.csv and %s/summary.json written%s\n", out.c_str(), out.c_str(),
                 o.results_dir.empty() ? "" : fmt::format(" (and in {})", o.results_dir).c_str());
