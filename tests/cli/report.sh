@@ -19,7 +19,7 @@ grep -q "contact.friction = 0.5, dem.local_damping = 0.3" "$W/sweep/report.md" |
 # --study: one page over several slope runs beside the seed (hand-made summaries of a dry, a still-water and a
 # flow run: the page is tested, not physics).
 cp -r "$SRC/tests/cli/data/study" "$W/runs"
-"$TOPPLE" report "$W/runs/dry" "$W/runs/still" "$W/runs/flow" --study "$W/study" > "$W/study.txt" \
+"$TOPPLE" report "$W/runs/dry" "$W/runs/still" "$W/runs/flow" "$W/sweep" --study "$W/study" > "$W/study.txt" \
   || fail "report --study failed: $(cat "$W/study.txt")"
 [[ -s "$W/study/report.html" && -s "$W/study/report.md" ]] || fail "no study page"
 grep -q "^| run | condition | balls | collapse g | seed's PFC3D |" "$W/study/report.md" || fail "the study's table: $(cat "$W/study/report.md")"
@@ -28,6 +28,7 @@ grep -q "| study_still | still | 1,000 | 70 | 72 g (softened rock, Table 5) | -2
   || fail "the still-water row: $(cat "$W/study/report.md")"
 grep -q "| study_flow | flow (1 m/s) |" "$W/study/report.md" || fail "the flow row: $(cat "$W/study/report.md")"
 grep -q "| study_still | 0.7778 | 0.783 (72 / 92) |" "$W/study/report.md" || fail "the ratio to dry: $(cat "$W/study/report.md")"
+grep -q "^## Sweep sweep: contact.friction, dem.local_damping" "$W/study/report.md" || fail "the sweep's section: $(cat "$W/study/report.md")"
 ! grep -Eq "(src|href)=\"(https?:|//)" "$W/study/report.html" || fail "study/report.html links off the page"
 mkdir "$W/empty"
 set +e; "$TOPPLE" report "$W/empty" > /dev/null 2>&1; rc=$?; set -e

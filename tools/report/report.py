@@ -326,15 +326,113 @@ def study_figure(runs, path):
     return True
 
 
+def read_sweep(folder):
+    """(summary.json, rows of sweep.csv) of a sweep folder, or None."""
+    path = os.path.join(folder, "sweep.csv")
+    s = read_json(os.path.join(folder, "summary.json"))
+    if not os.path.exists(path) or not isinstance(s, dict) or "groups" not in s:
+        return None
+    with open(path, newline="") as f:
+        return s, list(csv.DictReader(f))
+
+
+def beyond_noise(a, b):
+    """Whether two groups' mean collapse loads differ by more than twice the standard error of the difference
+    (the packing seeds' noise); None when either has fewer than two points."""
+    if not a or not b or a.get("count", 0) < 2 or b.get("count", 0) < 2 or a.get("sd") is None or b.get("sd") is None:
+        return None
+    se = math.sqrt(a["sd"] ** 2 / a["count"] + b["sd"] ** 2 / b["count"])
+    return abs(a["mean"] - b["mean"]) > 2 * se if se > 0 else a["mean"] != b["mean"]
+
+
+def sweep_figure(name, s, rows, path):
+    """Collapse load, first crack and damaged zone's height against the varied value (the seed's Figures 13-14):
+    each point, and the group means with their standard deviation."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except Exception:
+        return False
+    keys = [k for k in s.get("keys", []) if len({r.get(k) for r in rows}) > 1]
+    if len(keys) != 1:
+        return False
+    key = keys[0]
+
+    def num(v):
+        try:
+            return float(v)
+        except (TypeError, ValueError):
+            return None
+    fig, ax = plt.subplots(1, 3, figsize=(13, 4))
+    for panel, col, group_key, label in ((ax[0], "collapse_g", "collapse_g", "collapse load [g]"),
+                                         (ax[1], "first_crack_g", "first_crack_g", "first crack [g]"),
+                                         (ax[2], "damaged_zone_height", "damaged_zone_height",
+                                          "damaged zone: median height above the toe [m]")):
+        xs = [num(r.get(key)) for r in rows if num(r.get(col)) is not None]
+        ys = [num(r.get(col)) for r in rows if num(r.get(col)) is not None]
+        panel.plot(xs, ys, "o", color="0.6", ms=4, label="packings")
+        gx, gm, gs = [], [], []
+        for g in s["groups"]:
+            st = g.get(group_key) or {}
+            if st.get("mean") is not None and num(g["values"].get(key)) is not None:
+                gx.append(num(g["values"][key]))
+                gm.append(st["mean"])
+                gs.append(st.get("sd") or 0)
+        if gx:
+            panel.errorbar(gx, gm, yerr=gs, fmt="s-", color="tab:blue", capsize=4, label="mean +- sd")
+        panel.set_xlabel(key)
+        panel.set_ylabel(label)
+        panel.grid(True, alpha=0.3)
+        panel.legend(fontsize=8)
+    fig.suptitle(f"{name}: against {key}")
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+def study_sweeps(page, out, folders):
+    """Each sweep among the folders: its groups beside the seed noise, and its figure."""
+    for folder in folders:
+        got = read_sweep(folder)
+        if not got:
+            continue
+        s, rows = got
+        name = os.path.basename(os.path.abspath(folder))
+        page.heading(f"Sweep {name}: {', '.join(s.get('keys', [])) or 'seeds only'}")
+        grows, groups = [], s.get("groups", [])
+        for i, g in enumerate(groups):
+            values = ", ".join(f"{k} = {v}" for k, v in g.get("values", {}).items()) or "(the case)"
+            c, a = g.get("collapse_g", {}), g.get("failure_surface_angle_deg", {})
+            f, d = g.get("first_crack_g", {}) or {}, g.get("damaged_zone_height", {}) or {}
+            noise = beyond_noise(groups[i - 1].get("collapse_g"), c) if i > 0 else None
+            grows.append([values, f"{fmt(c.get('mean'))} ± {fmt(c.get('sd'))} ({fmt(c.get('count'))})",
+                          f"{fmt(a.get('mean'))} ± {fmt(a.get('sd'))}", f"{fmt(f.get('mean'))} ± {fmt(f.get('sd'))}",
+                          f"{fmt(d.get('mean'))} ± {fmt(d.get('sd'))}",
+                          ", ".join(f"{k} {v}" for k, v in g.get("failure_modes", {}).items()) or "–",
+                          "–" if noise is None else ("yes" if noise else "no")])
+        page.table(["values", "collapse g", "failure surface [deg]", "first crack g", "damaged zone height [m]",
+                    "modes", "collapse differs from the previous group beyond the seed noise"], grows)
+        page.para("Beyond the seed noise: the two groups' mean collapse loads differ by more than twice the "
+                  "standard error of the difference over their packings.")
+        if sweep_figure(name, s, rows, os.path.join(out, "plots", f"sweep_{name}.png")):
+            page.image(out, os.path.join("plots", f"sweep_{name}.png"), f"{name}: the seed's Figures 13-14 from it")
+
+
 def study_report(out, folders):
     """One page over several slope runs (dry, still water, flows): the seed's Figure 11 redrawn and one table
     beside the paper."""
     runs = []
     for folder in folders:
+        if os.path.exists(os.path.join(folder, "sweep.csv")):
+            continue  # a sweep: its own section below
         s = read_json(os.path.join(folder, "summary.json"))
         if isinstance(s, dict) and "collapse_g" in s:
             runs.append((s.get("case", os.path.basename(folder)), s, read_stages(folder)))
-    if not runs:
+    sweeps = [f for f in folders if read_sweep(f)]
+    if not runs and not sweeps:
         return False
     os.makedirs(out, exist_ok=True)
     title = "Topple study: the anti-dip slope dry, in still water and under a flow"
@@ -364,8 +462,9 @@ def study_report(out, folders):
                    [[name, fmt(s["collapse_g"] / base) if isinstance(s.get("collapse_g"), (int, float)) else "–",
                      {"dry": "1", "still": f"{PAPER_STILL_G / 92.0:.3f} (72 / 92)"}.get(condition(s), "below still's")]
                     for name, s, _ in runs])
-    if study_figure(runs, os.path.join(out, "plots", "study.png")):
+    if runs and study_figure(runs, os.path.join(out, "plots", "study.png")):
         page.image(out, os.path.join("plots", "study.png"), "the seed's Figure 11 from these runs")
+    study_sweeps(page, out, sweeps)
     for folder in folders:
         for p in ("slope.png", "flow.png"):
             rel = os.path.relpath(os.path.join(folder, "plots", p), out)

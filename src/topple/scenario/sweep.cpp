@@ -125,10 +125,11 @@ void write_tables(const std::string& out, const std::string& results, const Swee
                   const std::vector<SweepPoint>& points, const std::map<int, int>& exit_codes) {
     std::string csv = "point";
     for (const std::string& k : spec.keys) csv += "," + csv_cell(k);
-    csv += ",seed,status,collapse_g,failure_surface_angle_deg,failure_mode,wall_seconds\n";
+    csv += ",seed,status,collapse_g,failure_surface_angle_deg,failure_mode,wall_seconds,first_crack_g,"
+           "damaged_zone_height\n";
     struct Group {
         std::vector<std::string> values;
-        Stats collapse, angle, wall;
+        Stats collapse, angle, wall, first_crack, damaged;
         std::map<std::string, int> modes;
         int points = 0, done = 0;
     };
@@ -161,6 +162,9 @@ void write_tables(const std::string& out, const std::string& results, const Swee
                                ? j["failure_mode"].get<std::string>()
                                : "",
                            number_cell(j, "wall_seconds"));
+        csv.pop_back();  // the two slope columns after wall_seconds (empty for other cases)
+        csv += fmt::format(",{},{}\n", number_cell(j, "first_crack_g"),
+                           j.is_object() && j.contains("damaged_zone") ? number_cell(j["damaged_zone"], "height_median") : "");
         if (static_cast<int>(groups.size()) <= p.group) groups.resize(p.group + 1);
         Group& g = groups[p.group];
         g.values = p.values;
@@ -173,6 +177,10 @@ void write_tables(const std::string& out, const std::string& results, const Swee
         take(g.collapse, "collapse_g");
         take(g.angle, "failure_surface_angle_deg");
         take(g.wall, "wall_seconds");
+        take(g.first_crack, "first_crack_g");
+        if (j.contains("damaged_zone") && j["damaged_zone"].is_object() && j["damaged_zone"].contains("height_median") &&
+            j["damaged_zone"]["height_median"].is_number())
+            g.damaged.values.push_back(j["damaged_zone"]["height_median"].get<double>());
         if (j.contains("failure_mode") && j["failure_mode"].is_string()) ++g.modes[j["failure_mode"].get<std::string>()];
     }
     io::write_file_atomic(out + "/sweep.csv", csv);
@@ -196,6 +204,8 @@ void write_tables(const std::string& out, const std::string& results, const Swee
                         {"collapse_g", g.collapse.json()},
                         {"failure_surface_angle_deg", g.angle.json()},
                         {"failure_modes", g.modes},
+                        {"first_crack_g", g.first_crack.json()},
+                        {"damaged_zone_height", g.damaged.json()},
                         {"wall_seconds", g.wall.json()}});
     }
     s["groups"] = list;
