@@ -393,6 +393,55 @@ TEST(FailureSurface, FitsTheRotatedColumnsNotTheRockThatCreptBehindThem) {
     EXPECT_LT(fit.columns_used, mixed.columns_used);
     EXPECT_LT(mixed.angle_deg, 11.0);  // the creeping rock's deeper separations pull the line down
     EXPECT_DOUBLE_EQ(fit.angle_all_toppled_deg, mixed.angle_deg);
-    for (const scenario::ColumnFailure& c : fit.columns)
-        if (c.on_surface) EXPECT_NEAR(c.basal_rotation_deg, kRotationDeg, 1e-9);
+    for (const scenario::ColumnFailure& c : fit.columns) {
+        if (c.on_surface) {
+            EXPECT_NEAR(c.basal_rotation_deg, kRotationDeg, 1e-9);
+        }
+    }
+}
+
+// The crack band (fit_crack_band): rock cracks of the collapse stage scattered about a known basal plane,
+// theta above the joints' normal (80 degree joints: the plane rises at theta + 10 degrees into the slope from
+// the toe), with cracks of earlier stages at the face, joint cracks everywhere and cracks outside the slope
+// that the fit must leave out. Reference: the plane they were drawn on (Adhikary et al. 1997: 12-20 degrees).
+TEST(FailureSurface, CrackBandRecoversTheBasalPlaneOfTheCollapseStageCracks) {
+    scenario::ColumnGeometry geo;
+    geo.x_back = 0, geo.x_crest = 0.25, geo.x_toe = 0.433, geo.z_base = 0.05, geo.z_top = 0.38;
+    geo.dip_deg = 80, geo.joint_spacing = 0.02;
+    const double g_collapse = 86 * 9.81;
+    for (double theta : {0.0, 12.95, 20.0}) {
+        SCOPED_TRACE(testing::Message() << "theta " << theta);
+        const double rise = (theta + 10) * std::numbers::pi / 180;
+        std::mt19937_64 rng(7);
+        std::uniform_real_distribution<double> along(0.0, 0.42), scatter(-0.004, 0.004);
+        std::vector<dem::Crack> cracks;
+        auto add = [&](double x, double z, double g, dem::CrackSite site) {
+            dem::Crack c;
+            c.x = x, c.z = z, c.gravity = g, c.site = site;
+            cracks.push_back(c);
+        };
+        for (int k = 0; k < 200; ++k) {
+            const double d = along(rng);  // distance behind the toe
+            const double z = geo.z_base + d * std::tan(rise) + scatter(rng);
+            if (z > geo.z_top || z < geo.z_base) continue;  // the fit takes the slope above the toe's level
+            add(geo.x_toe - d, z, g_collapse, dem::CrackSite::matrix);
+        }
+        const int on_plane = static_cast<int>(cracks.size());
+        for (int k = 0; k < 50; ++k) add(0.30 + 0.001 * k, 0.30, 6 * 9.81, dem::CrackSite::matrix);  // an early stage
+        for (int k = 0; k < 50; ++k) add(0.01 * k, 0.35, g_collapse, dem::CrackSite::joint);          // the joints
+        add(0.50, 0.06, g_collapse, dem::CrackSite::matrix);                                         // the apron
+        add(-0.01, 0.20, g_collapse, dem::CrackSite::matrix);                                        // behind the back
+        const scenario::CrackBandFit fit = scenario::fit_crack_band(cracks, geo, g_collapse);
+        ASSERT_TRUE(fit.ok) << fit.reason;
+        EXPECT_EQ(fit.cracks_used, on_plane);
+        EXPECT_NEAR(fit.angle_deg, theta, 0.5);
+        EXPECT_NEAR(fit.robust_angle_deg, theta, 0.5);
+        EXPECT_NEAR(fit.z_at_toe, geo.z_base, 2e-3);
+    }
+    // Too few cracks: no fit, and why.
+    std::vector<dem::Crack> few(3);
+    for (dem::Crack& c : few) c.x = 0.2, c.z = 0.2, c.gravity = g_collapse;
+    const scenario::CrackBandFit none = scenario::fit_crack_band(few, geo, g_collapse);
+    EXPECT_FALSE(none.ok);
+    EXPECT_NE(none.reason.find("3 rock cracks"), std::string::npos) << none.reason;
 }

@@ -832,6 +832,11 @@ def plot_slope(run, out, summary, case):
             xs = np.array([0.0, float(slope_info.get("x_toe", hi_x))])
             zs = float(fs.get("z_at_toe", 0)) + math.tan(math.radians(float(fs.get("rise_deg", 0)))) * (xs[1] - xs)
             ax.plot(xs, zs, "k--", lw=1.2, label=f"failure surface {number(fs, 'angle_deg'):.1f} deg to the joints' normal")
+            band = summary.get("crack_band") or {}
+            if band.get("ok"):
+                dip = float((summary.get("failure_surface") or {}).get("rise_deg", 0)) - float(fs.get("angle_deg", 0))
+                zb = float(band["z_at_toe"]) + math.tan(math.radians(float(band["angle_deg"]) + dip)) * (xs[1] - xs)
+                ax.plot(xs, zb, "m:", lw=1.5, label=f"crack band {float(band['angle_deg']):.1f} deg (the rock's cracks at collapse)")
             ax.legend(loc="upper right", fontsize=8)
         ax.set_xlim(lo_x, hi_x)
         ax.set_ylim(lo_z, hi_z + 0.05 * (hi_z - lo_z))

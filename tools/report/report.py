@@ -186,6 +186,9 @@ def slope_section(page, s):
         ["failure surface: Theil-Sen; r²; columns used / toppled / all",
          f"{fmt(fs.get('robust_angle_deg'))}°; {fmt(fs.get('r_squared'))}; {fmt(fs.get('columns_used'))} / "
          f"{fmt(fs.get('columns_toppled'))} / {fmt(fs.get('columns_total'))}"],
+        ["the rock's crack band of the collapse stage (as the seed measured it): angle, Theil-Sen; r²; cracks",
+         f"{fmt((s.get('crack_band') or {}).get('angle_deg'))}°, {fmt((s.get('crack_band') or {}).get('robust_angle_deg'))}°; "
+         f"{fmt((s.get('crack_band') or {}).get('r_squared'))}; {fmt((s.get('crack_band') or {}).get('cracks_used'))}"],
         ["failure surface: height at the toe above the toe; ends on",
          f"{fmt(1e3 * (fs['z_at_toe'] - sl['z_base']) if isinstance(fs.get('z_at_toe'), float) and 'z_base' in sl else None)} mm; "
          f"{fmt(fs.get('ends_on'))}"],
@@ -445,10 +448,10 @@ def study_report(out, folders):
         pd, pv, _, _ = paper_collapse(cond)
         rows.append([name, cond, fmt(s.get("particles")), fmt(s.get("collapse_g")), pd,
                      differ(s.get("collapse_g"), pv) if pv is not None else "–", fmt(s.get("first_crack_g")),
-                     fmt(s.get("failure_surface_angle_deg")), fmt(s.get("failure_mode")),
+                     fmt(s.get("failure_surface_angle_deg")), fmt(s.get("crack_band_angle_deg")), fmt(s.get("failure_mode")),
                      fmt(s.get("submerged_unit_weight", s.get("bulk_unit_weight")))])
     page.table(["run", "condition", "balls", "collapse g", "seed's PFC3D", "vs seed", "first crack g",
-                "failure surface [deg]", "mode", "(submerged) unit weight kN/m3"], rows)
+                "failure surface [deg]", "crack band [deg]", "mode", "(submerged) unit weight kN/m3"], rows)
     page.para("The seed: dry 92 g (the centrifuge test 80-85 g), failure surface 12.95° (test 12-20°), flexural at "
               "10 mm joints; still water 72 g with the rock softened by 0.49; a flow lowers the collapse load "
               "below still water's and cracks start earlier (Figure 11); the failure-surface angle is smaller in "

@@ -375,4 +375,28 @@ FailureSurface measure_failure_surface(const FailureSurfaceInput& input, const F
     return result;
 }
 
+CrackBandFit fit_crack_band(const std::vector<dem::Crack>& cracks, const ColumnGeometry& geo, double min_gravity,
+                            int min_cracks) {
+    CrackBandFit fit;
+    std::vector<line_fit::Point> points;
+    const double g_floor = min_gravity * (1 - 1e-12);  // the stage's own |g|, within round-off
+    for (const dem::Crack& c : cracks)
+        if (c.site == dem::CrackSite::matrix && c.gravity >= g_floor && c.x >= geo.x_back && c.x <= geo.x_toe &&
+            c.z >= geo.z_base && c.z <= geo.z_top)
+            points.push_back({c.x, c.z});
+    fit.cracks_used = static_cast<int>(points.size());
+    if (fit.cracks_used < std::max(min_cracks, 2)) {
+        fit.reason = fmt::format("{} rock cracks at or above the collapse load inside the slope (at least {} needed)",
+                                 fit.cracks_used, std::max(min_cracks, 2));
+        return fit;
+    }
+    const line_fit::Line line = line_fit::least_squares(points);
+    fit.ok = true;
+    fit.angle_deg = line_fit::degrees_of_descent(line.slope) - (90 - geo.dip_deg);
+    fit.robust_angle_deg = line_fit::degrees_of_descent(line_fit::theil_sen_slope(points)) - (90 - geo.dip_deg);
+    fit.r_squared = line.r_squared;
+    fit.z_at_toe = line.intercept + line.slope * geo.x_toe;
+    return fit;
+}
+
 }  // namespace topple::scenario

@@ -90,6 +90,7 @@
 #include <vector>
 
 #include "topple/dem/contact_table.h"
+#include "topple/dem/crack.h"
 #include "topple/dem/particles.h"
 
 namespace topple::scenario {
@@ -165,6 +166,25 @@ struct FailureSurface {
     double toppled_displacement = 0;     ///< the threshold used [m]
     std::vector<ColumnFailure> columns;  ///< one per slab of set 0, slab ascending
 };
+
+/// The basal fracture as the seed draws and measures it (sections 3.1.4 and 4.1, Figures 9 and 12: the angle
+/// "between the vertical line of joints and the bottom fracture surface" in the crack distribution): a line
+/// through the rock's own cracks (matrix, not the joints' bonds) that formed at the collapse load or above,
+/// inside the slope (x from the back boundary to the toe, z from the toe's level to the top), in the
+/// coordinates where they broke. Least squares and Theil-Sen; the angle is rise - (90 - dip) as above.
+struct CrackBandFit {
+    bool ok = false;
+    std::string reason;             ///< why ok is false; empty when ok
+    int cracks_used = 0;
+    double angle_deg = 0;           ///< least squares [deg]
+    double robust_angle_deg = 0;    ///< Theil-Sen [deg]
+    double r_squared = 0;
+    double z_at_toe = 0;            ///< the least-squares line at x_toe [m]
+};
+
+/// At least `min_cracks` (default 5) cracks are needed. `min_gravity`: |g| of the collapse stage [m/s2].
+CrackBandFit fit_crack_band(const std::vector<dem::Crack>& cracks, const ColumnGeometry& geometry, double min_gravity,
+                            int min_cracks = 5);
 
 /// The bonds of `bonds` as (i, j) pairs, for FailureSurfaceInput::intact_bonds.
 std::vector<std::pair<uint32_t, uint32_t>> intact_bond_pairs(const dem::BondTable& bonds);

@@ -414,6 +414,17 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
                                     {"columns_with_basal_point", f.columns_with_basal_point},
                                     {"rotation_threshold_deg", f.rotation_threshold_deg},
                                     {"angle_all_toppled_deg", f.angle_all_toppled_deg}};
+            // The basal fracture drawn by the rock's cracks of the collapse stage, as the seed measured it.
+            const CrackBandFit band =
+                collapse > 0 ? fit_crack_band(s.cracks, cg, collapse * gi.g0) : CrackBandFit{false, "no collapse"};
+            j["crack_band_angle_deg"] = number_or_null(band.ok, band.angle_deg);
+            j["crack_band"] = {{"ok", band.ok},
+                               {"reason", band.reason},
+                               {"angle_deg", number_or_null(band.ok, band.angle_deg)},
+                               {"robust_angle_deg", number_or_null(band.ok, band.robust_angle_deg)},
+                               {"r_squared", number_or_null(band.ok, band.r_squared)},
+                               {"z_at_toe", number_or_null(band.ok, band.z_at_toe)},
+                               {"cracks_used", band.cracks_used}};
             std::string csv =
                 "slab,balls,toppled,mode,segments_above_root,debris_balls,mean_displacement,root_displacement,"
                 "basal_sites,basal_x,basal_z,basal_length_ratio,basal_residual_ratio,basal_rotation_deg,on_surface\n";
