@@ -339,6 +339,20 @@ TEST(CouplingVoidFraction, MomentumConservation) {
         uz[k] = 0.02 * (u01(23, 3 * k + 2) - 0.7);
     }
     const std::vector<double> uix = cells_to_particles(w, ux), uiy = cells_to_particles(w, uy), uiz = cells_to_particles(w, uz);
+    {
+        // the several-field pass (the exchange's) gives the same bits as one field at a time
+        std::vector<double> ax, ay, az;
+        const std::span<const double> fields[] = {ux, uy, uz};
+        std::vector<double>* const out[] = {&ax, &ay, &az};
+        cells_to_particles(w, fields, out);
+        EXPECT_TRUE(ax == uix && ay == uiy && az == uiz);
+        CellWeights again;  // rebuilt into used arrays: the same weights
+        again.cell.assign(5, 7u);
+        build_cell_weights(g, c.x, c.y, c.z, c.r, again);
+        EXPECT_TRUE(again.offset == w.offset && again.cell == w.cell && again.weight == w.weight &&
+                    again.cell_offset == w.cell_offset && again.cell_particle == w.cell_particle &&
+                    again.cell_weight == w.cell_weight);
+    }
     const MomentumExchange m = momentum_exchange(g, w, beta, vx, vy, vz);
     const double vc = g.cell_volume();
     double worst = 0;

@@ -55,7 +55,7 @@ FluidCoupling::FluidCoupling(const cfd::GridGeometry& grid, const cfd::FluidSett
 void FluidCoupling::map_balls(const dem::DemSystem& s) {
     const Timer timer(times_.map);
     const dem::Particles& p = s.balls;
-    weights_ = build_cell_weights(grid_, p.x, p.y, p.z, p.radius);
+    build_cell_weights(grid_, p.x, p.y, p.z, p.radius, weights_);
     floor_ = coupling::void_fraction(grid_, weights_, sphere_volumes(p.radius), settings_.void_fraction_min);
     eps_new_ = floor_.eps;
 }
@@ -147,11 +147,12 @@ ExchangeReport FluidCoupling::loads_and_exchange_fields(dem::DemSystem& s) {
                 gx[c] = gp.x, gy[c] = gp.y, gz[c] = gp.z;
             }
     // ... at the balls, with the exchange's weights (the interpolation that balances the momentum).
-    const std::vector<double> bux = cells_to_particles(weights_, ux), buy = cells_to_particles(weights_, uy),
-                              buz = cells_to_particles(weights_, uz);
-    const std::vector<double> bgx = cells_to_particles(weights_, gx), bgy = cells_to_particles(weights_, gy),
-                              bgz = cells_to_particles(weights_, gz);
-    const std::vector<double> beps = cells_to_particles(weights_, eps_);
+    std::vector<double> bux, buy, buz, bgx, bgy, bgz, beps;
+    {
+        const std::span<const double> fields[] = {ux, uy, uz, gx, gy, gz, eps_};
+        std::vector<double>* const out[] = {&bux, &buy, &buz, &bgx, &bgy, &bgz, &beps};
+        cells_to_particles(weights_, fields, out);
+    }
 
     dem::ExternalLoads loads;
     loads.reset(n);

@@ -171,6 +171,13 @@ std::vector<double> sphere_volumes(std::span<const double> radius) {
 
 CellWeights build_cell_weights(const cfd::GridGeometry& grid, std::span<const double> x, std::span<const double> y,
                                std::span<const double> z, std::span<const double> radius) {
+    CellWeights w;
+    build_cell_weights(grid, x, y, z, radius, w);
+    return w;
+}
+
+void build_cell_weights(const cfd::GridGeometry& grid, std::span<const double> x, std::span<const double> y,
+                        std::span<const double> z, std::span<const double> radius, CellWeights& w) {
     const std::size_t n = radius.size();
     if (x.size() != n || y.size() != n || z.size() != n)
         throw std::invalid_argument("build_cell_weights: x, y, z and radius differ in length");
@@ -184,7 +191,6 @@ CellWeights build_cell_weights(const cfd::GridGeometry& grid, std::span<const do
     const int nx = grid.cells[0], ny = grid.cells[1], nz = grid.cells[2];
     if (nx < 1 || ny < 1 || nz < 1 || !(grid.spacing.x > 0) || !(grid.spacing.y > 0) || !(grid.spacing.z > 0))
         throw std::invalid_argument("build_cell_weights: the grid has no cells");
-    CellWeights w;
     w.offset.assign(n + 1, 0);
 
     // Pass 1: the entry count of each particle (its bounding box's cells), then a serial prefix sum.
@@ -251,7 +257,6 @@ CellWeights build_cell_weights(const cfd::GridGeometry& grid, std::span<const do
             w.cell_particle[slot] = static_cast<std::uint32_t>(p);
             w.cell_weight[slot] = w.weight[e];
         }
-    return w;
 }
 
 namespace {
@@ -325,6 +330,26 @@ CellVector reaction_force_density(const cfd::GridGeometry& grid, const CellWeigh
     gather_cells(w, scale, out.y, [&](std::size_t p) { return fy[p]; });
     gather_cells(w, scale, out.z, [&](std::size_t p) { return fz[p]; });
     return out;
+}
+
+void cells_to_particles(const CellWeights& w, std::span<const std::span<const double>> fields,
+                        std::span<std::vector<double>* const> out) {
+    const std::size_t m = fields.size();
+    if (m > kMaxGatherFields || out.size() != m) throw std::invalid_argument("cells_to_particles: fields and outputs");
+    for (const std::span<const double>& f : fields)
+        if (f.size() != w.cell_count()) throw std::invalid_argument("cells_to_particles: field is not on the weights' grid");
+    const std::size_t n = w.particle_count();
+    for (std::vector<double>* o : out) o->resize(n);
+#pragma omp parallel for schedule(static) if (n > kParallelMin)
+    for (std::size_t p = 0; p < n; ++p) {
+        double s[kMaxGatherFields] = {};
+        for (std::size_t e = w.offset[p]; e < w.offset[p + 1]; ++e) {
+            const double we = w.weight[e];
+            const std::uint32_t c = w.cell[e];
+            for (std::size_t f = 0; f < m; ++f) s[f] += we * fields[f][c];
+        }
+        for (std::size_t f = 0; f < m; ++f) (*out[f])[p] = s[f];
+    }
 }
 
 std::vector<double> cells_to_particles(const CellWeights& w, std::span<const double> cell_field) {

@@ -70,6 +70,10 @@ struct CellWeights {
 [[nodiscard]] CellWeights build_cell_weights(const cfd::GridGeometry& grid, std::span<const double> x,
                                              std::span<const double> y, std::span<const double> z,
                                              std::span<const double> radius);
+/// The same into `w`, reusing its arrays' memory (an exchange rebuilds the weights of every ball: no
+/// allocation once the sizes have settled). The same bits as the form above.
+void build_cell_weights(const cfd::GridGeometry& grid, std::span<const double> x, std::span<const double> y,
+                        std::span<const double> z, std::span<const double> radius, CellWeights& w);
 
 // ---- fields from the weights -------------------------------------------------------------------------
 
@@ -108,6 +112,11 @@ struct CellVector {
 /// here volume-weighted over the cells the particle overlaps). This is the interpolation that makes the
 /// exchanged momentum balance exactly.
 [[nodiscard]] std::vector<double> cells_to_particles(const CellWeights& w, std::span<const double> cell_field);
+/// Up to kMaxGatherFields cell fields at the particles in one pass over the weights: out[f][i] as
+/// cells_to_particles(w, fields[f])[i], the same bits (each sum in the same entry order). out[f] is resized.
+inline constexpr std::size_t kMaxGatherFields = 8;
+void cells_to_particles(const CellWeights& w, std::span<const std::span<const double>> fields,
+                        std::span<std::vector<double>* const> out);
 
 /// The second option of PHYSICS.md 7.4: trilinear interpolation between cell centres at point p, held
 /// constant beyond the outermost centres (a direction of one cell is constant). Does not conserve momentum
