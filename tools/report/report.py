@@ -237,6 +237,22 @@ def run_report(folder):
     return True
 
 
+def group_values(g):
+    """A sweep group's varied values as 'key = value, ...' (or '(the case)')."""
+    return ", ".join(f"{k} = {v}" for k, v in g.get("values", {}).items()) or "(the case)"
+
+
+def mean_sd(st, count=False):
+    """'mean ± sd' of a group statistic (with '(count)')."""
+    st = st or {}
+    text = f"{fmt(st.get('mean'))} ± {fmt(st.get('sd'))}"
+    return text + f" ({fmt(st.get('count'))})" if count else text
+
+
+def group_modes(g):
+    return ", ".join(f"{k} {v}" for k, v in g.get("failure_modes", {}).items()) or "–"
+
+
 def sweep_report(folder):
     path = os.path.join(folder, "sweep.csv")
     if not os.path.exists(path):
@@ -251,11 +267,8 @@ def sweep_report(folder):
     page.heading("Per group: mean, standard deviation (n - 1), count over the seeds")
     grows = []
     for g in s.get("groups", []):
-        values = ", ".join(f"{k} = {v}" for k, v in g.get("values", {}).items()) or "(the case)"
-        c, a = g.get("collapse_g", {}), g.get("failure_surface_angle_deg", {})
-        modes = ", ".join(f"{k} {v}" for k, v in g.get("failure_modes", {}).items())
-        grows.append([values, f"{fmt(c.get('mean'))} ± {fmt(c.get('sd'))} ({fmt(c.get('count'))})",
-                      f"{fmt(a.get('mean'))} ± {fmt(a.get('sd'))} ({fmt(a.get('count'))})", modes or "–"])
+        grows.append([group_values(g), mean_sd(g.get("collapse_g"), True),
+                      mean_sd(g.get("failure_surface_angle_deg"), True), group_modes(g)])
     page.table(["values", "collapse g", "failure surface [deg]", "modes"], grows)
     page.para("The seed's PFC3D model: collapse at 92 g, failure surface 12.95°, flexural; the centrifuge test: "
               "80-85 g, 12-20°.")
@@ -407,14 +420,10 @@ def study_sweeps(page, out, folders):
         page.heading(f"Sweep {name}: {', '.join(s.get('keys', [])) or 'seeds only'}")
         grows, groups = [], s.get("groups", [])
         for i, g in enumerate(groups):
-            values = ", ".join(f"{k} = {v}" for k, v in g.get("values", {}).items()) or "(the case)"
-            c, a = g.get("collapse_g", {}), g.get("failure_surface_angle_deg", {})
-            f, d = g.get("first_crack_g", {}) or {}, g.get("damaged_zone_height", {}) or {}
-            noise = beyond_noise(groups[i - 1].get("collapse_g"), c) if i > 0 else None
-            grows.append([values, f"{fmt(c.get('mean'))} ± {fmt(c.get('sd'))} ({fmt(c.get('count'))})",
-                          f"{fmt(a.get('mean'))} ± {fmt(a.get('sd'))}", f"{fmt(f.get('mean'))} ± {fmt(f.get('sd'))}",
-                          f"{fmt(d.get('mean'))} ± {fmt(d.get('sd'))}",
-                          ", ".join(f"{k} {v}" for k, v in g.get("failure_modes", {}).items()) or "–",
+            noise = beyond_noise(groups[i - 1].get("collapse_g"), g.get("collapse_g")) if i > 0 else None
+            grows.append([group_values(g), mean_sd(g.get("collapse_g"), True),
+                          mean_sd(g.get("failure_surface_angle_deg")), mean_sd(g.get("first_crack_g")),
+                          mean_sd(g.get("damaged_zone_height")), group_modes(g),
                           "–" if noise is None else ("yes" if noise else "no")])
         page.table(["values", "collapse g", "failure surface [deg]", "first crack g", "damaged zone height [m]",
                     "modes", "collapse differs from the previous group beyond the seed noise"], grows)

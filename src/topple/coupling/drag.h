@@ -155,6 +155,10 @@ inline Vec3 drag_force(DragLaw law, Formulation form, double d, double eps, doub
 /// pressure the fluid solver carries: the flow-induced part only.
 inline Vec3 pressure_gradient_force(double volume, Vec3 grad_pd) { return -volume * grad_pd; }
 
+/// The volume of a sphere of diameter d, pi d^3 / 6: the V of the forces below (one expression, so that the
+/// buoyancy of the loads, of the still-water set-up and of the reported resultants are the same bits).
+inline double sphere_volume_of_diameter(double d) { return std::numbers::pi / 6 * d * d * d; }
+
 /// Buoyancy f_b = -rho_f V g (PHYSICS.md 7.3; CFDEM `Archimedes.C`), g the current gravity vector (scaled
 /// by N in the centrifuge: the water is as heavy as the rock is). Added once, on the DEM side, because the
 /// solver's pressure is p_d.

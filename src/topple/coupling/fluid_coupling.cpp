@@ -39,7 +39,7 @@ dem::ExternalLoads still_water_loads(const dem::Particles& balls, double rho_f, 
     loads.reset(balls.size());
     for (std::size_t b = 0; b < balls.size(); ++b) {
         const double d = 2 * balls.radius[b];
-        const Vec3 f = buoyancy_force(rho_f, std::numbers::pi / 6 * d * d * d, g);
+        const Vec3 f = buoyancy_force(rho_f, sphere_volume_of_diameter(d), g);
         loads.fx[b] = f.x, loads.fy[b] = f.y, loads.fz[b] = f.z;
     }
     return loads;
@@ -160,7 +160,7 @@ ExchangeReport FluidCoupling::loads_and_exchange_fields(dem::DemSystem& s) {
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
     for (std::size_t b = 0; b < n; ++b) {
         const double d = 2 * p.radius[b];
-        const double volume = std::numbers::pi / 6 * d * d * d;
+        const double volume = sphere_volume_of_diameter(d);
         const Vec3 u{bux[b], buy[b], buz[b]};
         const Vec3 slip = u - p.velocity(b);
         const double eps = std::clamp(beps[b], settings_.void_fraction_min, 1.0);
@@ -181,7 +181,7 @@ ExchangeReport FluidCoupling::loads_and_exchange_fields(dem::DemSystem& s) {
     };
     const Sums sums = deterministic_sum<Sums>(n, [&](std::size_t b) {
         const double d = 2 * p.radius[b];
-        const double volume = std::numbers::pi / 6 * d * d * d;
+        const double volume = sphere_volume_of_diameter(d);
         const Vec3 fp = pressure_force ? pressure_gradient_force(volume, {bgx[b], bgy[b], bgz[b]}) : Vec3{};
         return Sums{loads.drag(b, p.velocity(b)), fp, buoyancy_force(rho_f, volume, g)};
     });

@@ -81,7 +81,7 @@ double law_columns_pressure_drop(const cfd::GridGeometry& grid, const std::vecto
                                  double z_high, double d, double u, double density, double viscosity,
                                  coupling::DragLaw law, coupling::Formulation form) {
     const bool model_b = form == coupling::Formulation::model_b;
-    const double volume = std::numbers::pi / 6 * d * d * d;
+    const double volume = coupling::sphere_volume_of_diameter(d);
     const int nx = grid.cells[0], ny = grid.cells[1], nz = grid.cells[2];
     // The drop over one column at superficial velocity uc.
     auto column_drop = [&](int i, int j, double uc) {

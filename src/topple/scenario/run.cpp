@@ -82,6 +82,12 @@ struct RunContext {
     ErgunBed ergun_bed;
 };
 
+/// What a failed fluid step ran into, for the log.
+const char* fluid_failure(cfd::StepStatus status) {
+    return status == cfd::StepStatus::pressure_not_converged ? "the pressure solve did not converge"
+                                                             : "a value is not finite";
+}
+
 /// The fluid coupling's state as checkpoint values (empty without a fluid).
 std::vector<double> fluid_state(const RunContext& r) { return r.fluid ? r.fluid->save_state() : std::vector<double>{}; }
 
@@ -152,7 +158,7 @@ FluidResultants fluid_resultants(const dem::DemSystem& s, double rho_f) {
         const Vec3 drag = ext.drag(b, s.balls.velocity(b));
         const double d = 2 * s.balls.radius[b];
         return FluidResultants{drag + Vec3{ext.fx[b], ext.fy[b], ext.fz[b]}, drag,
-                               coupling::buoyancy_force(rho_f, std::numbers::pi / 6 * d * d * d, s.settings.gravity)};
+                               coupling::buoyancy_force(rho_f, coupling::sphere_volume_of_diameter(d), s.settings.gravity)};
     });
 }
 
@@ -458,12 +464,13 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
                 const double f = at - static_cast<double>(i);
                 return nlohmann::ordered_json(i + 1 < v.size() ? v[i] + f * (v[i + 1] - v[i]) : v[i]);
             };
+            const nlohmann::ordered_json median = percentile(heights, 0.5);
             j["damaged_zone"] = {{"matrix_cracks", heights.size()},
                                  {"height_p10", percentile(heights, 0.1)},
-                                 {"height_median", percentile(heights, 0.5)},
+                                 {"height_median", median},
                                  {"height_p90", percentile(heights, 0.9)},
-                                 {"height_median_over_H", heights.empty() ? nlohmann::ordered_json()
-                                                                          : nlohmann::ordered_json(percentile(heights, 0.5).get<double>() / g.height())},
+                                 {"height_median_over_H", median.is_null() ? nlohmann::ordered_json()
+                                                                           : nlohmann::ordered_json(median.get<double>() / g.height())},
                                  {"behind_crest_p90", percentile(behind, 0.9)}};
         }
         const SlopeReport& rep = sl.report;
@@ -695,8 +702,7 @@ public:
         r_.log.info("error: the fluid failed at DEM step {} (fluid step {}, t = {:.6g} s): {} in cell ({}, {}, {}) "
                     "after {} pressure iterations (relative residual {:.3g}, tolerance {:.3g}); Courant number {:.3g}",
                     r_.sys.step_index, rep.fluid.step, rep.fluid.time,
-                    rep.fluid.status == cfd::StepStatus::pressure_not_converged ? "the pressure solve did not converge"
-                                                                                 : "a value is not finite",
+                    fluid_failure(rep.fluid.status),
                     ci, cj, ck, rep.fluid.pressure_iterations, rep.fluid.pressure_residual,
                     r_.c.fluid.pressure_tolerance, rep.fluid.courant);
         r_.log.info("the last good state (step {}) is checkpointed in {}: change the case (fluid.max_courant, "
@@ -895,8 +901,7 @@ int ergun_loop(RunContext& r) {
                 r.log.info("error: the fluid failed at U = {:.4g} m/s, fluid step {} (t = {:.6g} s): {} (cell {}, {} "
                            "pressure iterations, relative residual {:.3g})",
                            u, rep.fluid.step, rep.fluid.time,
-                           rep.fluid.status == cfd::StepStatus::pressure_not_converged ? "the pressure solve did not converge"
-                                                                                        : "a value is not finite",
+                           fluid_failure(rep.fluid.status),
                            rep.fluid.worst_cell, rep.fluid.pressure_iterations, rep.fluid.pressure_residual);
                 return kExitDiverged;
             }
@@ -964,8 +969,7 @@ int develop_flow(RunContext& r) {
             r.log.info("error: the flow around the slope failed to develop at fluid step {} (t = {:.6g} s): {} (cell {}, "
                        "{} pressure iterations, relative residual {:.3g})",
                        ex.fluid.step, ex.fluid.time,
-                       ex.fluid.status == cfd::StepStatus::pressure_not_converged ? "the pressure solve did not converge"
-                                                                                   : "a value is not finite",
+                       fluid_failure(ex.fluid.status),
                        ex.fluid.worst_cell, ex.fluid.pressure_iterations, ex.fluid.pressure_residual);
             return kExitDiverged;
         }
