@@ -5,6 +5,10 @@
 //   a porous block in its lower half and an inflow of 0.75 m/s;
 // - BM_ExchangeErgun: one FluidCoupling::advance_fixed of the Ergun bed (16,582 balls since 2026-12-20, 15,802
 //   before: weights, void fraction, one fluid step, loads and K_sl).
+// - BM_WeightsCoupled, BM_FluidStepCoupled, BM_LoadsCoupled: the three phases of cases/bench_coupled.toml (the
+//   settled bed of 25,555 balls in 18 x 4 x 24 cells, upward flow): the exact overlap weights and void fraction
+//   (coupling_map), one fluid step (fluid), the loads and exchange fields (coupling_loads, refresh_loads less
+//   its mapping).
 // At the thread count OMP_NUM_THREADS gives.   build/bin/bench_fluid [--benchmark_repetitions=5]
 #include <benchmark/benchmark.h>
 
@@ -41,11 +45,7 @@ void BM_FluidStepErgun(benchmark::State& state) {
     // The fluid's own step, with the last exchange's K_sl held.
     topple::cfd::FluidSolver& fluid = f.fluid();
     const double dt = fluid.stable_time_step(0.5);
-    topple::cfd::ExchangeFields ex;
-    ex.k_sl = f.exchange_fields().ksl;
-    ex.k_sl_us_x = f.exchange_fields().ksl_us_x;
-    ex.k_sl_us_y = f.exchange_fields().ksl_us_y;
-    ex.k_sl_us_z = f.exchange_fields().ksl_us_z;
+    const topple::cfd::ExchangeFields ex = f.fluid_exchange_fields();
     for (auto _ : state) benchmark::DoNotOptimize(fluid.step(dt, ex));
     state.counters["cells"] = static_cast<double>(f.grid().cell_count());
     state.counters["pressure_iterations"] = fluid.last_report().pressure_iterations;
@@ -87,6 +87,48 @@ void BM_ExchangeErgun(benchmark::State& state) {
     state.counters["balls"] = static_cast<double>(bed.balls.balls.size());
 }
 BENCHMARK(BM_ExchangeErgun)->Unit(benchmark::kMillisecond);
+
+/// The coupled benchmark's bed after 5 exchanges of its upward flow (the balls held still).
+ErgunBed coupled_bed() {
+    topple::Case c = topple::load_case(std::string(TOPPLE_SOURCE_DIR) + "/cases/bench_coupled.toml");
+    topple::scenario::PackingReport packing;
+    ErgunBed bed{topple::scenario::build_system(c, packing), topple::scenario::make_fluid_coupling(c)};
+    bed.fluid.initialize(bed.balls);
+    for (int k = 0; k < 5; ++k) bed.fluid.advance_fixed(bed.balls, 20 * bed.balls.settings.timestep);
+    return bed;
+}
+
+void BM_WeightsCoupled(benchmark::State& state) {
+    ErgunBed bed = coupled_bed();
+    const topple::dem::Particles& p = bed.balls.balls;
+    topple::coupling::CellWeights w;
+    for (auto _ : state) {
+        topple::coupling::build_cell_weights(bed.fluid.grid(), p.x, p.y, p.z, p.radius, w);
+        benchmark::DoNotOptimize(topple::coupling::void_fraction(bed.fluid.grid(), w,
+                                                                 topple::coupling::sphere_volumes(p.radius), 0.1));
+    }
+    state.counters["entries_per_ball"] = static_cast<double>(w.weight.size()) / static_cast<double>(p.size());
+}
+BENCHMARK(BM_WeightsCoupled)->Unit(benchmark::kMillisecond);
+
+void BM_FluidStepCoupled(benchmark::State& state) {
+    ErgunBed bed = coupled_bed();
+    topple::coupling::FluidCoupling& f = bed.fluid;
+    topple::cfd::FluidSolver& fluid = f.fluid();
+    const double dt = 20 * bed.balls.settings.timestep;
+    const topple::cfd::ExchangeFields ex = f.fluid_exchange_fields();
+    for (auto _ : state) benchmark::DoNotOptimize(fluid.step(dt, ex));
+    state.counters["pressure_iterations"] = fluid.last_report().pressure_iterations;
+}
+BENCHMARK(BM_FluidStepCoupled)->Unit(benchmark::kMillisecond);
+
+void BM_LoadsCoupled(benchmark::State& state) {
+    ErgunBed bed = coupled_bed();
+    const double before = bed.fluid.times().loads;
+    for (auto _ : state) benchmark::DoNotOptimize(bed.fluid.refresh_loads(bed.balls));
+    state.counters["loads_ms"] = 1e3 * (bed.fluid.times().loads - before) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_LoadsCoupled)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

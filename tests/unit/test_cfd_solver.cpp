@@ -320,6 +320,9 @@ TEST(CfdSolver, TimeStepLimitsRampAndSteadyState) {
     g.spacing = {0.01, 0.02, 0.005};
     FluidSettings s = column_settings(0.01, BoundaryKind::slip);
     s.faces[4].ramp_time = 0.1;
+    // The plug flow is exact to 1e-14 below, and steady to 1e-9 /s: the pressure is solved to round-off
+    // (with 1e-10, the default, a warm-started solve stops wherever the residual first falls below it)
+    s.pressure_tolerance = 1e-14;
     FluidSolver f(g, s);
     const double nu = 1.5e-6;
     const double inv_h2 = 1 / (0.01 * 0.01) + 1 / (0.02 * 0.02) + 1 / (0.005 * 0.005);

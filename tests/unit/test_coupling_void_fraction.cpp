@@ -224,6 +224,44 @@ TEST(CouplingVoidFraction, WeightsSumToOneIncludingDomainFaces) {
     EXPECT_LT(worst, 1e-14);
 }
 
+// build_cell_weights differences G on the lattice of each ball's cell faces (each corner's octant once);
+// sphere_box_volume takes each cell by its own 8 corners (CellVolumesMatchIndependentQuadrature). The two
+// agree on every cell of 3,000 spheres wholly inside an 8 x 8 x 30 grid with radii from 0.1 to 1.5 cells (a
+// third of them narrower than a cell, on the lattice; the wider ones take each cell by its own corners in
+// build_cell_weights too): to 1e-15 of the sphere's volume, and to 1e-12 of the cell's own share where it
+// holds more than 1e-6 of the sphere (the thin cells keep their precision: the lattice starts on their side).
+// Measured 6.7e-16 and 1.6e-15 (printed).
+TEST(CouplingVoidFraction, LatticeMatchesEachCellsOwnVolume) {
+    const auto g = grid({-0.01, 0.02, 0.0}, {4e-3, 4e-3, 3.3e-3}, 8, 8, 30);
+    const double rmax = 6e-3;
+    const Cloud c = random_cloud(3000, g.origin, g.upper(), -rmax, 0.33e-3, rmax, 19);
+    const CellWeights w = weights_of(g, c);
+    double worst_abs = 0, worst_rel = 0;
+    std::size_t cells_checked = 0, thin = 0;
+    for (std::size_t p = 0; p < w.particle_count(); ++p) {
+        for (std::size_t e = w.offset[p]; e < w.offset[p + 1]; ++e) {
+            const std::size_t cell = w.cell[e];
+            const int i = static_cast<int>(cell % 8), j = static_cast<int>(cell / 8 % 8), k = static_cast<int>(cell / 64);
+            // the faces rounded as build_cell_weights rounds them (origin + index * spacing): a face 1 ulp away
+            // moves a face near the centre by 1e-13 of the radius
+            const Vec3 lo{g.origin.x + i * g.spacing.x, g.origin.y + j * g.spacing.y, g.origin.z + k * g.spacing.z};
+            const Vec3 hi{g.origin.x + (i + 1) * g.spacing.x, g.origin.y + (j + 1) * g.spacing.y,
+                          g.origin.z + (k + 1) * g.spacing.z};
+            const double own = sphere_box_volume({c.x[p], c.y[p], c.z[p]}, c.r[p], lo, hi) / ball(c.r[p]);
+            worst_abs = std::max(worst_abs, std::fabs(w.weight[e] - own));
+            if (own > 1e-6) worst_rel = std::max(worst_rel, std::fabs(w.weight[e] / own - 1));
+            if (own > 0 && own < 1e-3) ++thin;
+            ++cells_checked;
+        }
+    }
+    std::printf("lattice vs each cell's own volume: worst %.3g of the sphere, %.3g of the cell's share (%zu cells, %zu "
+                "thin)\n",
+                worst_abs, worst_rel, cells_checked, thin);
+    EXPECT_GT(thin, 100u);
+    EXPECT_LT(worst_abs, 1e-15);
+    EXPECT_LT(worst_rel, 1e-12);
+}
+
 // Volume conservation: sum_c (1 - eps_c) V_c = sum_i V_i (1e-9 asked) with no floor hit; with a floor, the
 // lost volume closes the balance, sum_c (1 - eps_c) V_c + lost = sum_i V_i.
 TEST(CouplingVoidFraction, VolumeConservation) {

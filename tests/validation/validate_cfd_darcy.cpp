@@ -60,6 +60,9 @@ TEST(CfdDarcy, ErgunPressureDropOfAFixedBed) {
         s.faces[4].velocity = c.u;
         s.faces[4].ramp_time = 0.05;
         s.faces[5].kind = BoundaryKind::pressure_outlet;
+        // steady to 1e-9 /s below: the pressure solved to round-off, so that a warm-started solve does not
+        // leave a residual just under the tolerance that drifts from step to step
+        s.pressure_tolerance = 1e-14;
         FluidSolver fluid(g, s);
         std::vector<double> eps(g.cell_count(), 1.0);
         auto in_bed = [](int k) { return k >= 10 && k < 20; };

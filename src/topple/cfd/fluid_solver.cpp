@@ -15,14 +15,18 @@ namespace {
 constexpr double kStateTag = 7460.0;  // first value of a saved state ("TP"-ish, any fixed number)
 constexpr double kStateVersion = 1.0;
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
+/// The predictor's faces are worth threads from a few hundred on (momentum_rate: ~0.2 us a face, against
+/// a few us to start a parallel loop); the lighter loops keep kParallelMin. Measured on the coupled
+/// benchmark's 18 x 4 x 24 cells (docs/BENCHMARKS.md).
+constexpr std::size_t kPredictorParallelMin = 512;
 
 
 /// Calls f(i, j, k) for every (i, j, k) of an extent n, k outermost; parallel over k (each call must
-/// write only its own element).
+/// write only its own element) when the extent holds more than `parallel_min` elements.
 template <typename F>
-void for_each_index(const Index3& n, F&& f) {
+void for_each_index(const Index3& n, F&& f, std::size_t parallel_min = kParallelMin) {
     const std::size_t count = static_cast<std::size_t>(n[0]) * n[1] * n[2];
-#pragma omp parallel for schedule(static) if (count > kParallelMin)
+#pragma omp parallel for schedule(static) if (count > parallel_min)
     for (int k = 0; k < n[2]; ++k)
         for (int j = 0; j < n[1]; ++j)
             for (int i = 0; i < n[0]; ++i) f(i, j, k);
@@ -49,7 +53,7 @@ void for_each_boundary_face(const GridGeometry& grid, int a, int side, F&& fn) {
 double TimeStepLimits::smallest() const { return std::min({advection, diffusion, central}); }
 
 FluidSolver::FluidSolver(const GridGeometry& grid, const FluidSettings& settings)
-    : grid_(grid), settings_(settings), pressure_solver_(std::make_unique<JacobiConjugateGradient>()) {
+    : grid_(grid), settings_(settings), pressure_solver_(std::make_unique<ConjugateGradient>(settings.pressure_preconditioner)) {
     for (int a = 0; a < 3; ++a) {
         if (grid.cells[a] < 1) throw std::invalid_argument("fluid grid: every direction needs at least one cell");
         if (!(grid.spacing[a] > 0)) throw std::invalid_argument("fluid grid: cell spacing must be positive");
@@ -294,7 +298,7 @@ StepReport FluidSolver::step(double dt, const ExchangeFields& ex) {
                 qs(n) = (face_void_fraction(eps_, a, n) * u(n) + dt * (momentum_rate(a, n) + explicit_force / rho)) /
                         implicit;
             }
-        });
+        }, kPredictorParallelMin);
     }
     // boundary faces: the condition's normal velocity, or the zero-gradient value from the face inside
     apply_fixed_normal_velocity(new_velocity_, t_new);

@@ -77,6 +77,7 @@ struct FluidSettings {
     bool hybrid_advection = false;
     double pressure_tolerance = 1e-10;  ///< relative, see PressureSolver::solve
     int pressure_max_iterations = 2000;
+    Preconditioner pressure_preconditioner = Preconditioner::incomplete_cholesky;  ///< of the conjugate gradients
 };
 
 /// What the coupling gives the fluid for one step, per cell (grid.cell_index order). An empty vector
@@ -121,7 +122,7 @@ public:
     /// Fluid at rest, eps = 1, p_d = 0, t = 0. Throws std::invalid_argument for a grid with no cells, a
     /// non-positive spacing or property, or an upwind fraction outside [0, 1].
     FluidSolver(const GridGeometry& grid, const FluidSettings& settings);
-    /// Another pressure solver (a multigrid later); the default is JacobiConjugateGradient.
+    /// Another pressure solver (a multigrid later); the default is ConjugateGradient (MIC(0)).
     void set_pressure_solver(std::unique_ptr<PressureSolver> solver);
 
     // ---- input ----

@@ -52,17 +52,31 @@ public:
 /// y = A x for the system (a plain loop over cells, each writing its own y: thread-independent).
 void apply_pressure_operator(const PressureSystem& system, const std::vector<double>& x, std::vector<double>& y);
 
-/// Conjugate gradient with the Jacobi (diagonal) preconditioner, matrix-free. Every dot product goes
-/// through deterministic_sum (core/parallel.h), so the iterates are bitwise independent of the thread
-/// count. Jacobi rather than an incomplete factorisation or Gauss-Seidel: it is symmetric, needs no
-/// ordering, and parallel loops over it give the same bits on any number of threads.
-class JacobiConjugateGradient final : public PressureSolver {
+/// The preconditioners of ConjugateGradient.
+/// - jacobi: z = r / diagonal (parallel loops);
+/// - incomplete_cholesky: the modified incomplete Cholesky factor MIC(0) of A in the cells' natural order
+///   (i fastest), tau = 0.97 and the safety factor sigma = 0.25 of Bridson, "Fluid Simulation for Computer
+///   Graphics" (2nd ed., section 5.4); the factor and its two triangular sweeps are serial loops, so its bits
+///   do not depend on the thread count either. On the coupled benchmark's 18 x 4 x 24 cells it cuts the
+///   iterations from about 96 to about 30 (docs/BENCHMARKS.md).
+enum class Preconditioner { jacobi, incomplete_cholesky };
+
+/// Preconditioned conjugate gradient, matrix-free. Every dot product goes through deterministic_sum
+/// (core/parallel.h), so the iterates are bitwise independent of the thread count.
+class ConjugateGradient final : public PressureSolver {
 public:
+    explicit ConjugateGradient(Preconditioner preconditioner = Preconditioner::incomplete_cholesky)
+        : preconditioner_(preconditioner) {}
     PressureSolveResult solve(const PressureSystem& system, const std::vector<double>& b, std::vector<double>& p,
                               double scale, double tolerance, int max_iterations) override;
 
 private:
+    void factor(const PressureSystem& s);
+    void precondition(const PressureSystem& s, const std::vector<double>& r, std::vector<double>& z);
+
+    Preconditioner preconditioner_;
     std::vector<double> r_, z_, d_, q_, rhs_;  // work arrays, kept between calls
+    std::vector<double> inverse_pivot_;        // MIC(0): 1 / sqrt(e_c) per cell (0 where A has no diagonal)
 };
 
 }  // namespace topple::cfd

@@ -256,6 +256,7 @@ struct FluidSection {
     double pressure_plane_low = 0, pressure_plane_high = 0;
     double pressure_tolerance = 1e-8; ///< the pressure solve's relative residual
     long long pressure_max_iterations = 2000;
+    bool pressure_jacobi = false;     ///< pressure_preconditioner = "jacobi" (default "incomplete_cholesky", MIC(0))
     std::array<FluidBoundarySpec, 6> boundary{};  ///< per face (kFluidFaceNames)
 };
 

@@ -820,7 +820,7 @@ std::pair<double, double> read_z_planes(const TableReader& t, const std::string&
 FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
     t.refuse_unknown({"density", "viscosity", "formulation", "drag", "advection", "min", "max", "cells", "coupling_interval",
                       "max_courant", "void_fraction_min", "pressure_planes", "pressure_tolerance",
-                      "pressure_max_iterations", "boundary"});
+                      "pressure_max_iterations", "pressure_preconditioner", "boundary"});
     FluidSection f;
     f.enabled = true;
     f.density = t.real("density", positive("kg/m3", "rho_f"), 1000.0);
@@ -856,6 +856,8 @@ FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
     }
     f.pressure_tolerance = t.real("pressure_tolerance", Range{0.0, 1.0, true, true, "", "relative residual"}, 1e-8);
     f.pressure_max_iterations = t.integer("pressure_max_iterations", IntRange{1, 1000000}, 2000);
+    f.pressure_jacobi =
+        t.choice("pressure_preconditioner", {"incomplete_cholesky", "jacobi"}, "incomplete_cholesky") == "jacobi";
     const TomlValue empty(TomlValue::table_type{});
     const TableReader faces =
         t.optional_table("boundary").value_or(TableReader(t.source(), empty, t.key_path("boundary")));

@@ -319,6 +319,7 @@ std::string resolved_toml(const Case& c) {
         w.reals("pressure_planes", {f.pressure_plane_low, f.pressure_plane_high});
         w.real("pressure_tolerance", f.pressure_tolerance);
         w.integer("pressure_max_iterations", f.pressure_max_iterations);
+        w.string("pressure_preconditioner", f.pressure_jacobi ? "jacobi" : "incomplete_cholesky");
         static const char* const types[] = {"wall", "slip", "velocity_inlet", "pressure_outlet", "zero_gradient"};
         for (int k = 0; k < 6; ++k) {
             const FluidBoundarySpec& b = f.boundary[static_cast<std::size_t>(k)];

@@ -80,11 +80,7 @@ cfd::StepReport FluidCoupling::advance_to(double t, int& steps) {
     const double limit = fluid_.stable_time_step(settings_.max_courant);
     const int n = std::max(1, static_cast<int>(std::ceil(elapsed / limit * (1 - 1e-12))));
     const double dt = elapsed / n;
-    cfd::ExchangeFields fields;
-    fields.k_sl = exchange_fields_.ksl;
-    fields.k_sl_us_x = exchange_fields_.ksl_us_x;
-    fields.k_sl_us_y = exchange_fields_.ksl_us_y;
-    fields.k_sl_us_z = exchange_fields_.ksl_us_z;
+    const cfd::ExchangeFields fields = fluid_exchange_fields();
     std::vector<double> eps_step(eps_.size());
     for (int k = 1; k <= n; ++k) {
         // eps ramped from the last exchange's to this one's (CFDEM voidfractionPrev/Next).
@@ -96,6 +92,15 @@ cfd::StepReport FluidCoupling::advance_to(double t, int& steps) {
         ++steps;
     }
     return last;
+}
+
+cfd::ExchangeFields FluidCoupling::fluid_exchange_fields() const {
+    cfd::ExchangeFields fields;
+    fields.k_sl = exchange_fields_.ksl;
+    fields.k_sl_us_x = exchange_fields_.ksl_us_x;
+    fields.k_sl_us_y = exchange_fields_.ksl_us_y;
+    fields.k_sl_us_z = exchange_fields_.ksl_us_z;
+    return fields;
 }
 
 ExchangeReport FluidCoupling::exchange(dem::DemSystem& s) {

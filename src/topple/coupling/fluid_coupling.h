@@ -87,6 +87,8 @@ public:
     [[nodiscard]] const cfd::GridGeometry& grid() const { return grid_; }
     /// K_sl and K_sl U_s of the last exchange per cell (what the fluid's next advance uses).
     [[nodiscard]] const MomentumExchange& exchange_fields() const { return exchange_fields_; }
+    /// The same as the fluid step takes them (cfd::ExchangeFields, no other sources).
+    [[nodiscard]] cfd::ExchangeFields fluid_exchange_fields() const;
     /// Void fraction of the last exchange per cell.
     [[nodiscard]] const std::vector<double>& void_fraction() const { return eps_; }
     /// The fluid's force on the balls per unit volume of each cell [N/m^3]: the explicit loads and the drag at

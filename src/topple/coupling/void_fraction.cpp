@@ -45,12 +45,23 @@ constexpr double kPi = std::numbers::pi;
 inline double cubic_t(double z) { return z - z * z * z / 3.0; }
 
 // int_0^z out_a dt for the unit sphere; s = sqrt(k^2 - z^2), k = sqrt(1 - a^2), a >= 0.
+// At the segment's end (s = 0, z = +-k, the upper end of every segment that the cell bounds cover whole) the
+// three arcs are +-pi/2 or 0: atan2(y, +0) is pi/2 rounded, the bits of kPi / 2, so the shortcut changes no
+// result and saves three atan2 (a third of a typical ball's mapping, bench_fluid BM_WeightsCoupled).
 double segment_primitive(double z, double s, double a, double k) {
     const double t = cubic_t(z);
-    const double asz = std::atan2(z, s);
-    const double asn = a > 0 ? std::atan2(a, s) : 0.0;
+    double asz, asn, asaz;
+    if (s == 0 && z != 0) {
+        asz = std::copysign(0.5 * kPi, z);
+        asn = a > 0 ? 0.5 * kPi : 0.0;
+        asaz = a > 0 ? asz : 0.0;
+    } else {
+        asz = std::atan2(z, s);
+        asn = a > 0 ? std::atan2(a, s) : 0.0;
+        asaz = std::atan2(a * z, s);
+    }
     const double i1 = 0.5 * (z * s + k * k * asz);
-    const double i2 = t * asn - a * ((k * k * asz - z * s) / 6.0 - (2.0 / 3.0) * asz) - (2.0 / 3.0) * std::atan2(a * z, s);
+    const double i2 = t * asn - a * ((k * k * asz - z * s) / 6.0 - (2.0 / 3.0) * asz) - (2.0 / 3.0) * asaz;
     return 0.5 * kPi * t - i2 - a * i1;
 }
 
@@ -145,10 +156,46 @@ AxisRange axis_range(double centre, double radius, double origin, double spacing
     return {first, last - first + 1};
 }
 
-void axis_bounds(const AxisRange& r, double centre, double radius, double origin, double spacing, double* out) {
+void axis_faces(const AxisRange& r, double centre, double radius, double origin, double spacing, double* out) {
     out[0] = -kInf;
     for (int p = 1; p < r.count; ++p) out[p] = (origin + (r.first + p) * spacing - centre) / radius;
     out[r.count] = kInf;
+}
+
+// The same faces in the frame build_cell_weights integrates in: ascending from out[0] = -inf, mirrored
+// (x -> -x, the cells in reverse order) when the middle of the finite faces lies beyond the centre, so that
+// the first cells of the frame are the ones further from the centre. Returns whether it mirrored.
+bool oriented_axis_bounds(const AxisRange& r, double centre, double radius, double origin, double spacing,
+                          double* out) {
+    axis_faces(r, centre, radius, origin, spacing, out);
+    const bool mirror = r.count > 1 && out[1] + out[r.count - 1] > 0;
+    if (mirror) {
+        std::reverse(out + 1, out + r.count);
+        for (int p = 1; p < r.count; ++p) out[p] = -out[p];
+    }
+    return mirror;
+}
+
+// The weights of one ball from each cell's own 8 corners (unit_box_volume: each axis mirrored per cell), in
+// its slots from `first`; b* are scratch arrays of count + 1.
+void per_cell_volumes(const AxisRange& rx, const AxisRange& ry, const AxisRange& rz, double x, double y, double z,
+                      double r, const cfd::GridGeometry& grid, double* bx, double* by, double* bz, CellWeights& w,
+                      std::size_t first) {
+    axis_faces(rx, x, r, grid.origin.x, grid.spacing.x, bx);
+    axis_faces(ry, y, r, grid.origin.y, grid.spacing.y, by);
+    axis_faces(rz, z, r, grid.origin.z, grid.spacing.z, bz);
+    std::size_t e = first;
+    double sum = 0;
+    for (int k = 0; k < rz.count; ++k)
+        for (int j = 0; j < ry.count; ++j)
+            for (int i = 0; i < rx.count; ++i, ++e) {
+                const double lo[3] = {bx[i], by[j], bz[k]}, hi[3] = {bx[i + 1], by[j + 1], bz[k + 1]};
+                w.cell[e] = static_cast<std::uint32_t>(grid.cell_index(rx.first + i, ry.first + j, rz.first + k));
+                w.weight[e] = unit_box_volume(lo, hi);
+                sum += w.weight[e];
+            }
+    const double inv = 1.0 / sum;
+    for (std::size_t q = first; q < e; ++q) w.weight[q] *= inv;
 }
 
 }  // namespace
@@ -206,39 +253,79 @@ void build_cell_weights(const cfd::GridGeometry& grid, std::span<const double> x
     w.cell.resize(entries);
     w.weight.resize(entries);
 
-    // Pass 2: each particle fills its own slots: each cell's volume (unit_box_volume, in units of the
-    // radius), then the weights as the volumes over their sum, so that they sum to 1 up to round-off whatever
-    // the rounding of the volumes (the sum is the whole sphere to a few 1e-16).
+    // Pass 2: each particle fills its own slots. Its cells' volumes (in units of the radius) come from the
+    // lattice of the faces between them: with F(i, j, k) = G at the lattice corner (i, j, k) (the volume of
+    // the sphere in the octant below it), a cell is the inclusion-exclusion of the 8 corners around it, and
+    // each corner's G is shared by up to 8 cells, so a ball over m_x x m_y x m_z cells evaluates m_x m_y m_z
+    // octants instead of 8 per cell (corners at -inf are 0; at +inf, 1). Each axis is oriented first (the
+    // coordinate mirrored if the middle of its finite faces lies beyond the centre) so that the lattice
+    // starts on the side of the smaller cells: a cell cut thin by the surface is then an octant itself or a
+    // difference of octants of its size, not of the sphere's (the rounding is ~1e-16 of the octant, as in
+    // unit_box_volume; CouplingVoidFraction.LatticeMatchesEachCellsOwnVolume). A ball over more than 2 cells
+    // of an axis (wider than a cell, rare where cells are several balls wide) takes each cell by its own
+    // corners. The weights are the volumes over their sum, so they sum to 1 up to round-off whatever the
+    // rounding of the volumes.
 #pragma omp parallel if (n > kParallelMin)
     {
-        std::vector<double> bx, by, bz;
+        std::vector<double> bx, by, bz, lattice, volume;
 #pragma omp for schedule(static)
         for (std::size_t p = 0; p < n; ++p) {
             const double r = radius[p];
             const AxisRange rx = axis_range(x[p], r, grid.origin.x, grid.spacing.x, nx);
             const AxisRange ry = axis_range(y[p], r, grid.origin.y, grid.spacing.y, ny);
             const AxisRange rz = axis_range(z[p], r, grid.origin.z, grid.spacing.z, nz);
+            const std::size_t first = w.offset[p];
+            if (rx.count == 1 && ry.count == 1 && rz.count == 1) {  // wholly in one cell (or outside, clipped)
+                w.cell[first] = static_cast<std::uint32_t>(grid.cell_index(rx.first, ry.first, rz.first));
+                w.weight[first] = 1.0;
+                continue;
+            }
             bx.resize(rx.count + 1);
             by.resize(ry.count + 1);
             bz.resize(rz.count + 1);
-            axis_bounds(rx, x[p], r, grid.origin.x, grid.spacing.x, bx.data());
-            axis_bounds(ry, y[p], r, grid.origin.y, grid.spacing.y, by.data());
-            axis_bounds(rz, z[p], r, grid.origin.z, grid.spacing.z, bz.data());
-            const std::size_t first = w.offset[p];
-            std::size_t e = first;
+            if (rx.count > 2 || ry.count > 2 || rz.count > 2) {
+                // A ball wider than a cell: its far cells would be differences of octants of the sphere's size
+                // (1e-16 of the sphere, not of the cell); each cell by its own mirrored corners instead.
+                per_cell_volumes(rx, ry, rz, x[p], y[p], z[p], r, grid, bx.data(), by.data(), bz.data(), w, first);
+                continue;
+            }
+            const bool fx = oriented_axis_bounds(rx, x[p], r, grid.origin.x, grid.spacing.x, bx.data());
+            const bool fy = oriented_axis_bounds(ry, y[p], r, grid.origin.y, grid.spacing.y, by.data());
+            const bool fz = oriented_axis_bounds(rz, z[p], r, grid.origin.z, grid.spacing.z, bz.data());
+            const int mx = rx.count, my = ry.count, mz = rz.count;
+            // F at the corners above each cell of the oriented frame: lattice[(k * my + j) * mx + i] is G at
+            // (bx[i + 1], by[j + 1], bz[k + 1]); the corners at bx[0] = -inf etc. are 0.
+            lattice.resize(static_cast<std::size_t>(mx) * my * mz);
+            for (int k = 0; k < mz; ++k)
+                for (int j = 0; j < my; ++j)
+                    for (int i = 0; i < mx; ++i)
+                        lattice[(static_cast<std::size_t>(k) * my + j) * mx + i] =
+                            unit_octant_volume(bx[i + 1], by[j + 1], bz[k + 1]);
+            auto corner = [&](int i, int j, int k) {  // F at the corner above oriented cell (i, j, k); 0 below
+                return i < 0 || j < 0 || k < 0 ? 0.0 : lattice[(static_cast<std::size_t>(k) * my + j) * mx + i];
+            };
+            volume.resize(lattice.size());
             double sum = 0;
-            for (int k = 0; k < rz.count; ++k)
-                for (int j = 0; j < ry.count; ++j)
-                    for (int i = 0; i < rx.count; ++i) {
-                        const double lo[3] = {bx[i], by[j], bz[k]}, hi[3] = {bx[i + 1], by[j + 1], bz[k + 1]};
-                        const double v = unit_box_volume(lo, hi);
-                        w.cell[e] = static_cast<std::uint32_t>(grid.cell_index(rx.first + i, ry.first + j, rz.first + k));
-                        w.weight[e] = v;
-                        sum += v;
-                        ++e;
+            for (int k = 0; k < mz; ++k)
+                for (int j = 0; j < my; ++j)
+                    for (int i = 0; i < mx; ++i) {
+                        const double v = corner(i, j, k) - corner(i - 1, j, k) - corner(i, j - 1, k) -
+                                         corner(i, j, k - 1) + corner(i - 1, j - 1, k) + corner(i - 1, j, k - 1) +
+                                         corner(i, j - 1, k - 1) - corner(i - 1, j - 1, k - 1);
+                        // back to the grid's order: oriented index i is cell first + i, or first + m - 1 - i
+                        const int ci = fx ? mx - 1 - i : i, cj = fy ? my - 1 - j : j, ck = fz ? mz - 1 - k : k;
+                        const double clipped = std::max(v, 0.0);  // a missed cell can come out at -1e-17
+                        volume[(static_cast<std::size_t>(ck) * my + cj) * mx + ci] = clipped;
+                        sum += clipped;
                     }
             const double inv = 1.0 / sum;
-            for (std::size_t q = first; q < e; ++q) w.weight[q] *= inv;
+            std::size_t e = first;
+            for (int k = 0; k < mz; ++k)
+                for (int j = 0; j < my; ++j)
+                    for (int i = 0; i < mx; ++i, ++e) {
+                        w.cell[e] = static_cast<std::uint32_t>(grid.cell_index(rx.first + i, ry.first + j, rz.first + k));
+                        w.weight[e] = volume[(static_cast<std::size_t>(k) * my + j) * mx + i] * inv;
+                    }
         }
     }
 

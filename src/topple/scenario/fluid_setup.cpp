@@ -21,6 +21,7 @@ cfd::FluidSettings fluid_settings(const FluidSection& f) {
     s.upwind_fraction = f.advection == FluidAdvection::upwind ? 1.0 : 0.0;
     s.pressure_tolerance = f.pressure_tolerance;
     s.pressure_max_iterations = static_cast<int>(f.pressure_max_iterations);
+    s.pressure_preconditioner = f.pressure_jacobi ? cfd::Preconditioner::jacobi : cfd::Preconditioner::incomplete_cholesky;
     for (std::size_t k = 0; k < 6; ++k) {
         const FluidBoundarySpec& b = f.boundary[k];
         cfd::FaceBoundary& face = s.faces[k];  // both in the order x-, x+, y-, y+, z-, z+
