@@ -3,7 +3,8 @@
 // IJRMMS 41:1329, section 3: the macro modulus scales with the micro moduli at fixed stiffness ratios and
 // does not depend on the strengths; the tensile strength scales with the bond strengths), the quasi-static requirement of PHYSICS.md 10e (halving the
 // platen rate changes the peak by under 2 %), and PC2004's observation that the cracks of a UCS test of
-// a bonded-particle rock are mostly tensile (section 3.3).
+// a bonded-particle rock are mostly tensile (section 3.3). The direct tension test against the closed form of
+// a simple cubic lattice of bonded balls (below).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -157,6 +158,77 @@ TEST(LabTests, BrazilianStrengthScalesWithTheBondTensileStrength) {
     std::printf("Brazilian strengths x2: sigma_t %.6g -> %.6g Pa (ratio %.5f)\n", a.peak_stress, b.peak_stress,
                 b.peak_stress / a.peak_stress);
     EXPECT_NEAR(b.peak_stress / a.peak_stress, 2.0, 2.0 * 0.03);
+}
+
+// Direct tension of a simple cubic lattice of touching balls (radius R, spacing 2R), each pair bonded by a
+// parallel bond of radius lambda R (PHYSICS.md 3.2; Potyondy & Cundall 2004 eq. 5-6): pulled along z, every
+// column carries its load through one bond per layer, the contacts open and carry nothing, so the bar is
+// uniform and, in closed form,
+//   E = kn_bar A_bar 2R / (2R)^2 = E_bar* pi lambda^2 / 4        (kn_bar = E_bar*/(2R), A_bar = pi lambda^2 R^2)
+//   sigma_t = sigma_bar_c A_bar / (2R)^2 = sigma_bar_c pi lambda^2 / 4   (the first bond layer to reach sigma_bar_c)
+//   nu = 0                                                        (no lateral coupling in the lattice)
+// A 10 x 10 x 24 lattice (R = 2.5 mm), 3 layers held in each grip, pulled at 0.01 m/s each (0.15 /s), no strength
+// scatter. The peak is taken from samples every 5 steps, so it is short of the closed form by at most the
+// stress of 5 steps (printed); E and nu come from the free balls' least-squares strains.
+TEST(LabTests, TensionOfALatticeMatchesTheClosedForm) {
+    const double r = 2.5e-3, spacing = 2 * r;
+    const int nx = 10, nz = 24;
+    Case c = load_case(kCases + "tension.toml",
+                       {set("lab.width", nx * spacing), set("lab.height", nz * spacing), set("lab.grip_length", 3 * spacing),
+                        "lab.platen_velocity=0.01", "output.series_every=5", set("particles.radius_min", r),
+                        set("particles.radius_max", r), "bonds.tensile_strength_sd=0", "bonds.cohesion_sd=0",
+                        "bonds.radius_multiplier=1.0"});
+    dem::DemSystem lattice;
+    long long id = 0;
+    for (int k = 0; k < nz; ++k)
+        for (int j = 0; j < nx; ++j)
+            for (int i = 0; i < nx; ++i)
+                lattice.balls.add(id++, {(i + 0.5) * spacing, (j + 0.5) * spacing, (k + 0.5) * spacing}, {}, {}, r,
+                                  c.materials.front().density);
+    LabMonitor m(c.lab, {});
+    const LabResult res = run_lab_test(c, lattice, &m);
+    const double pi = 3.14159265358979323846;
+    const double lambda = c.bonds.radius_multiplier;
+    const double e_closed = c.bonds.emod * pi * lambda * lambda / 4;
+    const double st_closed = c.bonds.tensile_strength * pi * lambda * lambda / 4;
+    // the stress gained over one sampling interval at the peak (the last interval before it)
+    const auto& samples = m.samples();
+    std::size_t peak = 0;
+    for (std::size_t k = 1; k < samples.size(); ++k)
+        if (samples[k].stress > samples[peak].stress) peak = k;
+    const double step_gain = peak > 0 ? samples[peak].stress - samples[peak - 1].stress : 0.0;
+    std::printf("tension of a lattice: sigma_t %.6g Pa vs %.6g (%+.4f %%; one sample %.3g Pa), E %.6g Pa vs %.6g "
+                "(%+.4f %%), nu %.3g\n",
+                res.peak_stress, st_closed, 100 * (res.peak_stress / st_closed - 1), step_gain, res.young_modulus,
+                e_closed, 100 * (res.young_modulus / e_closed - 1), res.poisson_ratio);
+    ASSERT_TRUE(res.peak_passed);
+    EXPECT_LE(res.peak_stress, st_closed * (1 + 1e-3));
+    EXPECT_GE(res.peak_stress, st_closed - 1.5 * step_gain - 1e-3 * st_closed);
+    EXPECT_NEAR(res.young_modulus / e_closed, 1.0, 0.01);
+    EXPECT_LT(std::fabs(res.poisson_ratio), 1e-6);
+}
+
+// The small tension prism of tests/cli/tension.sh (30 x 30 x 60 mm, grips of 6 mm, 0.003 m/s each: 0.125 /s over
+// the 48 mm between the grips, the strain rate of cases/tension.toml) is quasi-static (PHYSICS.md 10e: halving the
+// rate changes the peak by under 2 %), and breaks mostly in tension (Potyondy & Cundall 2004, 3.3).
+TEST(LabTests, TensionIsQuasiStatic) {
+    auto small = [](double velocity) {
+        return load_case(kCases + "tension.toml", {"lab.width=0.03", "lab.height=0.06", "lab.grip_length=0.006",
+                                                   set("lab.platen_velocity", velocity)});
+    };
+    PackingReport pr;
+    const dem::DemSystem packed = pack_lab_box(small(0.003), pr);
+    LabMonitor m(small(0.003).lab, {});
+    const LabResult a = run_lab_test(small(0.003), packed, &m);
+    const LabResult b = run_lab_test(small(0.0015), packed);
+    const LabSample& last = m.samples().back();
+    std::printf("small tension: sigma_t %.6g Pa (E %.4g Pa, nu %.4f; %lld tension, %lld shear cracks); at half the rate "
+                "%.6g Pa (%+.3f %%)\n",
+                a.peak_stress, a.young_modulus, a.poisson_ratio, last.cracks_tension, last.cracks_shear, b.peak_stress,
+                100 * (b.peak_stress / a.peak_stress - 1));
+    ASSERT_TRUE(a.peak_passed && b.peak_passed);
+    EXPECT_LT(std::fabs(b.peak_stress / a.peak_stress - 1.0), 0.02);
+    EXPECT_GT(last.cracks_tension, last.cracks_shear);
 }
 
 }  // namespace

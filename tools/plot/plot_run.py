@@ -377,8 +377,9 @@ def plot_stress_strain(path, out, summary, case):
     test = specimen.get("test")
     lateral = None
     if "lateral_strain" in curve and nonzero(curve, "lateral_strain") and test != "brazilian":
-        lateral = -100 * curve["lateral_strain"]  # extension positive in the file, drawn on the negative side
-    if test not in ("ucs", "brazilian"):
+        # drawn on the negative side: the file has extension positive (UCS), contraction positive (tension)
+        lateral = -100 * curve["lateral_strain"]
+    if test not in ("ucs", "brazilian", "tension"):
         test = "ucs" if lateral is not None or "ucs" in summary else ("brazilian" if "tensile_strength" in summary
                                                                        else None)
 
@@ -387,7 +388,8 @@ def plot_stress_strain(path, out, summary, case):
     handles += ax.plot(axial, stress, color="k", lw=1.8, label="stress vs axial strain")
     if lateral is not None:
         handles += ax.plot(lateral, stress, color="tab:green", lw=1.8,
-                           label="stress vs lateral strain (extension, drawn negative)")
+                           label="stress vs lateral strain (" + ("contraction" if test == "tension" else "extension") +
+                           ", drawn negative)")
         ax.axvline(0, color="k", lw=0.6)
     peak = int(np.argmax(stress))
     handles += ax.plot([axial[peak]], [stress[peak]], "o", color="tab:orange", ms=7, zorder=5,
@@ -396,7 +398,7 @@ def plot_stress_strain(path, out, summary, case):
     young = number(summary, "young_modulus")
     if young is not None and young > 0:
         # the secant from the first sample to the point where the curve reaches half the peak
-        peak_stress = number(summary, "ucs")
+        peak_stress = number(summary, "tensile_strength" if test == "tension" else "ucs")
         peak_stress = peak_stress if peak_stress is not None else float(curve["stress"][peak])
         s0, e0 = float(curve["stress"][0]), float(curve["axial_strain"][0])
         half = 0.5 * peak_stress
@@ -424,6 +426,9 @@ def plot_stress_strain(path, out, summary, case):
     if test == "brazilian":
         ax.set_ylabel("indirect tensile stress 2F / (pi D t) [MPa]")
         ax.set_xlabel("axial strain: platen gap shortening / initial gap [%]")
+    elif test == "tension":
+        ax.set_ylabel("tensile stress F / A [MPa]")
+        ax.set_xlabel("strain of the free balls [%]   (lateral contraction < 0 < axial extension)")
     else:
         ax.set_ylabel("axial stress F / A [MPa]")
         ax.set_xlabel("strain [%]   (lateral < 0 < axial)" if lateral is not None else "axial strain [%]")
@@ -432,11 +437,18 @@ def plot_stress_strain(path, out, summary, case):
 
     # the results, in a box
     lines = []
-    if test == "brazilian":
+    if test in ("brazilian", "tension"):
         sigma_t = number(summary, "tensile_strength")
         if sigma_t is not None:
-            lines.append(f"tensile strength = {sigma_t / 1e6:.3g} MPa")
-    else:
+            kind = "direct" if test == "tension" else "Brazilian"
+            lines.append(f"{kind} tensile strength = {sigma_t / 1e6:.3g} MPa")
+    if test == "tension":
+        if young is not None:
+            lines.append(f"E (tension) = {young / 1e9:.3g} GPa")
+        nu = number(summary, "poisson_ratio")
+        if nu is not None:
+            lines.append(f"nu (tension) = {nu:.3g}")
+    elif test != "brazilian":
         ucs = number(summary, "ucs")
         if ucs is not None:
             lines.append(f"UCS = {ucs / 1e6:.3g} MPa")
@@ -454,7 +466,7 @@ def plot_stress_strain(path, out, summary, case):
     ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize="small",
               frameon=False)
 
-    label = {"ucs": "UCS test", "brazilian": "Brazilian test"}.get(test, "Lab test")
+    label = {"ucs": "UCS test", "brazilian": "Brazilian test", "tension": "Direct tension test"}.get(test, "Lab test")
     width, height = number(specimen, "width"), number(specimen, "height")
     shape = specimen.get("shape")
     size = ""

@@ -130,17 +130,23 @@ struct JointSetSpec {
     double bonded_friction_angle = 0; ///< phi_b of the bonded joint [rad] (degrees in the case)
 };
 
-enum class LabTest { none, ucs, brazilian };
+enum class LabTest { none, ucs, brazilian, tension };
+/// "ucs", "brazilian", "tension" (and "none").
+inline const char* lab_test_name(LabTest t) {
+    return t == LabTest::ucs ? "ucs" : t == LabTest::brazilian ? "brazilian" : t == LabTest::tension ? "tension" : "none";
+}
 enum class SpecimenShape { prism, cylinder };
 
 /// A laboratory test as the scenario (PHYSICS.md 10e): the specimen is packed in its own box, bonded,
-/// cut to shape, and loaded between two frictionless platens driven at a constant velocity.
+/// cut to shape, and loaded between two frictionless platens driven at a constant velocity (UCS,
+/// Brazilian), or pulled apart by its two end layers, held as grips (direct tension).
 struct LabSection {
     LabTest test = LabTest::none;     ///< none when the case has no [lab] table
-    SpecimenShape shape = SpecimenShape::prism;  ///< UCS only; the Brazilian specimen is a disc
-    double width = 0;                 ///< UCS: prism side or cylinder diameter; Brazilian: disc diameter D [m]
-    double height = 0;                ///< UCS: specimen height H; Brazilian: disc thickness t [m]
-    double platen_velocity = 0;       ///< speed of each platen toward the specimen [m/s], > 0
+    SpecimenShape shape = SpecimenShape::prism;  ///< UCS and tension; the Brazilian specimen is a disc
+    double width = 0;                 ///< UCS, tension: prism side or cylinder diameter; Brazilian: disc diameter D [m]
+    double height = 0;                ///< UCS, tension: specimen height H; Brazilian: disc thickness t [m]
+    double grip_length = 0;           ///< tension: the end layers held as grips, each this long [m]
+    double platen_velocity = 0;       ///< speed of each platen toward the specimen (tension: of each grip away from it) [m/s], > 0
     double stop_fraction = 0.7;       ///< stop after the peak once the stress is below this fraction of it
     double max_strain = 0.05;         ///< stop at this axial (platen) strain at the latest [-]
 };

@@ -679,21 +679,29 @@ std::vector<JointSetSpec> read_joints(const Source& source, const TableReader& r
 }
 
 LabSection read_lab(const TableReader& t) {
-    t.refuse_unknown({"test", "shape", "width", "height", "platen_velocity", "stop_fraction", "max_strain"});
+    t.refuse_unknown({"test", "shape", "width", "height", "grip_length", "platen_velocity", "stop_fraction",
+                      "max_strain"});
     LabSection l;
-    const std::string test = t.choice("test", {"ucs", "brazilian"});
-    l.test = test == "ucs" ? LabTest::ucs : LabTest::brazilian;
-    if (l.test == LabTest::ucs) {
+    const std::string test = t.choice("test", {"ucs", "brazilian", "tension"});
+    l.test = test == "ucs" ? LabTest::ucs : test == "brazilian" ? LabTest::brazilian : LabTest::tension;
+    const bool prism_like = l.test != LabTest::brazilian;  // UCS and tension: axis z, width x width x height
+    if (prism_like) {
         l.shape = t.choice("shape", {"prism", "cylinder"}, "prism") == "prism" ? SpecimenShape::prism
                                                                                : SpecimenShape::cylinder;
     } else if (t.has("shape")) {
         t.fail("shape",
-               "applies only to test = \"ucs\": the Brazilian specimen is a disc (diameter width, "
+               "applies only to test = \"ucs\" or \"tension\": the Brazilian specimen is a disc (diameter width, "
                "thickness height)");
     }
-    l.width =
-        t.real("width", positive("m", l.test == LabTest::ucs ? "prism side or cylinder diameter" : "disc diameter"));
-    l.height = t.real("height", positive("m", l.test == LabTest::ucs ? "specimen height" : "disc thickness"));
+    l.width = t.real("width", positive("m", prism_like ? "prism side or cylinder diameter" : "disc diameter"));
+    l.height = t.real("height", positive("m", prism_like ? "specimen height" : "disc thickness"));
+    if (l.test == LabTest::tension) {
+        // Each grip at most a third of the height, so that the free length between them is at least a third.
+        l.grip_length = t.real("grip_length", Range{0.0, l.height / 3, true, false, "m", "each end layer held"},
+                               0.1 * l.height);
+    } else if (t.has("grip_length")) {
+        t.fail("grip_length", "applies only to test = \"tension\": the other tests load by platens");
+    }
     l.platen_velocity = t.real("platen_velocity", Range{0.0, 10.0, true, false, "m/s", ""});
     l.stop_fraction = t.real("stop_fraction", Range{0.0, 1.0, true, true, "", "fraction of the peak stress"}, 0.7);
     l.max_strain = t.real("max_strain", Range{0.0, 0.5, true, false, "", ""}, 0.05);
@@ -1206,11 +1214,11 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
         }
         lab_table.emplace(root.table("lab"));
         c.lab = read_lab(*lab_table);
-        // The specimen box: UCS axis along z; the Brazilian disc's axis along y (diameter width in x-z,
+        // The specimen box: UCS and tension axis along z; the Brazilian disc's axis along y (diameter width in x-z,
         // thickness height in y). The domain leaves L = max(width, height) of room on every side.
         const double w = c.lab.width, h = c.lab.height, room = std::max(w, h);
         const Vec3 region_min{0, 0, 0};
-        const Vec3 region_max = c.lab.test == LabTest::ucs ? Vec3{w, w, h} : Vec3{w, h, w};
+        const Vec3 region_max = c.lab.test != LabTest::brazilian ? Vec3{w, w, h} : Vec3{w, h, w};
         c.domain.min = region_min - Vec3{room, room, room};
         c.domain.max = region_max + Vec3{room, room, room};
         lab_box.emplace(LabBox{*lab_table, &c.lab, region_min, region_max, set_by_lab, "a lab case"});

@@ -102,10 +102,11 @@ std::string resolved_toml(const Case& c) {
     if (lab) {
         const LabSection& l = c.lab;
         w.section("[lab]");
-        w.string("test", l.test == LabTest::ucs ? "ucs" : "brazilian");
-        if (l.test == LabTest::ucs) w.string("shape", l.shape == SpecimenShape::prism ? "prism" : "cylinder");
+        w.string("test", lab_test_name(l.test));
+        if (l.test != LabTest::brazilian) w.string("shape", l.shape == SpecimenShape::prism ? "prism" : "cylinder");
         w.real("width", l.width);
         w.real("height", l.height);
+        if (l.test == LabTest::tension) w.real("grip_length", l.grip_length);
         w.real("platen_velocity", l.platen_velocity);
         w.real("stop_fraction", l.stop_fraction);
         w.real("max_strain", l.max_strain);

@@ -586,10 +586,10 @@ void DemSystem::gather_and_kick(bool kick) {
     const bool fluid = ext.active();
     int not_finite = 0;
     const std::size_t nblocks = (n + kReductionBlock - 1) / kReductionBlock;
-    std::vector<double> partial(nblocks), partial_fluid(nblocks);
+    std::vector<double> partial(nblocks), partial_fluid(nblocks), partial_driven(nblocks);
 #pragma omp parallel for schedule(static) reduction(| : not_finite) if (n > kParallelMin)
     for (std::size_t blk = 0; blk < nblocks; ++blk) {
-        double damping = 0, fluid_work = 0;
+        double damping = 0, fluid_work = 0, driven_work = 0;
         const std::size_t end = std::min(n, (blk + 1) * kReductionBlock);
         for (std::size_t b = blk * kReductionBlock; b < end; ++b) {
             const double m = p.mass[b];
@@ -634,6 +634,13 @@ void DemSystem::gather_and_kick(bool kick) {
             p.tx[b] = tx + dtx, p.ty[b] = ty + dty, p.tz[b] = tz + dtz;
             if (!kick) continue;
             const double im = p.inv_mass[b], ii = p.inv_inertia[b];
+            if (im == 0) {
+                // A fixed ball with a prescribed velocity (a grip) works on the balls it touches like a wall:
+                // minus the force they exert on it (its own weight apart) times its displacement.
+                const double vx = p.vx[b], vy = p.vy[b], vz = p.vz[b];
+                if (vx != 0 || vy != 0 || vz != 0)
+                    driven_work -= ((fx - m * g.x) * vx + (fy - m * g.y) * vy + (fz - m * g.z) * vz) * step_dt;
+            }
             if (fluid) {
                 fluid_work += kick_with_drag(p.vx[b], p.fx[b], ext.beta[b], ext.ux[b], h, im);
                 fluid_work += kick_with_drag(p.vy[b], p.fy[b], ext.beta[b], ext.uy[b], h, im);
@@ -648,10 +655,13 @@ void DemSystem::gather_and_kick(bool kick) {
         }
         partial[blk] = damping;
         partial_fluid[blk] = fluid_work;
+        partial_driven[blk] = driven_work;
     }
     if (not_finite) fault_ = StepFault::not_finite;
     if (kick) {
         for (double d : partial) energy_ledger.local_damping += d;
+        for (double w : partial_driven)
+            if (w != 0) energy_ledger.wall_work += w;  // booked with the walls' work; 0 without driven balls
         if (fluid)
             for (double w : partial_fluid) energy_ledger.fluid_work += w;
     }

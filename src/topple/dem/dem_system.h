@@ -39,7 +39,7 @@ struct DemSettings {
 /// Energy integrals since step 0 (PHYSICS.md 5). Positive = stored in, or done on, the balls.
 struct EnergyLedger {
     double body_work = 0;               ///< work of gravity, sum m g.dx
-    double wall_work = 0;               ///< work of the walls on the balls
+    double wall_work = 0;               ///< work of the walls (and of fixed balls driven at a velocity) on the balls
     double local_damping = 0;           ///< dissipated by local damping (>= 0)
     double slip = 0;                    ///< dissipated by friction (>= 0)
     double dashpot = 0;                 ///< dissipated by dashpots

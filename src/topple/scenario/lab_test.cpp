@@ -77,8 +77,18 @@ dem::DemSystem build_lab_specimen(const Case& c, const dem::DemSystem& packed, L
         zmax = std::max(zmax, p.z[b] + p.radius[b]);
     }
 
-    // 3. The platens: frictionless planes touching the specimen's lowest and highest points.
-    s.walls = lab_platens(c, {mid.x, mid.y, zmin}, {mid.x, mid.y, zmax});
+    // 3. The platens: frictionless planes touching the specimen's lowest and highest points. In the tension
+    //    test they stand a largest radius off and move away with the grips: they never touch a ball.
+    const bool tension = lab.test == LabTest::tension;
+    double rmax = 0;
+    for (std::size_t b = 0; b < s.balls.size(); ++b) rmax = std::max(rmax, s.balls.radius[b]);
+    const double clearance = tension ? rmax : 0.0;
+    s.walls = lab_platens(c, {mid.x, mid.y, zmin - clearance}, {mid.x, mid.y, zmax + clearance});
+    // The tension test's grips: the balls whose centres lie within grip_length of either end are fixed (their
+    //    motion prescribed), bonded to the rest like any ball (PFC's direct tension with bonded end layers).
+    if (tension)
+        for (std::size_t b = 0; b < s.balls.size(); ++b)
+            if (s.balls.z[b] < zmin + lab.grip_length || s.balls.z[b] > zmax - lab.grip_length) s.balls.fix(b);
     s.initialize();
 
     // 4. Bonds, then relaxation with the platens at rest (the packing's locked-in forces find their balance
@@ -94,10 +104,19 @@ dem::DemSystem build_lab_specimen(const Case& c, const dem::DemSystem& packed, L
     // 5. Step 0 of the test: at rest (the cracks of the relaxation dropped, the clock and the ledger reset),
     //    then the platens set moving.
     s.restart_at_rest();
-    s.walls[0].velocity = {0, 0, lab.platen_velocity};
-    s.walls[1].velocity = {0, 0, -lab.platen_velocity};
+    const double inward = tension ? -lab.platen_velocity : lab.platen_velocity;
+    s.walls[0].velocity = {0, 0, inward};
+    s.walls[1].velocity = {0, 0, -inward};
+    if (tension) {
+        // initialize() sorted the balls: find the grips again by height (the fixed balls are they)
+        const double zmid = 0.5 * (zmin + zmax);
+        for (std::size_t b = 0; b < s.balls.size(); ++b)
+            if (s.balls.is_fixed(b)) s.balls.vz[b] = s.balls.z[b] > zmid ? lab.platen_velocity : -lab.platen_velocity;
+    }
 
-    g.platen_gap = s.walls[1].point.z - s.walls[0].point.z;
+    // The gap the strain is measured over: the platens' (UCS, Brazilian), the free length between the grips'
+    // inner faces (tension: the specimen's height less the two grips).
+    g.platen_gap = tension ? (zmax - zmin) - 2 * lab.grip_length : s.walls[1].point.z - s.walls[0].point.z;
     if (lab.test == LabTest::brazilian) {
         g.diameter = lab.width, g.thickness = lab.height;
     } else {
@@ -106,6 +125,23 @@ dem::DemSystem build_lab_specimen(const Case& c, const dem::DemSystem& packed, L
     }
     return s;
 }
+
+namespace {
+
+// The least-squares radial strain of the balls about the specimen's axis, sum(r0 . u) / sum(|r0|^2) with r0 the
+// initial radial vector and u the displacement (extension positive); without the fixed balls if asked.
+double radial_strain(const dem::Particles& p, const LabGeometry& g, bool skip_fixed) {
+    double num = 0, den = 0;
+    for (std::size_t b = 0; b < p.size(); ++b) {
+        if (skip_fixed && p.is_fixed(b)) continue;
+        const double rx = p.x0[b] - g.axis_x, ry = p.y0[b] - g.axis_y;
+        num += rx * (p.x[b] - p.x0[b]) + ry * (p.y[b] - p.y0[b]);
+        den += rx * rx + ry * ry;
+    }
+    return den > 0 ? num / den : 0.0;
+}
+
+}  // namespace
 
 const LabSample& LabMonitor::sample(const dem::DemSystem& sys) {
     LabSample x;
@@ -117,24 +153,43 @@ const LabSample& LabMonitor::sample(const dem::DemSystem& sys) {
     x.axial_strain = (geometry_.platen_gap - gap) / geometry_.platen_gap;
     // The force of the specimen on each platen, averaged (the two differ by inertia only).
     const double force = 0.5 * (top.force.z - bottom.force.z);
-    if (lab_.test == LabTest::brazilian) {
+    if (lab_.test == LabTest::tension) {
+        sample_tension(sys, x);
+    } else if (lab_.test == LabTest::brazilian) {
         x.stress = 2.0 * force / (std::numbers::pi * geometry_.diameter * geometry_.thickness);  // ISRM
     } else {
         x.stress = force / geometry_.area;
-        // Lateral strain: least-squares radial strain of all balls about the axis,
-        // eps = sum(r0 . u) / sum(|r0|^2) with r0 the initial radial vector and u the displacement.
-        const dem::Particles& p = sys.balls;
-        double num = 0, den = 0;
-        for (std::size_t b = 0; b < p.size(); ++b) {
-            const double rx = p.x0[b] - geometry_.axis_x, ry = p.y0[b] - geometry_.axis_y;
-            num += rx * (p.x[b] - p.x0[b]) + ry * (p.y[b] - p.y0[b]);
-            den += rx * rx + ry * ry;
-        }
-        x.lateral_strain = den > 0 ? num / den : 0.0;
+        x.lateral_strain = radial_strain(sys.balls, geometry_, false);
     }
     for (const dem::Crack& c : sys.cracks) (c.mode == dem::CrackMode::tension ? x.cracks_tension : x.cracks_shear)++;
     samples_.push_back(x);
     return samples_.back();
+}
+
+// Direct tension, tension positive: the grips' pull over the section, (sum_bottom f_z - sum_top f_z) / 2A with
+// f the force of the specimen on each grip ball (the two grips differ by inertia only). The strains are those
+// of the free balls (not the grips), as an extensometer over the free length would read them: the axial strain
+// the least-squares slope of their axial displacement against their initial height, the lateral strain their
+// least-squares radial contraction about the axis (positive when the prism narrows, so nu = lateral / axial as
+// in the UCS test). Both are exact for a uniform strain (a simple cubic lattice: validate_lab_tests.cpp).
+void LabMonitor::sample_tension(const dem::DemSystem& sys, LabSample& x) const {
+    const dem::Particles& p = sys.balls;
+    const double zmid = 0.5 * (sys.walls[0].point.z + sys.walls[1].point.z);  // the grips move symmetrically
+    double pull = 0, z_sum = 0, dz_sum = 0, zdz = 0, zz = 0;
+    std::size_t free_balls = 0;
+    for (std::size_t b = 0; b < p.size(); ++b) {
+        if (p.is_fixed(b)) {
+            pull += p.z[b] > zmid ? -p.fz[b] : p.fz[b];
+            continue;
+        }
+        const double z0 = p.z0[b], dz = p.z[b] - z0;
+        z_sum += z0, dz_sum += dz, zdz += z0 * dz, zz += z0 * z0, ++free_balls;
+    }
+    x.stress = 0.5 * pull / geometry_.area;
+    const double n = static_cast<double>(free_balls);
+    const double spread = zz - z_sum * z_sum / std::max(n, 1.0);  // sum (z0 - mean)^2
+    x.axial_strain = spread > 0 ? (zdz - z_sum * dz_sum / n) / spread : 0.0;
+    x.lateral_strain = -radial_strain(p, geometry_, true);
 }
 
 std::size_t LabMonitor::peak_index() const {

@@ -2,7 +2,8 @@
 // Laboratory tests of the bonded rock as scenarios (PHYSICS.md 10e; Potyondy & Cundall 2004; ISRM
 // suggested methods): a UCS prism or cylinder (H/W given by the case) and a Brazilian disc, cut from a
 // radius-expansion packing of the case's size distribution, bonded, and loaded between two frictionless
-// platens that move toward each other at a constant speed. The monitor samples the stress-strain curve,
+// platens that move toward each other at a constant speed; and a direct tension prism or cylinder whose end
+// layers (grip_length each) are held as grips and pulled apart at that speed. The monitor samples the stress-strain curve,
 // stops the test after the peak, and derives E, nu, UCS or the tensile strength from the curve.
 #include <string>
 #include <vector>
@@ -15,8 +16,8 @@ namespace topple::scenario {
 
 /// The geometry the measurements need, fixed when the specimen is made (and kept in the checkpoint).
 struct LabGeometry {
-    double platen_gap = 0;       ///< H0 (UCS) or D0 (Brazilian): platen separation at the start [m]
-    double area = 0;             ///< UCS: loaded cross-section [m^2]
+    double platen_gap = 0;       ///< H0 (UCS) or D0 (Brazilian): platen separation at the start; tension: the free length between the grips [m]
+    double area = 0;             ///< UCS, tension: loaded cross-section [m^2]
     double diameter = 0;         ///< Brazilian: D [m]
     double thickness = 0;        ///< Brazilian: t [m]
     double axis_x = 0, axis_y = 0;  ///< UCS: the specimen's axis (lateral strain is radial from it) [m]
@@ -42,7 +43,8 @@ dem::DemSystem build_lab_specimen(const Case& c, const dem::DemSystem& packed, L
                                   std::size_t& bonds);
 
 /// One sample of the curve. Stresses compression positive [Pa]; strains: axial shortening positive,
-/// lateral extension positive [-].
+/// lateral extension positive [-]. In the tension test the other way round: tension, axial extension and
+/// lateral contraction positive (the curve rises to the tensile strength).
 struct LabSample {
     long long step = 0;
     double time = 0;
@@ -52,6 +54,7 @@ struct LabSample {
 
 /// What the curve gives (PHYSICS.md 10e). UCS: E = secant modulus at 50 % of the peak, nu = lateral over
 /// axial strain at the same point, ucs = peak stress. Brazilian: tensile_strength = 2 F_max/(pi D t).
+/// Tension: tensile_strength = F_max / A, E and nu as the UCS test's, in tension.
 struct LabResult {
     double peak_stress = 0;      ///< UCS: peak axial stress; Brazilian: 2 F_max/(pi D t) [Pa]
     double peak_strain = 0;
@@ -87,6 +90,8 @@ public:
 private:
     /// The sample with the highest stress (the first of equals; 0 when there are none).
     std::size_t peak_index() const;
+    /// The tension test's stress and strains (lab_test.cpp).
+    void sample_tension(const dem::DemSystem& sys, LabSample& x) const;
     LabSection lab_;
     LabGeometry geometry_;
     std::vector<LabSample> samples_;

@@ -343,12 +343,16 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
             j["young_modulus"] = lr.young_modulus;
             j["poisson_ratio"] = lr.poisson_ratio;
             j["ucs"] = lr.peak_stress;
+        } else if (lab.test == LabTest::tension) {
+            j["tensile_strength"] = lr.peak_stress;  // direct: F_max / A
+            j["young_modulus"] = lr.young_modulus;   // in tension, secant at half the peak
+            j["poisson_ratio"] = lr.poisson_ratio;
         } else {
-            j["tensile_strength"] = lr.peak_stress;
+            j["tensile_strength"] = lr.peak_stress;  // Brazilian: 2 F_max / (pi D t)
         }
         j["peak_axial_strain"] = lr.peak_strain;
         j["peak_passed"] = lr.peak_passed;
-        j["specimen"] = {{"test", lab.test == LabTest::ucs ? "ucs" : "brazilian"},
+        j["specimen"] = {{"test", lab_test_name(lab.test)},
                          {"shape", lab.test == LabTest::brazilian              ? "disc"
                                    : lab.shape == SpecimenShape::cylinder ? "cylinder"
                                                                           : "prism"},
