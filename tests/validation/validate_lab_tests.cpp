@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -160,6 +161,19 @@ TEST(LabTests, BrazilianStrengthScalesWithTheBondTensileStrength) {
     EXPECT_NEAR(b.peak_stress / a.peak_stress, 2.0, 2.0 * 0.03);
 }
 
+// nx x nx x nz touching balls of radius r on a simple cubic lattice filling the box [0, 2 r nx]^2 x [0, 2 r nz].
+dem::DemSystem simple_cubic_lattice(int nx, int nz, double r, double density) {
+    dem::DemSystem lattice;
+    const double spacing = 2 * r;
+    long long id = 0;
+    for (int k = 0; k < nz; ++k)
+        for (int j = 0; j < nx; ++j)
+            for (int i = 0; i < nx; ++i)
+                lattice.balls.add(id++, {(i + 0.5) * spacing, (j + 0.5) * spacing, (k + 0.5) * spacing}, {}, {}, r,
+                                  density);
+    return lattice;
+}
+
 // Direct tension of a simple cubic lattice of touching balls (radius R, spacing 2R), each pair bonded by a
 // parallel bond of radius lambda R (PHYSICS.md 3.2; Potyondy & Cundall 2004 eq. 5-6): pulled along z, every
 // column carries its load through one bond per layer, the contacts open and carry nothing, so the bar is
@@ -178,16 +192,9 @@ TEST(LabTests, TensionOfALatticeMatchesTheClosedForm) {
                         "lab.platen_velocity=0.01", "output.series_every=5", set("particles.radius_min", r),
                         set("particles.radius_max", r), "bonds.tensile_strength_sd=0", "bonds.cohesion_sd=0",
                         "bonds.radius_multiplier=1.0"});
-    dem::DemSystem lattice;
-    long long id = 0;
-    for (int k = 0; k < nz; ++k)
-        for (int j = 0; j < nx; ++j)
-            for (int i = 0; i < nx; ++i)
-                lattice.balls.add(id++, {(i + 0.5) * spacing, (j + 0.5) * spacing, (k + 0.5) * spacing}, {}, {}, r,
-                                  c.materials.front().density);
     LabMonitor m(c.lab, {});
-    const LabResult res = run_lab_test(c, lattice, &m);
-    const double pi = 3.14159265358979323846;
+    const LabResult res = run_lab_test(c, simple_cubic_lattice(nx, nz, r, c.materials.front().density), &m);
+    const double pi = std::numbers::pi;
     const double lambda = c.bonds.radius_multiplier;
     const double e_closed = c.bonds.emod * pi * lambda * lambda / 4;
     const double st_closed = c.bonds.tensile_strength * pi * lambda * lambda / 4;
@@ -229,6 +236,35 @@ TEST(LabTests, TensionIsQuasiStatic) {
     ASSERT_TRUE(a.peak_passed && b.peak_passed);
     EXPECT_LT(std::fabs(b.peak_stress / a.peak_stress - 1.0), 0.02);
     EXPECT_GT(last.cracks_tension, last.cracks_shear);
+}
+
+// The UCS gauge (the middle half of the height, least squares of the balls' displacements) on the same lattice in
+// compression: the contacts close and carry their share beside the bonds, kn = E* pi R^2 / 2R each (PHYSICS.md
+// 2.3), so E = (E* + E_bar*) pi / 4 and nu = 0. The platens' strain also holds the compliance of the ball-wall
+// contacts at the ends (kn = E* pi R^2 / R), so the platens' E is lower: the gauge reads the rock, not the seating.
+// 6,000 steps at 0.01 m/s per platen (to 2.3 MPa, far below any bond's strength).
+TEST(LabTests, UcsGaugeOfALatticeMatchesTheClosedForm) {
+    const double r = 2.5e-3, spacing = 2 * r;
+    const int nx = 10, nz = 24;
+    const Case c = load_case(kCases + "ucs.toml",
+                             {set("lab.width", nx * spacing), set("lab.height", nz * spacing), "lab.platen_velocity=0.01",
+                              "run.steps=6000", "output.series_every=10", set("particles.radius_min", r),
+                              set("particles.radius_max", r), "bonds.radius_multiplier=1.0"});
+    LabMonitor mon(c.lab, {});
+    const LabResult res = run_lab_test(c, simple_cubic_lattice(nx, nz, r, c.materials.front().density), &mon);
+    const double e_closed = (c.contact.emod + c.bonds.emod) * std::numbers::pi / 4;
+    // The secants at 90 % of the largest stress: the first ~3,000 steps carry the loading's start-up waves (the
+    // platens' stress against the middle's strain swings the secant by +-1 % and more before them), a random
+    // packing's UCS test reaches half its peak far later.
+    const double stress = 0.9 * res.peak_stress;
+    const LabMonitor::Secant gauge = mon.secant_at(stress, true), platens = mon.secant_at(stress, false);
+    std::printf("UCS gauge of a lattice at %.4g Pa: E %.6g Pa vs %.6g (%+.4f %%), nu %.3g; the platens' E %.6g Pa (%.4f "
+                "of it)\n",
+                stress, gauge.young_modulus, e_closed, 100 * (gauge.young_modulus / e_closed - 1), gauge.poisson_ratio,
+                platens.young_modulus, platens.young_modulus / gauge.young_modulus);
+    EXPECT_NEAR(gauge.young_modulus / e_closed, 1.0, 0.005);
+    EXPECT_LT(std::fabs(gauge.poisson_ratio), 1e-6);
+    EXPECT_LT(platens.young_modulus, gauge.young_modulus);
 }
 
 }  // namespace

@@ -391,6 +391,12 @@ def plot_stress_strain(path, out, summary, case):
                            label="stress vs lateral strain (" + ("contraction" if test == "tension" else "extension") +
                            ", drawn negative)")
         ax.axvline(0, color="k", lw=0.6)
+    if test == "ucs" and "gauge_axial_strain" in curve and nonzero(curve, "gauge_axial_strain"):
+        handles += ax.plot(100 * curve["gauge_axial_strain"], stress, color="0.45", lw=1.2, ls="--",
+                           label="stress vs gauge axial strain (middle half of the height)")
+        if "gauge_lateral_strain" in curve and nonzero(curve, "gauge_lateral_strain"):
+            handles += ax.plot(-100 * curve["gauge_lateral_strain"], stress, color="tab:green", lw=1.2, ls="--",
+                               label="stress vs gauge lateral strain (drawn negative)")
     peak = int(np.argmax(stress))
     handles += ax.plot([axial[peak]], [stress[peak]], "o", color="tab:orange", ms=7, zorder=5,
                        label=f"peak {stress[peak]:.3g} MPa at axial strain {axial[peak]:.3g} %")
@@ -457,6 +463,9 @@ def plot_stress_strain(path, out, summary, case):
         nu = number(summary, "poisson_ratio")
         if nu is not None:
             lines.append(f"nu = {nu:.3g}")
+        young_gauge, nu_gauge = number(summary, "young_modulus_gauge"), number(summary, "poisson_ratio_gauge")
+        if young_gauge and nu_gauge is not None:
+            lines.append(f"gauge: E = {young_gauge / 1e9:.3g} GPa, nu = {nu_gauge:.3g}")
     eps_peak = number(summary, "peak_axial_strain")
     if eps_peak is not None:
         lines.append(f"axial strain at peak = {100 * eps_peak:.3g} %")

@@ -129,16 +129,33 @@ dem::DemSystem build_lab_specimen(const Case& c, const dem::DemSystem& packed, L
 namespace {
 
 // The least-squares radial strain of the balls about the specimen's axis, sum(r0 . u) / sum(|r0|^2) with r0 the
-// initial radial vector and u the displacement (extension positive); without the fixed balls if asked.
-double radial_strain(const dem::Particles& p, const LabGeometry& g, bool skip_fixed) {
+// initial radial vector and u the displacement (extension positive); without the fixed balls if asked, and of
+// the balls whose initial height lies in [z_low, z_high] only.
+double radial_strain(const dem::Particles& p, const LabGeometry& g, bool skip_fixed,
+                     double z_low = -std::numeric_limits<double>::infinity(),
+                     double z_high = std::numeric_limits<double>::infinity()) {
     double num = 0, den = 0;
     for (std::size_t b = 0; b < p.size(); ++b) {
         if (skip_fixed && p.is_fixed(b)) continue;
+        if (p.z0[b] < z_low || p.z0[b] > z_high) continue;
         const double rx = p.x0[b] - g.axis_x, ry = p.y0[b] - g.axis_y;
         num += rx * (p.x[b] - p.x0[b]) + ry * (p.y[b] - p.y0[b]);
         den += rx * rx + ry * ry;
     }
     return den > 0 ? num / den : 0.0;
+}
+
+// The least-squares slope of the axial displacement against the initial height, sum (z0 - mean)(dz) /
+// sum (z0 - mean)^2, over the free balls whose initial height lies in [z_low, z_high] (extension positive).
+double axial_strain(const dem::Particles& p, double z_low, double z_high) {
+    double z_sum = 0, dz_sum = 0, zdz = 0, zz = 0, n = 0;
+    for (std::size_t b = 0; b < p.size(); ++b) {
+        if (p.is_fixed(b) || p.z0[b] < z_low || p.z0[b] > z_high) continue;
+        const double z0 = p.z0[b], dz = p.z[b] - z0;
+        z_sum += z0, dz_sum += dz, zdz += z0 * dz, zz += z0 * z0, n += 1;
+    }
+    const double spread = zz - z_sum * z_sum / std::max(n, 1.0);  // sum (z0 - mean)^2
+    return spread > 0 ? (zdz - z_sum * dz_sum / n) / spread : 0.0;
 }
 
 }  // namespace
@@ -160,6 +177,7 @@ const LabSample& LabMonitor::sample(const dem::DemSystem& sys) {
     } else {
         x.stress = force / geometry_.area;
         x.lateral_strain = radial_strain(sys.balls, geometry_, false);
+        sample_gauge(sys, x);
     }
     for (const dem::Crack& c : sys.cracks) (c.mode == dem::CrackMode::tension ? x.cracks_tension : x.cracks_shear)++;
     samples_.push_back(x);
@@ -175,21 +193,22 @@ const LabSample& LabMonitor::sample(const dem::DemSystem& sys) {
 void LabMonitor::sample_tension(const dem::DemSystem& sys, LabSample& x) const {
     const dem::Particles& p = sys.balls;
     const double zmid = 0.5 * (sys.walls[0].point.z + sys.walls[1].point.z);  // the grips move symmetrically
-    double pull = 0, z_sum = 0, dz_sum = 0, zdz = 0, zz = 0;
-    std::size_t free_balls = 0;
-    for (std::size_t b = 0; b < p.size(); ++b) {
-        if (p.is_fixed(b)) {
-            pull += p.z[b] > zmid ? -p.fz[b] : p.fz[b];
-            continue;
-        }
-        const double z0 = p.z0[b], dz = p.z[b] - z0;
-        z_sum += z0, dz_sum += dz, zdz += z0 * dz, zz += z0 * z0, ++free_balls;
-    }
+    double pull = 0;
+    for (std::size_t b = 0; b < p.size(); ++b)
+        if (p.is_fixed(b)) pull += p.z[b] > zmid ? -p.fz[b] : p.fz[b];
     x.stress = 0.5 * pull / geometry_.area;
-    const double n = static_cast<double>(free_balls);
-    const double spread = zz - z_sum * z_sum / std::max(n, 1.0);  // sum (z0 - mean)^2
-    x.axial_strain = spread > 0 ? (zdz - z_sum * dz_sum / n) / spread : 0.0;
+    constexpr double kAll = std::numeric_limits<double>::infinity();
+    x.axial_strain = axial_strain(p, -kAll, kAll);
     x.lateral_strain = -radial_strain(p, geometry_, true);
+}
+
+// The UCS gauge: the balls whose height at step 0 lies in the middle half of the specimen (a quarter of the height
+// from each end, away from the loose layers the mould left under the platens), read as an extensometer clipped to
+// the specimen's middle would: shortening and radial extension positive, as the platens' strains.
+void LabMonitor::sample_gauge(const dem::DemSystem& sys, LabSample& x) const {
+    const double z_low = 0.25 * lab_.height, z_high = 0.75 * lab_.height;  // the specimen box is [0, height] in z
+    x.gauge_axial_strain = -axial_strain(sys.balls, z_low, z_high);
+    x.gauge_lateral_strain = radial_strain(sys.balls, geometry_, true, z_low, z_high);
 }
 
 std::size_t LabMonitor::peak_index() const {
@@ -223,10 +242,15 @@ LabResult LabMonitor::result() const {
     const Secant s = secant_at(0.5 * r.peak_stress);  // E secant at 50 % of the peak (PHYSICS.md 10e)
     r.young_modulus = s.young_modulus;
     r.poisson_ratio = s.poisson_ratio;
+    if (lab_.test == LabTest::ucs) {
+        const Secant gauge = secant_at(0.5 * r.peak_stress, true);
+        r.young_modulus_gauge = gauge.young_modulus;
+        r.poisson_ratio_gauge = gauge.poisson_ratio;
+    }
     return r;
 }
 
-LabMonitor::Secant LabMonitor::secant_at(double stress) const {
+LabMonitor::Secant LabMonitor::secant_at(double stress, bool gauge) const {
     Secant s;
     if (samples_.empty()) return s;
     const std::size_t peak = peak_index();
@@ -238,8 +262,10 @@ LabMonitor::Secant LabMonitor::secant_at(double stress) const {
         const LabSample& a = samples_[k - 1];
         const LabSample& b = samples_[k];
         const double t = b.stress > a.stress ? (stress - a.stress) / (b.stress - a.stress) : 1.0;
-        const double eps = a.axial_strain + t * (b.axial_strain - a.axial_strain) - s0.axial_strain;
-        const double lat = a.lateral_strain + t * (b.lateral_strain - a.lateral_strain) - s0.lateral_strain;
+        auto axial = [gauge](const LabSample& q) { return gauge ? q.gauge_axial_strain : q.axial_strain; };
+        auto lateral = [gauge](const LabSample& q) { return gauge ? q.gauge_lateral_strain : q.lateral_strain; };
+        const double eps = axial(a) + t * (axial(b) - axial(a)) - axial(s0);
+        const double lat = lateral(a) + t * (lateral(b) - lateral(a)) - lateral(s0);
         if (eps > 0) {
             s.young_modulus = (stress - s0.stress) / eps;
             s.poisson_ratio = lat / eps;
@@ -250,12 +276,14 @@ LabMonitor::Secant LabMonitor::secant_at(double stress) const {
 }
 
 std::string LabMonitor::csv_header() {
-    return "step,time,axial_strain,lateral_strain,stress,cracks_tension,cracks_shear,cracks\n";
+    return "step,time,axial_strain,lateral_strain,stress,cracks_tension,cracks_shear,cracks,gauge_axial_strain,"
+           "gauge_lateral_strain\n";
 }
 
 std::string LabMonitor::csv_row(const LabSample& s) {
-    return fmt::format("{},{:.12g},{:.12g},{:.12g},{:.12g},{},{},{}\n", s.step, s.time, s.axial_strain,
-                       s.lateral_strain, s.stress, s.cracks_tension, s.cracks_shear, s.cracks_tension + s.cracks_shear);
+    return fmt::format("{},{:.12g},{:.12g},{:.12g},{:.12g},{},{},{},{:.12g},{:.12g}\n", s.step, s.time, s.axial_strain,
+                       s.lateral_strain, s.stress, s.cracks_tension, s.cracks_shear, s.cracks_tension + s.cracks_shear,
+                       s.gauge_axial_strain, s.gauge_lateral_strain);
 }
 
 std::vector<LabSample> LabMonitor::read_csv(const std::string& path, long long last_step) {
@@ -272,6 +300,7 @@ std::vector<LabSample> LabMonitor::read_csv(const std::string& path, long long l
         f >> s.step >> comma >> s.time >> comma >> s.axial_strain >> comma >> s.lateral_strain >> comma >> s.stress >>
             comma >> s.cracks_tension >> comma >> s.cracks_shear >> comma >> total;
         if (!f || s.step > last_step) break;
+        f >> comma >> s.gauge_axial_strain >> comma >> s.gauge_lateral_strain;  // absent before 2026-12-21: stay 0
         rows.push_back(s);
     }
     return rows;

@@ -50,6 +50,10 @@ struct LabSample {
     double time = 0;
     double axial_strain = 0, lateral_strain = 0, stress = 0;
     long long cracks_tension = 0, cracks_shear = 0;
+    /// UCS: the strains of the gauge, the balls of the middle half of the height, as an extensometer reads
+    /// them (least squares of their displacements: the axial slope against height, the radial strain about the
+    /// axis); the same signs as axial_strain and lateral_strain. 0 in the other tests.
+    double gauge_axial_strain = 0, gauge_lateral_strain = 0;
 };
 
 /// What the curve gives (PHYSICS.md 10e). UCS: E = secant modulus at 50 % of the peak, nu = lateral over
@@ -59,6 +63,8 @@ struct LabResult {
     double peak_stress = 0;      ///< UCS: peak axial stress; Brazilian: 2 F_max/(pi D t) [Pa]
     double peak_strain = 0;
     double young_modulus = 0, poisson_ratio = 0;
+    /// UCS: E and nu from the gauge's strains, secant at half the peak as the others (0 in the other tests).
+    double young_modulus_gauge = 0, poisson_ratio_gauge = 0;
     bool peak_passed = false;    ///< the stress fell below stop_fraction of the peak after it
 };
 
@@ -79,7 +85,8 @@ public:
     struct Secant {
         double young_modulus = 0, poisson_ratio = 0;
     };
-    Secant secant_at(double stress) const;
+    /// `gauge`: from the gauge's strains instead of the platens' (UCS).
+    Secant secant_at(double stress, bool gauge = false) const;
     const std::vector<LabSample>& samples() const { return samples_; }
 
     static std::string csv_header();
@@ -92,6 +99,8 @@ private:
     std::size_t peak_index() const;
     /// The tension test's stress and strains (lab_test.cpp).
     void sample_tension(const dem::DemSystem& sys, LabSample& x) const;
+    /// The UCS gauge's strains (lab_test.cpp).
+    void sample_gauge(const dem::DemSystem& sys, LabSample& x) const;
     LabSection lab_;
     LabGeometry geometry_;
     std::vector<LabSample> samples_;

@@ -343,6 +343,9 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
             j["young_modulus"] = lr.young_modulus;
             j["poisson_ratio"] = lr.poisson_ratio;
             j["ucs"] = lr.peak_stress;
+            // the same secants from the gauge (the middle half of the height: an extensometer's strains)
+            j["young_modulus_gauge"] = lr.young_modulus_gauge;
+            j["poisson_ratio_gauge"] = lr.poisson_ratio_gauge;
         } else if (lab.test == LabTest::tension) {
             j["tensile_strength"] = lr.peak_stress;  // direct: F_max / A
             j["young_modulus"] = lr.young_modulus;   // in tension, secant at half the peak

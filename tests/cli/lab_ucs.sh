@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# A UCS run (cases/ucs.toml made small: a 30 x 30 x 60 mm prism, about 650 balls) writes the platens' E, nu and UCS
+# and the gauge's (young_modulus_gauge, poisson_ratio_gauge: the middle half of the height, as an extensometer),
+# the gauge's strains in stress_strain.csv, and its plots. On a packing the gauge reads a stiffer rock than the
+# platens, whose strain holds the loose layers under them (docs/VALIDATION.md "The UCS gauge"); the closed form
+# of a lattice is validate_lab_tests.cpp's UcsGaugeOfALatticeMatchesTheClosedForm.
+set -euo pipefail
+TOPPLE=$(realpath "$1"); SRC=$(realpath "$2")
+W=$(mktemp -d "${TMPDIR:-/tmp}/topple_ucs.XXXXXX"); trap 'rm -rf "$W"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+"$TOPPLE" run "$SRC/cases/ucs.toml" --out "$W/u" --threads 1 --quiet --set lab.width=0.03 --set lab.height=0.06 \
+  --set lab.platen_velocity=0.012 > "$W/log.txt" || fail "the run failed: $(tail -5 "$W/log.txt")"
+for f in stress_strain.csv cracks.csv summary.json plots/stress_strain.png plots/specimen.png; do
+  [[ -s "$W/u/$f" ]] || fail "no $f"
+done
+python3 - "$W/u" <<'PY' || fail "summary.json: $(head -c 2000 "$W/u/summary.json")"
+import csv, json, sys
+run = sys.argv[1]
+s = json.load(open(run + "/summary.json"))
+assert s["specimen"]["test"] == "ucs" and s["peak_passed"] is True, s["specimen"]
+for k in ("young_modulus", "poisson_ratio", "ucs", "young_modulus_gauge", "poisson_ratio_gauge"):
+    assert isinstance(s[k], float) and s[k] > 0, (k, s[k])
+assert 0 < s["poisson_ratio_gauge"] < 0.5, s["poisson_ratio_gauge"]
+assert s["young_modulus_gauge"] > s["young_modulus"], (s["young_modulus_gauge"], s["young_modulus"])
+rows = list(csv.DictReader(open(run + "/stress_strain.csv")))
+assert "gauge_axial_strain" in rows[0] and "gauge_lateral_strain" in rows[0], list(rows[0])
+assert max(float(r["gauge_axial_strain"]) for r in rows) > 0
+print(f"small UCS prism: E {s['young_modulus']:.4g} Pa (gauge {s['young_modulus_gauge']:.4g}), nu "
+      f"{s['poisson_ratio']:.4f} (gauge {s['poisson_ratio_gauge']:.4f}), UCS {s['ucs']:.4g} Pa")
+PY
+echo "1 passed, 0 failed"
