@@ -80,9 +80,9 @@ dem::DemSystem build_lab_specimen(const Case& c, const dem::DemSystem& packed, L
     // 3. The platens: frictionless planes touching the specimen's lowest and highest points. In the tension
     //    test they stand a largest radius off and move away with the grips: they never touch a ball.
     const bool tension = lab.test == LabTest::tension;
-    double rmax = 0;
-    for (std::size_t b = 0; b < s.balls.size(); ++b) rmax = std::max(rmax, s.balls.radius[b]);
-    const double clearance = tension ? rmax : 0.0;
+    double clearance = 0;
+    if (tension)
+        for (std::size_t b = 0; b < s.balls.size(); ++b) clearance = std::max(clearance, s.balls.radius[b]);
     s.walls = lab_platens(c, {mid.x, mid.y, zmin - clearance}, {mid.x, mid.y, zmax + clearance});
     // The tension test's grips: the balls whose centres lie within grip_length of either end are fixed (their
     //    motion prescribed), bonded to the rest like any ball (PFC's direct tension with bonded end layers).
@@ -129,15 +129,14 @@ dem::DemSystem build_lab_specimen(const Case& c, const dem::DemSystem& packed, L
 namespace {
 
 // The least-squares radial strain of the balls about the specimen's axis, sum(r0 . u) / sum(|r0|^2) with r0 the
-// initial radial vector and u the displacement (extension positive); without the fixed balls if asked, and of
-// the balls whose initial height lies in [z_low, z_high] only.
-double radial_strain(const dem::Particles& p, const LabGeometry& g, bool skip_fixed,
+// initial radial vector and u the displacement (extension positive), over the free balls (the tension test's
+// grips are fixed; the other specimens have none) whose initial height lies in [z_low, z_high].
+double radial_strain(const dem::Particles& p, const LabGeometry& g,
                      double z_low = -std::numeric_limits<double>::infinity(),
                      double z_high = std::numeric_limits<double>::infinity()) {
     double num = 0, den = 0;
     for (std::size_t b = 0; b < p.size(); ++b) {
-        if (skip_fixed && p.is_fixed(b)) continue;
-        if (p.z0[b] < z_low || p.z0[b] > z_high) continue;
+        if (p.is_fixed(b) || p.z0[b] < z_low || p.z0[b] > z_high) continue;
         const double rx = p.x0[b] - g.axis_x, ry = p.y0[b] - g.axis_y;
         num += rx * (p.x[b] - p.x0[b]) + ry * (p.y[b] - p.y0[b]);
         den += rx * rx + ry * ry;
@@ -176,7 +175,7 @@ const LabSample& LabMonitor::sample(const dem::DemSystem& sys) {
         x.stress = 2.0 * force / (std::numbers::pi * geometry_.diameter * geometry_.thickness);  // ISRM
     } else {
         x.stress = force / geometry_.area;
-        x.lateral_strain = radial_strain(sys.balls, geometry_, false);
+        x.lateral_strain = radial_strain(sys.balls, geometry_);
         sample_gauge(sys, x);
     }
     for (const dem::Crack& c : sys.cracks) (c.mode == dem::CrackMode::tension ? x.cracks_tension : x.cracks_shear)++;
@@ -199,7 +198,7 @@ void LabMonitor::sample_tension(const dem::DemSystem& sys, LabSample& x) const {
     x.stress = 0.5 * pull / geometry_.area;
     constexpr double kAll = std::numeric_limits<double>::infinity();
     x.axial_strain = axial_strain(p, -kAll, kAll);
-    x.lateral_strain = -radial_strain(p, geometry_, true);
+    x.lateral_strain = -radial_strain(p, geometry_);
 }
 
 // The UCS gauge: the balls whose height at step 0 lies in the middle half of the specimen (a quarter of the height
@@ -208,7 +207,7 @@ void LabMonitor::sample_tension(const dem::DemSystem& sys, LabSample& x) const {
 void LabMonitor::sample_gauge(const dem::DemSystem& sys, LabSample& x) const {
     const double z_low = 0.25 * lab_.height, z_high = 0.75 * lab_.height;  // the specimen box is [0, height] in z
     x.gauge_axial_strain = -axial_strain(sys.balls, z_low, z_high);
-    x.gauge_lateral_strain = radial_strain(sys.balls, geometry_, true, z_low, z_high);
+    x.gauge_lateral_strain = radial_strain(sys.balls, geometry_, z_low, z_high);
 }
 
 std::size_t LabMonitor::peak_index() const {
