@@ -1,6 +1,11 @@
-// Google Benchmark of the DEM step on the anchors' settled bed (cases/bench_granular.toml): the time of
-// one DemSystem::step(), at the thread count OMP_NUM_THREADS gives (phase times: summary.json).
-// The whole-case comparison with LIGGGHTS is bench/run_granular.sh; this one is for kernel work.
+// Google Benchmark of the DEM step on the anchors' settled bed (cases/bench_granular.toml) and on the same bed
+// with every touching pair bonded (cases/bench_bonded.toml): the time of one DemSystem::step(), at the thread
+// count OMP_NUM_THREADS gives, and each phase apart from the engine's phase clocks (PhaseTimes), per unit of its
+// work: the contact pass per touching contact row (granular) or per bond (bonded: the linear rows' pass as in
+// the granular bed, plus the bonds), the gather and second kick and the first kick-drift per ball, the
+// rebuild per rebuild, the wall rows per wall row.
+// The whole-case comparisons with LIGGGHTS and Yade are bench/run_granular.sh and bench/run_bonded.sh; these
+// are for kernel work.
 //   build/bin/bench_dem_step [--benchmark_repetitions=5]
 #include <benchmark/benchmark.h>
 
@@ -13,22 +18,45 @@
 
 namespace {
 
-topple::dem::DemSystem settled_bed() {
-    const topple::Case c = topple::load_case(std::string(TOPPLE_SOURCE_DIR) + "/cases/bench_granular.toml");
+topple::dem::DemSystem bed(const char* name, bool bonded) {
+    const topple::Case c = topple::load_case(std::string(TOPPLE_SOURCE_DIR) + "/cases/" + name);
     topple::scenario::PackingReport packing;
-    return topple::scenario::build_system(c, packing);
+    topple::dem::DemSystem sys = topple::scenario::build_system(c, packing);
+    if (bonded) topple::scenario::install_bonds(c, sys);
+    return sys;
 }
 
-void BM_DemStep(benchmark::State& state) {
-    topple::dem::DemSystem sys = settled_bed();
+void run_bed(benchmark::State& state, topple::dem::DemSystem sys) {
+    using topple::dem::PhaseTimes;
     for (int k = 0; k < 50; ++k) sys.step();  // warm: first rebuilds, caches
-    for (auto _ : state) sys.step();
+    sys.phase_times = {};
+    const long long rebuilds0 = sys.rebuilds;
+    double touching = 0, wall_rows = 0;
+    for (auto _ : state) {
+        sys.step();
+        touching += static_cast<double>(sys.active_contacts());
+        wall_rows += static_cast<double>(sys.wall_contacts.size());
+    }
+    const double steps = static_cast<double>(state.iterations()), n = static_cast<double>(sys.balls.size());
+    const PhaseTimes& t = sys.phase_times;
     state.counters["particle_steps_per_second"] =
-        benchmark::Counter(static_cast<double>(sys.balls.size()), benchmark::Counter::kIsIterationInvariantRate);
-    state.counters["contacts_per_particle"] =
-        2.0 * static_cast<double>(sys.active_contacts()) / static_cast<double>(sys.balls.size());
+        benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
+    state.counters["contacts_per_particle"] = 2.0 * touching / steps / n;
+    state.counters["contacts_ns_per_touching_row"] = 1e9 * t.ball_contacts / touching;
+    if (sys.bonds.size() > 0)
+        state.counters["contacts_ns_per_bond"] = 1e9 * t.ball_contacts / (steps * static_cast<double>(sys.bonds.size()));
+    state.counters["gather_kick_ns_per_ball"] = 1e9 * t.gather_kick / (steps * n);
+    state.counters["kick_drift_pack_ns_per_ball"] = 1e9 * (t.kick_drift + t.pack) / (steps * n);
+    state.counters["walls_ns_per_row"] = wall_rows > 0 ? 1e9 * t.wall_contacts / wall_rows : 0.0;
+    const double rebuilds = static_cast<double>(sys.rebuilds - rebuilds0);
+    state.counters["rebuild_ms_each"] = rebuilds > 0 ? 1e3 * t.rebuild / rebuilds : 0.0;
 }
+
+void BM_DemStep(benchmark::State& state) { run_bed(state, bed("bench_granular.toml", false)); }
 BENCHMARK(BM_DemStep)->Unit(benchmark::kMillisecond);
+
+void BM_DemStepBonded(benchmark::State& state) { run_bed(state, bed("bench_bonded.toml", true)); }
+BENCHMARK(BM_DemStepBonded)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

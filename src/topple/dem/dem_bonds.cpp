@@ -85,7 +85,7 @@ struct BondStaging {
 };
 
 /// The law on rows begin .. begin + count of table t, with their kinematics staged in st.
-void evaluate_staged_bonds(BondStaging& st, BondTable& t, std::size_t begin, std::size_t count,
+[[gnu::noinline]] void evaluate_staged_bonds(BondStaging& st, BondTable& t, std::size_t begin, std::size_t count,
                            const ParallelBondModel& model, double tan_friction, double step_dt) {
     const double rmul = model.radius_multiplier, emod = model.emod, kratio = model.kratio;
     // restrict: the table's columns and the staging arrays do not overlap
@@ -101,7 +101,7 @@ void evaluate_staged_bonds(BondStaging& st, BondTable& t, std::size_t begin, std
     double* __restrict mbz = t.mbz.data() + begin;
     const double* __restrict ten_ = t.tensile_strength.data() + begin;
     const double* __restrict coh_ = t.cohesion.data() + begin;
-#pragma omp simd
+#pragma GCC ivdep
     for (std::size_t q = 0; q < count; ++q) {
         // pair_kinematics
         const double ex = st.ex[q], ey = st.ey[q], ez = st.ez[q], ra = st.ra[q], rb = st.rb[q];
@@ -175,6 +175,8 @@ void DemSystem::bond_forces(std::size_t b0, std::size_t b1, Dissipation& sum, st
         for (std::size_t q = 0; q < count; ++q) {
             const std::size_t k = begin + q;
             const uint32_t a = t.i[k], b = t.j[k];
+            // The j-side slots are scattered over the table: ask for a later row's line ahead.
+            if (q + kPrefetchRows < count) __builtin_prefetch(&t.second_force[t.second_slot[k + kPrefetchRows]], 1);
             SideForce& second = t.second_force[t.second_slot[k]];
             // An evaluation without a kick adds no increment: nothing can break there (a bond of zero strength
             // would otherwise "break" at installation).
@@ -208,11 +210,14 @@ void DemSystem::joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, s
     const BallKinematics* kin = kinematics_.data();
     SideForce* first = first_side.data();
     const double step_dt = evaluating_kick_ ? dt : 0.0;
+    std::size_t tan_set = settings.joints.size();  // the set whose tangents `tan` holds (none yet)
+    SmoothJointTangents tan;
     for (uint32_t k = t.first[b0]; k < t.first[b1]; ++k) {
         const uint32_t a = t.i[k], b = t.j[k];
         const BallKinematics& A = kin[a];
         const BallKinematics& B = kin[b];
         const SmoothJointModel& law = settings.joints[t.set[k]].law;
+        if (t.set[k] != tan_set) tan = smooth_joint_tangents(law), tan_set = t.set[k];
         if (t.active[k] && !t.state[k].bonded) {
             // An unbonded joint contact ends (PHYSICS.md 4.3) when the balls have slid past each other along
             // the joint (their discs projected on the plane no longer overlap: tangential offset > R1 + R2;
@@ -256,8 +261,8 @@ void DemSystem::joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, s
         SmoothJointState& st = t.state[k];
         const SmoothJointState before = st;
         double slip = 0, dilation = 0;
-        const JointBreak broke = smooth_joint_update(st, law, t.area[k], t.njx[k], t.njy[k], t.njz[k], pk.vx, pk.vy,
-                                                     pk.vz, step_dt, &slip, &dilation);
+        const JointBreak broke = smooth_joint_update(st, law, tan, t.area[k], t.njx[k], t.njy[k], t.njz[k], pk.vx,
+                                                     pk.vy, pk.vz, step_dt, &slip, &dilation);
         sum.dilation += dilation;
         if (broke == JointBreak::none) sum.slip += slip;
         if (broke != JointBreak::none) {

@@ -130,34 +130,39 @@ void DemSystem::rebuild_neighbors() {
     ++rebuilds;
 }
 
-bool DemSystem::needs_rebuild() const {
+bool DemSystem::needs_rebuild(double max_displacement2) const {
     const double half_skin = 0.5 * settings.skin;
     for (double t : wall_travel)
         if (t > half_skin) return true;
-    const std::size_t n = balls.size();
-    double max2 = 0;
-#pragma omp parallel for schedule(static) reduction(max : max2) if (n > kParallelMin)
-    for (std::size_t b = 0; b < n; ++b) {
-        const double dx = balls.x[b] - ref_x[b], dy = balls.y[b] - ref_y[b], dz = balls.z[b] - ref_z[b];
-        max2 = std::max(max2, dx * dx + dy * dy + dz * dz);
-    }
-    return max2 > half_skin * half_skin;
+    return max_displacement2 > half_skin * half_skin;
 }
 
 void DemSystem::step() {
     PhaseClock clock;
     PhaseTimes& t = phase_times;
     // 1. First half kick and drift (velocity Verlet, PHYSICS.md 1.2), with the forces of the last
-    //    evaluation (local damping included). Gravity work is m g . dx, exact for the drift.
+    //    evaluation (local damping included). Gravity work is m g . dx, exact for the drift. The same pass
+    //    over the balls packs their kinematics for the force loops, takes the largest displacement since
+    //    the last rebuild and tests the domain: one read of the ball arrays instead of four.
     const std::size_t n = balls.size();
     const double h = 0.5 * dt;
     const Vec3 g = settings.gravity;
     Particles& p = balls;
     const ExternalLoads& ext = external;
     const bool fluid = ext.active();
+    kinematics_.resize(n);
+    BallKinematics* kin = kinematics_.data();
+    const Vec3 lo = settings.domain_min, hi = settings.domain_max;
     struct Work {
         double body = 0, fluid = 0;
-        Work& operator+=(const Work& o) { body += o.body, fluid += o.fluid; return *this; }
+        double max_displacement2 = 0;  // a maximum and a flag: exact in any order
+        bool outside = false;
+        Work& operator+=(const Work& o) {
+            body += o.body, fluid += o.fluid;
+            max_displacement2 = std::max(max_displacement2, o.max_displacement2);
+            outside = outside || o.outside;
+            return *this;
+        }
     };
     const Work work = deterministic_sum<Work>(n, [&](std::size_t b) {
         Work w;
@@ -176,6 +181,12 @@ void DemSystem::step() {
         p.wz[b] += h * p.tz[b] * p.inv_inertia[b];
         const double dx = dt * p.vx[b], dy = dt * p.vy[b], dz = dt * p.vz[b];
         p.x[b] += dx, p.y[b] += dy, p.z[b] += dz;
+        kin[b] = {p.x[b], p.y[b], p.z[b], p.radius[b], p.vx[b], p.vy[b], p.vz[b], p.mass[b],
+                  p.wx[b], p.wy[b], p.wz[b], 0.0};
+        const double ux = p.x[b] - ref_x[b], uy = p.y[b] - ref_y[b], uz = p.z[b] - ref_z[b];
+        w.max_displacement2 = ux * ux + uy * uy + uz * uz;
+        w.outside = !(p.x[b] >= lo.x && p.x[b] <= hi.x && p.y[b] >= lo.y && p.y[b] <= hi.y && p.z[b] >= lo.z &&
+                      p.z[b] <= hi.z);
         if (im > 0) {
             w.body = p.mass[b] * (g.x * dx + g.y * dy + g.z * dz);
             // The explicit fluid force is constant over the step, like gravity: its work is F . dx.
@@ -196,13 +207,16 @@ void DemSystem::step() {
 
     // 3. Verlet lists: rebuilt when a ball moved more than half the skin since the last rebuild.
     bool rebuilt = false;
-    if (needs_rebuild()) {
+    if (needs_rebuild(work.max_displacement2)) {
         rebuild_neighbors();
         rebuilt = true;
     }
     clock.lap(t.rebuild);
 
-    // 4. Forces at the new positions, then the second half kick.
+    // 4. Forces at the new positions, then the second half kick. (A rebuild does not reorder the balls: the
+    //    kinematics packed above stay valid.)
+    outside_domain_ = work.outside;
+    kinematics_packed_ = true;
     compute_forces(true);  // times its own phases
     ++step_index;
     time += dt;
@@ -227,7 +241,8 @@ void DemSystem::compute_forces(bool kick) {
     // Without a kick this evaluates the forces of the present state: the incremental laws (shear springs,
     // bonds, joints) then add no increment.
     evaluating_kick_ = kick;
-    pack_kinematics();
+    if (!kinematics_packed_) pack_kinematics();  // step() packs them in its first pass
+    kinematics_packed_ = false;
     clock.lap(phase_times.pack);
     const Dissipation ball = ball_contact_forces();
     clock.lap(phase_times.ball_contacts);
@@ -274,7 +289,7 @@ struct ContactStaging {
 /// The linear law on the staged rows of a chunk. The model's choices are template parameters, resolved
 /// once per call (DESIGN.md: no model switch inside the hot loop), so the loop vectorizes.
 template <bool Deform, Dashpot Mode, bool Tension, bool Rolling>
-void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double step_dt, double overlap_limit) {
+[[gnu::noinline]] void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double step_dt, double overlap_limit) {
     const std::size_t count = st.count;  // a local bound: the stores below cannot change it
     const double kn_direct = model.kn, ks_direct = model.ks, emod = model.emod, kratio = model.kratio;
     const double beta_n = model.damping_normal, beta_s = model.damping_shear, friction = model.friction;
@@ -314,7 +329,7 @@ void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double s
     double* __restrict mrz = st.mrz;
     double* __restrict rolling = st.rolling;
     int overlap_fault = 0;
-#pragma omp simd reduction(| : overlap_fault)
+#pragma GCC ivdep
     for (std::size_t q = 0; q < count; ++q) {
         const double d = std::sqrt(ex[q] * ex[q] + ey[q] * ey[q] + ez[q] * ez[q]);
         const double inv = 1.0 / d;
@@ -423,6 +438,12 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
             const std::size_t b0 = chunk * kBallChunk, b1 = std::min(n, b0 + kBallChunk);
             for (std::size_t b = b0; b < b1; ++b) first[b] = {};
             Dissipation sum;
+            // The i side of the ball whose rows are being scattered, summed in registers and stored whole
+            // after each row (a store, no reload: the rows of one ball follow each other, sorted by i). The
+            // order of the sums is the rows' order, as before, so the bits are those of a per-row
+            // read-modify-write of first[i].
+            uint32_t owner = static_cast<uint32_t>(b0);
+            SideForce own{};
             for (std::size_t begin = c.first[b0]; begin < c.first[b1]; begin += kChunk) {
                 const std::size_t end = std::min<std::size_t>(c.first[b1], begin + kChunk);
                 // 1. Gather the touching rows. Every row is written to the next staging slot and the slot
@@ -461,6 +482,8 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
                 //    in row order; energies in row order.
                 for (std::size_t q = 0; q < m; ++q) {
                     const uint32_t k = st.row[q];
+                    // The j-side slots are scattered over the table: ask for a later row's line ahead.
+                    if (q + kPrefetchRows < m) __builtin_prefetch(&c.second_force[c.second_slot[st.row[q + kPrefetchRows]]], 1);
                     c.sx[k] = st.sx[q], c.sy[k] = st.sy[q], c.sz[k] = st.sz[q];
                     c.normal_force[k] = st.fn[q];
                     const double fx = st.fx[q], fy = st.fy[q], fz = st.fz[q];
@@ -468,9 +491,15 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
                     const double la = st.la[q], lb = st.lb[q];
                     SideForce& second = c.second_force[c.second_slot[k]];
                     second = {fx, fy, fz, lb * cx, lb * cy, lb * cz};
-                    SideForce& a = first[c.i[k]];
-                    a.fx -= fx, a.fy -= fy, a.fz -= fz;
-                    a.mx += la * cx, a.my += la * cy, a.mz += la * cz;
+                    const uint32_t i = c.i[k];
+                    const bool same = i == owner;  // a select, not a branch: a ball has ~2 touching rows
+                    own.fx = (same ? own.fx : 0.0) - fx;
+                    own.fy = (same ? own.fy : 0.0) - fy;
+                    own.fz = (same ? own.fz : 0.0) - fz;
+                    own.mx = (same ? own.mx : 0.0) + la * cx;
+                    own.my = (same ? own.my : 0.0) + la * cy;
+                    own.mz = (same ? own.mz : 0.0) + la * cz;
+                    owner = i;
                     sum.slip += st.slip[q];
                     sum.dashpot += st.dashpot[q];
                     if (rolling) {
@@ -478,9 +507,10 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
                         const double mx = st.mrx[q], my = st.mry[q], mz = st.mrz[q];
                         c.mrx[k] = mx, c.mry[k] = my, c.mrz[k] = mz;
                         second.mx += mx, second.my += my, second.mz += mz;
-                        a.mx -= mx, a.my -= my, a.mz -= mz;
+                        own.mx -= mx, own.my -= my, own.mz -= mz;
                         sum.rolling += st.rolling[q];
                     }
+                    first[i] = own;
                 }
             }
             // 4. The chunk's bonds and joint rows (dem_bonds.cpp), after its linear rows.
@@ -495,6 +525,70 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
     return total;
 }
 
+namespace {
+
+/// The touching ball-wall rows of a piece of the wall table, in structure-of-arrays, for the vectorized law.
+/// Each wall has its own model, so the law's parameters are staged per row.
+constexpr std::size_t kWallChunk = 256;
+
+struct WallStaging {
+    std::size_t count = 0;
+    uint32_t row[kWallChunk];
+    double nx[kWallChunk], ny[kWallChunk], nz[kWallChunk], overlap[kWallChunk], lever[kWallChunk];
+    double vx[kWallChunk], vy[kWallChunk], vz[kWallChunk], spin[kWallChunk];
+    double kn[kWallChunk], ks[kWallChunk], cn[kWallChunk], cs[kWallChunk], friction[kWallChunk];
+    double tension[kWallChunk];                                 // 1: the normal dashpot may pull
+    double sx[kWallChunk], sy[kWallChunk], sz[kWallChunk];      // shear force history in, then out
+    double fx[kWallChunk], fy[kWallChunk], fz[kWallChunk], fn[kWallChunk], slip[kWallChunk], dashpot[kWallChunk];
+};
+
+/// The linear law on the staged wall rows (the ball is body 2, the wall body 1).
+[[gnu::noinline]] void evaluate_staged_walls(WallStaging& st, double step_dt) {
+    const std::size_t count = st.count;
+    const double* __restrict nx = st.nx;
+    const double* __restrict ny = st.ny;
+    const double* __restrict nz = st.nz;
+    const double* __restrict overlap = st.overlap;
+    const double* __restrict vx = st.vx;
+    const double* __restrict vy = st.vy;
+    const double* __restrict vz = st.vz;
+    const double* __restrict spin = st.spin;
+    const double* __restrict kn = st.kn;
+    const double* __restrict ks = st.ks;
+    const double* __restrict cn = st.cn;
+    const double* __restrict cs = st.cs;
+    const double* __restrict friction = st.friction;
+    const double* __restrict tension = st.tension;
+    double* __restrict sx = st.sx;
+    double* __restrict sy = st.sy;
+    double* __restrict sz = st.sz;
+    double* __restrict fx = st.fx;
+    double* __restrict fy = st.fy;
+    double* __restrict fz = st.fz;
+    double* __restrict fn = st.fn;
+    double* __restrict slip = st.slip;
+    double* __restrict dashpot = st.dashpot;
+#pragma GCC ivdep
+    for (std::size_t q = 0; q < count; ++q) {
+        LinearInput in;
+        in.nx = nx[q], in.ny = ny[q], in.nz = nz[q];
+        in.overlap = overlap[q];
+        in.vx = vx[q], in.vy = vy[q], in.vz = vz[q];
+        in.kn = kn[q], in.ks = ks[q], in.cn = cn[q], in.cs = cs[q];
+        in.friction = friction[q];
+        in.dashpot_tension = tension[q] != 0;
+        in.dt = step_dt;
+        in.spin = spin[q];
+        const LinearOutput out = linear_force(in, sx[q], sy[q], sz[q]);
+        fx[q] = out.fx, fy[q] = out.fy, fz[q] = out.fz;
+        fn[q] = out.normal_force;
+        slip[q] = out.slip_energy;
+        dashpot[q] = out.dashpot_energy;
+    }
+}
+
+}  // namespace
+
 DemSystem::Dissipation DemSystem::wall_contact_forces() {
     const BallKinematics* kin = kinematics_.data();
     double step_dt = dt;
@@ -504,61 +598,92 @@ DemSystem::Dissipation DemSystem::wall_contact_forces() {
     if (!evaluating_kick_) step_dt = 0.0;  // an evaluation of the present state adds no shear increment
     const std::size_t nblocks = (wrows + kReductionBlock - 1) / kReductionBlock;
     std::vector<Dissipation> partial(nblocks);
-    // Ball-wall contacts: the wall is body 1 (velocity v_wall, no rotation), the ball body 2.
-#pragma omp parallel for schedule(static) if (wrows > kParallelMin)
-    for (std::size_t blk = 0; blk < nblocks; ++blk) {
-        Dissipation sum;
-        const std::size_t end = std::min(wrows, (blk + 1) * kReductionBlock);
-        for (std::size_t k = blk * kReductionBlock; k < end; ++k) {
-            const BallKinematics& B = kin[wc.ball[k]];
-            const Wall& wall = walls[wc.wall[k]];
-            const double nx = wall.normal.x, ny = wall.normal.y, nz = wall.normal.z;
-            const double dist = (B.x - wall.point.x) * nx + (B.y - wall.point.y) * ny + (B.z - wall.point.z) * nz;
-            const double overlap = B.r - dist;
-            if (overlap <= 0) {
-                wc.sx[k] = wc.sy[k] = wc.sz[k] = 0;
-                if (wc.rolling) wc.mrx[k] = wc.mry[k] = wc.mrz[k] = 0;
-                wc.fx[k] = wc.fy[k] = wc.fz[k] = 0;
-                wc.mx[k] = wc.my[k] = wc.mz[k] = 0;
-                wc.normal_force[k] = 0;
-                continue;
+    // Ball-wall contacts: the wall is body 1 (velocity v_wall, no rotation), the ball body 2. Gather, law and
+    // scatter per piece, as the ball rows (ball_contact_forces).
+#pragma omp parallel if (wrows > kParallelMin)
+    {
+        WallStaging st;  // per thread
+#pragma omp for schedule(static)
+        for (std::size_t blk = 0; blk < nblocks; ++blk) {
+            Dissipation sum;
+            const std::size_t blk_end = std::min(wrows, (blk + 1) * kReductionBlock);
+            for (std::size_t begin = blk * kReductionBlock; begin < blk_end; begin += kWallChunk) {
+                const std::size_t end = std::min(blk_end, begin + kWallChunk);
+                // 1. Gather: every row is written to the next slot, kept only if it touches (no branch on
+                //    touching). A row that is apart loses its force and history: one whose normal force is
+                //    not 0 (it touched at the last evaluation) or, just after a rebuild (which carries only the
+                //    history), whose shear force or rolling moment is not.
+                std::size_t m = 0;
+                int fault = 0;
+                for (std::size_t k = begin; k < end; ++k) {
+                    const BallKinematics& B = kin[wc.ball[k]];
+                    const Wall& wall = walls[wc.wall[k]];
+                    const double nx = wall.normal.x, ny = wall.normal.y, nz = wall.normal.z;
+                    const double dist =
+                        (B.x - wall.point.x) * nx + (B.y - wall.point.y) * ny + (B.z - wall.point.z) * nz;
+                    const double overlap = B.r - dist;
+                    const bool touching = overlap > 0;
+                    fault |= touching & (overlap > overlap_limit * B.r);
+                    const double l = B.r - 0.5 * overlap;
+                    const double qx = l * B.wx, qy = l * B.wy, qz = l * B.wz;
+                    const LinearModel& wm = wall.contact;
+                    const Stiffness s = linear_stiffness(wm, B.r, 0.0);
+                    st.row[m] = static_cast<uint32_t>(k);
+                    st.nx[m] = nx, st.ny[m] = ny, st.nz[m] = nz;
+                    st.overlap[m] = overlap, st.lever[m] = l;
+                    st.vx[m] = B.vx - wall.velocity.x - (qy * nz - qz * ny);
+                    st.vy[m] = B.vy - wall.velocity.y - (qz * nx - qx * nz);
+                    st.vz[m] = B.vz - wall.velocity.z - (qx * ny - qy * nx);
+                    st.spin[m] = pair_spin(0, 0, 0, B.wx, B.wy, B.wz, nx, ny, nz, step_dt);  // the wall does not rotate
+                    st.kn[m] = s.kn, st.ks[m] = s.ks;
+                    st.cn[m] = dashpot_coefficient(wm.dashpot, wm.damping_normal, B.m, s.kn);  // m_c = the ball's mass
+                    st.cs[m] = dashpot_coefficient(wm.dashpot, wm.damping_shear, B.m, s.ks);
+                    st.friction[m] = wm.friction;
+                    st.tension[m] = wm.dashpot_tension ? 1.0 : 0.0;
+                    st.sx[m] = wc.sx[k], st.sy[m] = wc.sy[k], st.sz[m] = wc.sz[k];
+                    m += touching ? 1 : 0;
+                    const bool loaded = (wc.normal_force[k] != 0) | (wc.sx[k] != 0) | (wc.sy[k] != 0) |
+                                        (wc.sz[k] != 0) |
+                                        (wc.rolling && ((wc.mrx[k] != 0) | (wc.mry[k] != 0) | (wc.mrz[k] != 0)));
+                    if (!touching & loaded) {
+                        wc.sx[k] = wc.sy[k] = wc.sz[k] = 0;
+                        if (wc.rolling) wc.mrx[k] = wc.mry[k] = wc.mrz[k] = 0;
+                        wc.fx[k] = wc.fy[k] = wc.fz[k] = 0;
+                        wc.mx[k] = wc.my[k] = wc.mz[k] = 0;
+                        wc.normal_force[k] = 0;
+                    }
+                }
+                st.count = m;
+                if (fault) sum.overlap_fault = true;
+                // 2. The law.
+                evaluate_staged_walls(st, step_dt);
+                // 3. Scatter in row order: the force and moment on the ball, the history; energies.
+                for (std::size_t q = 0; q < m; ++q) {
+                    const uint32_t k = st.row[q];
+                    const double nx = st.nx[q], ny = st.ny[q], nz = st.nz[q], l = st.lever[q];
+                    const double fx = st.fx[q], fy = st.fy[q], fz = st.fz[q];
+                    wc.sx[k] = st.sx[q], wc.sy[k] = st.sy[q], wc.sz[k] = st.sz[q];
+                    wc.fx[k] = fx, wc.fy[k] = fy, wc.fz[k] = fz;
+                    wc.mx[k] = -l * (ny * fz - nz * fy);
+                    wc.my[k] = -l * (nz * fx - nx * fz);
+                    wc.mz[k] = -l * (nx * fy - ny * fx);
+                    wc.normal_force[k] = st.fn[q];
+                    sum.slip += st.slip[q];
+                    sum.dashpot += st.dashpot[q];
+                    const LinearModel& wm = walls[wc.wall[k]].contact;
+                    if (wm.rolling_friction > 0) {
+                        // Rolling resistance against the wall (R_eff = R, the wall does not rotate), on the ball.
+                        const BallKinematics& B = kin[wc.ball[k]];
+                        const double kr = rolling_stiffness(st.ks[q], B.r, 0.0);
+                        const double limit = wm.rolling_friction * rolling_radius(B.r, 0.0) * st.fn[q];
+                        sum.rolling += rolling_resistance(wc.mrx[k], wc.mry[k], wc.mrz[k], nx, ny, nz, st.spin[q],
+                                                          B.wx, B.wy, B.wz, kr, limit, step_dt);
+                        wc.mx[k] += wc.mrx[k], wc.my[k] += wc.mry[k], wc.mz[k] += wc.mrz[k];
+                    }
+                }
             }
-            if (overlap > overlap_limit * B.r) sum.overlap_fault = true;
-            const double l = B.r - 0.5 * overlap;
-            const double qx = l * B.wx, qy = l * B.wy, qz = l * B.wz;
-            LinearInput in;
-            in.nx = nx, in.ny = ny, in.nz = nz;
-            in.overlap = overlap;
-            in.vx = B.vx - wall.velocity.x - (qy * nz - qz * ny);
-            in.vy = B.vy - wall.velocity.y - (qz * nx - qx * nz);
-            in.vz = B.vz - wall.velocity.z - (qx * ny - qy * nx);
-            const LinearModel& wm = wall.contact;
-            const Stiffness s = linear_stiffness(wm, B.r, 0.0);
-            in.kn = s.kn, in.ks = s.ks;
-            in.cn = dashpot_coefficient(wm.dashpot, wm.damping_normal, B.m, s.kn);  // m_c = the ball's mass
-            in.cs = dashpot_coefficient(wm.dashpot, wm.damping_shear, B.m, s.ks);
-            in.friction = wm.friction;
-            in.dashpot_tension = wm.dashpot_tension;
-            in.dt = step_dt;
-            in.spin = pair_spin(0, 0, 0, B.wx, B.wy, B.wz, nx, ny, nz, step_dt);  // the wall does not rotate
-            const LinearOutput out = linear_force(in, wc.sx[k], wc.sy[k], wc.sz[k]);
-            wc.fx[k] = out.fx, wc.fy[k] = out.fy, wc.fz[k] = out.fz;
-            wc.mx[k] = -l * (ny * out.fz - nz * out.fy);
-            wc.my[k] = -l * (nz * out.fx - nx * out.fz);
-            wc.mz[k] = -l * (nx * out.fy - ny * out.fx);
-            wc.normal_force[k] = out.normal_force;
-            sum.slip += out.slip_energy;
-            sum.dashpot += out.dashpot_energy;
-            if (wm.rolling_friction > 0) {
-                // Rolling resistance against the wall (R_eff = R, the wall does not rotate), on the ball.
-                const double kr = rolling_stiffness(s.ks, B.r, 0.0);
-                const double limit = wm.rolling_friction * rolling_radius(B.r, 0.0) * out.normal_force;
-                sum.rolling += rolling_resistance(wc.mrx[k], wc.mry[k], wc.mrz[k], nx, ny, nz, in.spin, B.wx, B.wy,
-                                                  B.wz, kr, limit, step_dt);
-                wc.mx[k] += wc.mrx[k], wc.my[k] += wc.mry[k], wc.mz[k] += wc.mrz[k];
-            }
+            partial[blk] = sum;
         }
-        partial[blk] = sum;
     }
     Dissipation total;
     for (const Dissipation& d : partial) total += d;
@@ -682,13 +807,10 @@ void DemSystem::check_faults() {
     const Particles& p = balls;
     const std::size_t n = p.size();
     const Vec3 lo = settings.domain_min, hi = settings.domain_max;
-    // The domain test is cheap; the scan for the first offending ball runs only when a fault is seen.
-    bool outside = false;
-#pragma omp parallel for schedule(static) reduction(|| : outside) if (n > kParallelMin)
-    for (std::size_t b = 0; b < n; ++b) {
-        outside = outside || !(p.x[b] >= lo.x && p.x[b] <= hi.x && p.y[b] >= lo.y && p.y[b] <= hi.y &&
-                               p.z[b] >= lo.z && p.z[b] <= hi.z);
-    }
+    // The domain test was taken in step()'s first pass (the positions have not moved since); the scan for the
+    // first offending ball runs only when a fault is seen.
+    const bool outside = outside_domain_;
+    outside_domain_ = false;
     if (!outside && fault_ == StepFault::none) return;
     const StepFault fault = fault_;
     fault_ = StepFault::none;

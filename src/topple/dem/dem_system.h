@@ -234,10 +234,14 @@ private:
     /// energy now (PHYSICS.md 5).
     void restart_energy_ledger();
     void gather_and_kick(bool kick);  ///< per ball: sum rows, gravity, local damping, second half kick
-    bool needs_rebuild() const;
+    /// A rebuild is due: a wall or a ball (its largest squared displacement since the last rebuild given) has
+    /// moved more than half the skin.
+    bool needs_rebuild(double max_displacement2) const;
     void check_faults();
     NeighborGrid grid_;
     std::vector<BallKinematics> kinematics_;
+    bool kinematics_packed_ = false;  ///< step() packed kinematics_ for the next force evaluation
+    bool outside_domain_ = false;     ///< step()'s first pass found a ball outside the domain
     std::vector<uint8_t> bond_keep_;  ///< per bond: 0 when it broke in this evaluation
     bool evaluating_kick_ = false;    ///< compute_forces of a step (cracks and energies count) or a re-evaluation
 

@@ -30,7 +30,7 @@ struct Stiffness {
 /// Deformability (PHYSICS.md 2.3): A = pi rbar^2, rbar = min(R1, R2) or R1 for a wall;
 /// L = R1 + R2, or R1 for a wall; kn = A E*/L, ks = kn/kratio.
 inline Stiffness deformability_stiffness(double emod, double kratio, double r1, double r2) {
-    const double rbar = r2 > 0 ? std::fmin(r1, r2) : r1;
+    const double rbar = r2 > 0 ? (r1 < r2 ? r1 : r2) : r1;  // not std::fmin: its NaN rule does not vectorize
     const double length = r2 > 0 ? r1 + r2 : r1;
     const double kn = std::numbers::pi * rbar * rbar * emod / length;
     return {kn, kn / kratio};
@@ -85,13 +85,12 @@ inline double dashpot_coefficient(Dashpot mode, double ratio_or_gamma, double m_
 /// the trial load (tx, ty, tz) = old - k d is held at |t| <= limit, in place. The part of the increment d that
 /// is not elastic, d_slip = d + (new - old)/k, dissipates -1/2 (old + new) . d_slip (PHYSICS.md 5); `old` is
 /// (rx, ry, rz), the stored load after rotate_tangential. Branch-free (selects), for the contact loops.
-struct SpringCap {
-    bool slipped;       ///< the trial exceeded the limit
-    double dissipated;  ///< [J], 0 when it did not slip
-};
-
-[[gnu::always_inline]] inline SpringCap cap_spring(double& tx, double& ty, double& tz, double rx, double ry, double rz,
-                                                   double dx, double dy, double dz, double k, double limit) {
+/// Returns the energy dissipated [J] (0 when it did not slip); `slipped` tells whether the trial exceeded the
+/// limit. (An out-parameter, not a returned struct: GCC 12 keeps a {bool, double} aggregate in memory once the
+/// flag is read, and the contact loop then does not vectorize.)
+[[gnu::always_inline]] inline double cap_spring(double& tx, double& ty, double& tz, double rx, double ry, double rz,
+                                                double dx, double dy, double dz, double k, double limit,
+                                                bool& slipped) {
     const double t2 = tx * tx + ty * ty + tz * tz;
     const bool slip = t2 > limit * limit;
     const double scale_raw = limit / std::sqrt(t2 > 0 ? t2 : 1.0);
@@ -101,7 +100,8 @@ struct SpringCap {
     const double uy = dy + (ty - ry) / k;
     const double uz = dz + (tz - rz) / k;
     const double dissipated = -0.5 * ((rx + tx) * ux + (ry + ty) * uy + (rz + tz) * uz);
-    return {slip, slip ? dissipated : 0.0};
+    slipped = slip;
+    return slip ? dissipated : 0.0;
 }
 
 /// The rigid spin of a pair about its contact normal in one step, ((w1 + w2)/2 . n) dt [rad] (PHYSICS.md 2.1:
@@ -159,10 +159,10 @@ struct LinearOutput {
     // Coulomb: the spring is held at the limit when the trial force exceeds it; the slip displacement
     // is the part of the increment v_t dt that is not elastic (cap_spring); the shear dashpot is off while
     // slipping.
-    const SpringCap cap = cap_spring(tx, ty, tz, rx, ry, rz, vtx * in.dt, vty * in.dt, vtz * in.dt, in.ks,
-                                     in.friction * fn_spring);
-    out.slip_energy = cap.dissipated;
-    const double cs = cap.slipped ? 0.0 : in.cs;
+    bool slipped;
+    out.slip_energy = cap_spring(tx, ty, tz, rx, ry, rz, vtx * in.dt, vty * in.dt, vtz * in.dt, in.ks,
+                                 in.friction * fn_spring, slipped);
+    const double cs = slipped ? 0.0 : in.cs;
     const double dx = -cs * vtx, dy = -cs * vty, dz = -cs * vtz;
     sx = tx, sy = ty, sz = tz;
     out.fx = fn * in.nx + tx + dx;
@@ -211,9 +211,10 @@ inline double rolling_stiffness(double ks, double r1, double r2) {
     const double wn = wx * nx + wy * ny + wz * nz;
     const double bx = (wx - wn * nx) * dt, by = (wy - wn * ny) * dt, bz = (wz - wn * nz) * dt;  // dtheta_b
     double tx = rx - kr * bx, ty = ry - kr * by, tz = rz - kr * bz;
-    const SpringCap cap = cap_spring(tx, ty, tz, rx, ry, rz, bx, by, bz, kr, limit);
+    bool slipped;
+    const double dissipated = cap_spring(tx, ty, tz, rx, ry, rz, bx, by, bz, kr, limit, slipped);
     mx = tx, my = ty, mz = tz;
-    return cap.dissipated;
+    return dissipated;
 }
 
 /// Strain energy of the rolling spring, |M_r|^2/(2 kr) [J].

@@ -110,12 +110,23 @@ inline double joint_strain_energy(const SmoothJointState& s, double area, const 
     return 0.5 * (s.fn * s.fn / (area * m.kn) + s2 / (area * m.ks));
 }
 
+/// The tangents of a model's angles, tan(phi_b) and tan(psi): a contact loop computes them once per set,
+/// not once per contact and step (the law's bits are the same either way).
+struct SmoothJointTangents {
+    double friction_bonded = 0;  ///< tan(friction_angle_bonded)
+    double dilation = 0;         ///< tan(dilation_angle)
+};
+
+inline SmoothJointTangents smooth_joint_tangents(const SmoothJointModel& m) {
+    return {std::tan(m.friction_angle_bonded), std::tan(m.dilation_angle)};
+}
+
 namespace detail {
 
 /// The unbonded (or broken) law, PHYSICS.md 4.3, for one step whose normal increment is already in
 /// s.un. fs_old is the shear force before the step (in the plane), dus the shear displacement increment.
-inline void smooth_joint_unbonded(SmoothJointState& s, const SmoothJointModel& m, double area, Vec3 fs_old,
-                                  Vec3 dus, double* slip_energy, double* dilation_work) {
+inline void smooth_joint_unbonded(SmoothJointState& s, const SmoothJointModel& m, double tan_dilation, double area,
+                                  Vec3 fs_old, Vec3 dus, double* slip_energy, double* dilation_work) {
     const double kna = m.kn * area, ksa = m.ks * area;
     const double closure = s.dilation - s.un;  // > 0: the faces are pressed together
     Vec3 fs{};
@@ -132,7 +143,7 @@ inline void smooth_joint_unbonded(SmoothJointState& s, const SmoothJointModel& m
             // Coulomb slip; the limit uses F_n before this step's dilation (Mas Ivars 2011, PFC).
             fs = (limit / t) * trial;
             const double excess = t - limit;
-            const double dd = excess / ksa * std::tan(m.dilation_angle);  // tan(psi) x slip displacement
+            const double dd = excess / ksa * tan_dilation;  // tan(psi) x slip displacement
             s.dilation += dd;
             fn = kna * std::fmax(0.0, s.dilation - s.un);  // = fn_trial + excess (kn/ks) tan(psi)
             dil = 0.5 * (fn_trial + fn) * dd;              // work of F_n over the dilation opening
@@ -170,9 +181,10 @@ inline void smooth_joint_unbonded(SmoothJointState& s, const SmoothJointModel& m
 /// *dilation_work (if non-null) this step's work of F_n over the dilation opening [J], the strain
 /// energy dilation puts into the normal spring (a source: W_boundary + W_dil = dE_strain + E_slip).
 /// Both are overwritten, not accumulated. Returns the break mode of this step.
-inline JointBreak smooth_joint_update(SmoothJointState& s, const SmoothJointModel& m, double area, double njx,
-                                      double njy, double njz, double vx, double vy, double vz, double dt,
-                                      double* slip_energy, double* dilation_work) {
+/// `tan` holds smooth_joint_tangents(m); the overload below computes it.
+inline JointBreak smooth_joint_update(SmoothJointState& s, const SmoothJointModel& m, const SmoothJointTangents& tan,
+                                      double area, double njx, double njy, double njz, double vx, double vy,
+                                      double vz, double dt, double* slip_energy, double* dilation_work) {
     const Vec3 nj{njx, njy, njz};
     const Vec3 du{vx * dt, vy * dt, vz * dt};
     const double dun = dot(du, nj);
@@ -184,7 +196,7 @@ inline JointBreak smooth_joint_update(SmoothJointState& s, const SmoothJointMode
     s.un += dun;
 
     if (!s.bonded) {
-        detail::smooth_joint_unbonded(s, m, area, fs_old, dus, slip_energy, dilation_work);
+        detail::smooth_joint_unbonded(s, m, tan.dilation, area, fs_old, dus, slip_energy, dilation_work);
         return JointBreak::none;
     }
 
@@ -194,7 +206,7 @@ inline JointBreak smooth_joint_update(SmoothJointState& s, const SmoothJointMode
     JointBreak mode = JointBreak::none;
     if (fn < 0 && -sigma >= m.tensile_strength)
         mode = JointBreak::tension;
-    else if (tau > 0 && tau >= m.cohesion + sigma * std::tan(m.friction_angle_bonded))
+    else if (tau > 0 && tau >= m.cohesion + sigma * tan.friction_bonded)
         mode = JointBreak::shear;
     if (mode == JointBreak::none) {
         s.fn = fn;
@@ -204,8 +216,15 @@ inline JointBreak smooth_joint_update(SmoothJointState& s, const SmoothJointMode
         return mode;
     }
     s.bonded = false;
-    detail::smooth_joint_unbonded(s, m, area, fs_old, dus, slip_energy, dilation_work);
+    detail::smooth_joint_unbonded(s, m, tan.dilation, area, fs_old, dus, slip_energy, dilation_work);
     return mode;
+}
+
+inline JointBreak smooth_joint_update(SmoothJointState& s, const SmoothJointModel& m, double area, double njx,
+                                      double njy, double njz, double vx, double vy, double vz, double dt,
+                                      double* slip_energy, double* dilation_work) {
+    return smooth_joint_update(s, m, smooth_joint_tangents(m), area, njx, njy, njz, vx, vy, vz, dt, slip_energy,
+                               dilation_work);
 }
 
 }  // namespace topple::dem
