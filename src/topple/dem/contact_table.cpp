@@ -77,6 +77,9 @@ void merge_table(Table& table, const std::vector<uint32_t>& new_a, const std::ve
     next.*A = new_a;
     next.*B = new_b;
     merge_sorted(table.*A, table.*B, new_a, new_b, [&](std::size_t o, std::size_t k) {
+        // The last normal force too: the force pass knows by it that the pair touched, and clears its history
+        // if it has come apart (tests/unit/test_dem_contact_opening.cpp).
+        next.normal_force[k] = table.normal_force[o];
         next.sx[k] = table.sx[o];
         next.sy[k] = table.sy[o];
         next.sz[k] = table.sz[o];

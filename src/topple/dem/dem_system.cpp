@@ -448,8 +448,8 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
                 const std::size_t end = std::min<std::size_t>(c.first[b1], begin + kChunk);
                 // 1. Gather the touching rows. Every row is written to the next staging slot and the slot
                 //    is kept only if the row touches: no branch on touching, which is unpredictable. A row
-                //    that was touching and is now apart loses its force and shear history (rare: a
-                //    well-predicted branch).
+                //    that was touching (its normal force is not 0; a rebuild carries it) and is now apart loses
+                //    its force and shear history (rare: a well-predicted branch).
                 std::size_t m = 0;
                 for (std::size_t k = begin; k < end; ++k) {
                     if (k + kPrefetchRows < end) prefetch_kinematics(kin + c.j[k + kPrefetchRows]);
@@ -610,9 +610,8 @@ DemSystem::Dissipation DemSystem::wall_contact_forces() {
             for (std::size_t begin = blk * kReductionBlock; begin < blk_end; begin += kWallChunk) {
                 const std::size_t end = std::min(blk_end, begin + kWallChunk);
                 // 1. Gather: every row is written to the next slot, kept only if it touches (no branch on
-                //    touching). A row that is apart loses its force and history: one whose normal force is
-                //    not 0 (it touched at the last evaluation) or, just after a rebuild (which carries only the
-                //    history), whose shear force or rolling moment is not.
+                //    touching). A row that was touching (its normal force is not 0; a rebuild carries it) and
+                //    is now apart loses its force and history.
                 std::size_t m = 0;
                 int fault = 0;
                 for (std::size_t k = begin; k < end; ++k) {
@@ -642,10 +641,7 @@ DemSystem::Dissipation DemSystem::wall_contact_forces() {
                     st.tension[m] = wm.dashpot_tension ? 1.0 : 0.0;
                     st.sx[m] = wc.sx[k], st.sy[m] = wc.sy[k], st.sz[m] = wc.sz[k];
                     m += touching ? 1 : 0;
-                    const bool loaded = (wc.normal_force[k] != 0) | (wc.sx[k] != 0) | (wc.sy[k] != 0) |
-                                        (wc.sz[k] != 0) |
-                                        (wc.rolling && ((wc.mrx[k] != 0) | (wc.mry[k] != 0) | (wc.mrz[k] != 0)));
-                    if (!touching & loaded) {
+                    if (!touching & (wc.normal_force[k] != 0)) {
                         wc.sx[k] = wc.sy[k] = wc.sz[k] = 0;
                         if (wc.rolling) wc.mrx[k] = wc.mry[k] = wc.mrz[k] = 0;
                         wc.fx[k] = wc.fy[k] = wc.fz[k] = 0;
