@@ -39,9 +39,12 @@ test-asan: deps
 	@cmake --build --preset asan -j $(JOBS)
 	ctest --preset asan -j $(JOBS) -L unit
 
+# Both comparisons with the other codes (docs/BENCHMARKS.md): granular against LIGGGHTS, bonded against Yade;
+# each prints the median of its pairwise ratios.
 bench: build
 	bash scripts/install_deps.sh --bench
 	bash bench/run_granular.sh
+	bash bench/run_bonded.sh
 
 clean:
 	rm -rf build build-debug build-asan

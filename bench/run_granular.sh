@@ -14,6 +14,7 @@ relax=1000
 topple=$root/build/bin/topple
 [[ -x $topple ]] || { echo "build first: make build" >&2; exit 2; }
 [[ -x $anchors/run_liggghts.sh ]] || { echo "anchors not found at $anchors (set ANCHORS)" >&2; exit 2; }
+command -v liggghts > /dev/null || { echo "liggghts not installed: bash scripts/install_deps.sh --bench" >&2; exit 2; }
 work=$(mktemp -d "${TMPDIR:-/tmp}/topple_bench.XXXXXX")
 echo "# $(date -u +%FT%TZ) $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
 echo "# pairs=$pairs steps=$steps (LIGGGHTS: $relax untimed + $steps timed; Topple: $((relax + steps)) steps, all timed)"

@@ -21,17 +21,23 @@ LinearModel sticky_model() {
     return m;
 }
 
+/// No gravity, no damping, a fixed step: the contacts alone move the balls.
+DemSettings free_space() {
+    DemSettings s;
+    s.timestep_auto = false;
+    s.timestep = kDt;
+    s.gravity = {0, 0, 0};
+    s.domain_min = {-1, -1, -1};
+    s.domain_max = {1, 1, 1};
+    s.skin = kSkin;
+    s.local_damping = 0;
+    s.contact = sticky_model();
+    return s;
+}
+
 DemSystem sliding_pair() {
     DemSystem sys;
-    sys.settings.timestep_auto = false;
-    sys.settings.timestep = kDt;
-    sys.settings.gravity = {0, 0, 0};
-    sys.settings.domain_min = {-1, -1, -1};
-    sys.settings.domain_max = {1, 1, 1};
-    sys.settings.skin = kSkin;
-    sys.settings.local_damping = 0;
-    sys.settings.contact = sticky_model();
-    sys.walls.clear();
+    sys.settings = free_space();
     // Overlapping by 1e-4 R, ball 1 moving across the normal: the shear spring loads.
     sys.balls.add(0, {0, 0, 0}, {0, 0, 0}, {0, 0, 0}, kR, kDensity);
     sys.balls.add(1, {2 * kR - 1e-6, 0, 0}, {0, 1e-3, 0}, {0, 0, 0}, kR, kDensity);
@@ -64,14 +70,7 @@ TEST(ContactOpening, ShearHistoryGoesWhenTheBallsPartAtARebuild) {
 
 TEST(ContactOpening, WallShearHistoryGoesWhenTheBallLeavesAtARebuild) {
     DemSystem sys;
-    sys.settings.timestep_auto = false;
-    sys.settings.timestep = kDt;
-    sys.settings.gravity = {0, 0, 0};
-    sys.settings.domain_min = {-1, -1, -1};
-    sys.settings.domain_max = {1, 1, 1};
-    sys.settings.skin = kSkin;
-    sys.settings.local_damping = 0;
-    sys.settings.contact = sticky_model();
+    sys.settings = free_space();
     sys.walls.push_back({"floor", {0, 0, 0}, {0, 0, 1}, {0, 0, 0}, sticky_model(), {}, 0});
     sys.balls.add(0, {0, 0, kR - 1e-6}, {1e-3, 0, 0}, {0, 0, 0}, kR, kDensity);
     sys.initialize();
