@@ -16,6 +16,11 @@ namespace {
 /// sign(v) in {-1, 0, 1}, without a branch (a velocity's sign is unpredictable).
 inline double sign(double v) { return static_cast<double>((v > 0) - (v < 0)); }
 
+/// Ball b's kinematics as the force loops read them (BallKinematics): step()'s first pass and pack_kinematics().
+inline BallKinematics packed_kinematics(const Particles& p, std::size_t b) {
+    return {p.x[b], p.y[b], p.z[b], p.radius[b], p.vx[b], p.vy[b], p.vz[b], p.mass[b], p.wx[b], p.wy[b], p.wz[b], 0.0};
+}
+
 /// Adds the seconds since the last call to `into` (a named phase timer, as waLBerla's timing pools).
 class PhaseClock {
 public:
@@ -181,8 +186,7 @@ void DemSystem::step() {
         p.wz[b] += h * p.tz[b] * p.inv_inertia[b];
         const double dx = dt * p.vx[b], dy = dt * p.vy[b], dz = dt * p.vz[b];
         p.x[b] += dx, p.y[b] += dy, p.z[b] += dz;
-        kin[b] = {p.x[b], p.y[b], p.z[b], p.radius[b], p.vx[b], p.vy[b], p.vz[b], p.mass[b],
-                  p.wx[b], p.wy[b], p.wz[b], 0.0};
+        kin[b] = packed_kinematics(p, b);
         const double ux = p.x[b] - ref_x[b], uy = p.y[b] - ref_y[b], uz = p.z[b] - ref_z[b];
         w.max_displacement2 = ux * ux + uy * uy + uz * uz;
         w.outside = !(p.x[b] >= lo.x && p.x[b] <= hi.x && p.y[b] >= lo.y && p.y[b] <= hi.y && p.z[b] >= lo.z &&
@@ -232,8 +236,7 @@ void DemSystem::pack_kinematics() {
     kinematics_.resize(n);
 #pragma omp parallel for schedule(static) if (n > kParallelMin)
     for (std::size_t b = 0; b < n; ++b)
-        kinematics_[b] = {p.x[b], p.y[b], p.z[b], p.radius[b], p.vx[b], p.vy[b], p.vz[b], p.mass[b],
-                          p.wx[b], p.wy[b], p.wz[b], 0.0};
+        kinematics_[b] = packed_kinematics(p, b);
 }
 
 void DemSystem::compute_forces(bool kick) {
@@ -289,7 +292,8 @@ struct ContactStaging {
 /// The linear law on the staged rows of a chunk. The model's choices are template parameters, resolved
 /// once per call (DESIGN.md: no model switch inside the hot loop), so the loop vectorizes.
 template <bool Deform, Dashpot Mode, bool Tension, bool Rolling>
-[[gnu::noinline]] void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double step_dt, double overlap_limit) {
+[[gnu::noinline]] void evaluate_staged_rows(ContactStaging& st, const LinearModel& model, double step_dt,
+                                           double overlap_limit) {
     const std::size_t count = st.count;  // a local bound: the stores below cannot change it
     const double kn_direct = model.kn, ks_direct = model.ks, emod = model.emod, kratio = model.kratio;
     const double beta_n = model.damping_normal, beta_s = model.damping_shear, friction = model.friction;
