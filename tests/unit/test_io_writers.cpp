@@ -159,6 +159,46 @@ TEST(AtomicFile, LeavesNoTemporary) {
     EXPECT_THROW(io::write_file_atomic(dir.file("no/such/folder/x"), "x"), std::runtime_error);
 }
 
+// The streamed writer (the checkpoint, particles.csv and snapshots go through it): pieces of every size
+// around its buffer's, and a header overwritten at the end, give exactly the bytes written whole.
+TEST(AtomicFile, StreamedPiecesAndALateHeaderGiveTheWholeText) {
+    TempDir dir;
+    std::string whole = "HEADER--";
+    std::mt19937 rng(7);
+    for (int k = 0; whole.size() < 3'000'000; ++k) {
+        const std::size_t n = k % 5 == 0 ? 700'000 : std::uniform_int_distribution<std::size_t>(0, 5000)(rng);
+        whole += std::string(n, static_cast<char>('a' + k % 26));
+    }
+    {
+        io::AtomicFileWriter file(dir.file("streamed"));
+        file.write("????????");
+        for (std::size_t at = 8; at < whole.size();) {
+            const std::size_t n = std::min<std::size_t>(whole.size() - at, at % 3 == 0 ? 300'000 : 17 + at % 4000);
+            file.write(std::string_view(whole).substr(at, n));
+            at += n;
+        }
+        EXPECT_EQ(file.size(), whole.size());
+        file.write_at(0, "HEADER--");
+        EXPECT_FALSE(std::filesystem::exists(dir.file("streamed")));  // not in place before commit
+        file.commit();
+    }
+    EXPECT_EQ(io::read_file(dir.file("streamed")), whole);
+    EXPECT_EQ(dir.listing(), (std::vector<std::string>{"streamed"}));
+}
+
+// A writer abandoned before commit (an exception on the way) leaves the old file as it was and no
+// temporary.
+TEST(AtomicFile, AbandonedWriterLeavesTheOldFile) {
+    TempDir dir;
+    io::write_file_atomic(dir.file("f"), "old");
+    {
+        io::AtomicFileWriter file(dir.file("f"));
+        file.write(std::string(1'000'000, 'x'));
+    }
+    EXPECT_EQ(io::read_file(dir.file("f")), "old");
+    EXPECT_EQ(dir.listing(), (std::vector<std::string>{"f"}));
+}
+
 // ---------------------------------------------------------------------------------------------
 // VTK
 

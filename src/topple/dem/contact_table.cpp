@@ -66,34 +66,59 @@ void ContactTable::build_gather_index(std::size_t balls) {
 
 namespace {
 
-// One merge for both tables: a new table with the new pairs, the shear history of the pairs that were
-// already there, then its gather index. A and B name the table's two pair columns.
-template <typename Table, auto A, auto B>
-void merge_table(Table& table, const std::vector<uint32_t>& new_a, const std::vector<uint32_t>& new_b,
-                 std::size_t balls) {
-    Table next;
-    next.rolling = table.rolling;
-    next.resize(new_a.size());
-    next.*A = new_a;
-    next.*B = new_b;
-    merge_sorted(table.*A, table.*B, new_a, new_b, [&](std::size_t o, std::size_t k) {
-        // The last normal force too: the force pass knows by it that the pair touched, and clears its history
-        // if it has come apart (tests/unit/test_dem_contact_opening.cpp).
-        next.normal_force[k] = table.normal_force[o];
-        next.sx[k] = table.sx[o];
-        next.sy[k] = table.sy[o];
-        next.sz[k] = table.sz[o];
-        if (table.rolling) next.mrx[k] = table.mrx[o], next.mry[k] = table.mry[o], next.mrz[k] = table.mrz[o];
-    });
-    table = std::move(next);
+// One merge for both tables: the new pairs, the history of the pairs that were already there (zero for
+// the others), the last evaluation's outputs zeroed, then the gather index. A and B name the table's two
+// pair columns. Column by column, so that the rebuild never holds a second table beside the first: at
+// most one old and one new column at a time (docs/BENCHMARKS.md "Memory").
+template <typename Table, std::vector<uint32_t> Table::*A, std::vector<uint32_t> Table::*B>
+void merge_table(Table& table, std::vector<uint32_t>&& new_a, std::vector<uint32_t>&& new_b, std::size_t balls) {
+    constexpr uint32_t kNone = ~uint32_t{0};
+    std::vector<uint32_t> from(new_a.size(), kNone);  // the old row of each new pair, if it had one
+    merge_sorted(table.*A, table.*B, new_a, new_b, [&](std::size_t o, std::size_t k) { from[k] = static_cast<uint32_t>(o); });
+    const auto carry = [&from](std::vector<double>& column) {
+        std::vector<double> next(from.size(), 0.0);
+        for (std::size_t k = 0; k < from.size(); ++k)
+            if (from[k] != kNone) next[k] = column[from[k]];
+        column.swap(next);
+    };
+    // The last normal force too: the force pass knows by it that the pair touched, and clears its history
+    // if it has come apart (tests/unit/test_dem_contact_opening.cpp).
+    for (std::vector<double>* column : table.history_columns()) carry(*column);
+    table.*A = std::move(new_a);
+    table.*B = std::move(new_b);
+    table.clear_outputs();
     table.build_gather_index(balls);
 }
 
 }  // namespace
 
-void merge_pairs(ContactTable& table, const std::vector<uint32_t>& new_i, const std::vector<uint32_t>& new_j,
-                 std::size_t balls) {
-    merge_table<ContactTable, &ContactTable::i, &ContactTable::j>(table, new_i, new_j, balls);
+void merge_pairs(ContactTable& table, std::vector<uint32_t> new_i, std::vector<uint32_t> new_j, std::size_t balls) {
+    merge_table<ContactTable, &ContactTable::i, &ContactTable::j>(table, std::move(new_i), std::move(new_j), balls);
+}
+
+std::vector<std::vector<double>*> ContactTable::history_columns() {
+    std::vector<std::vector<double>*> c{&normal_force, &sx, &sy, &sz};
+    if (rolling) c.insert(c.end(), {&mrx, &mry, &mrz});
+    return c;
+}
+
+void ContactTable::clear_outputs() {
+    // Freed before the new one is made: the two are never held together.
+    std::vector<SideForce>().swap(second_force);
+    second_force.assign(size(), SideForce{});
+}
+
+std::vector<std::vector<double>*> WallContactTable::history_columns() {
+    std::vector<std::vector<double>*> c{&normal_force, &sx, &sy, &sz};
+    if (rolling) c.insert(c.end(), {&mrx, &mry, &mrz});
+    return c;
+}
+
+void WallContactTable::clear_outputs() {
+    for (std::vector<double>* column : {&fx, &fy, &fz, &mx, &my, &mz}) {
+        std::vector<double>().swap(*column);
+        column->assign(size(), 0.0);
+    }
 }
 
 void WallContactTable::resize(std::size_t n) {
@@ -101,9 +126,10 @@ void WallContactTable::resize(std::size_t n) {
     if (rolling) resize_all(n, mrx, mry, mrz);
 }
 
-void merge_wall_pairs(WallContactTable& table, const std::vector<uint32_t>& new_ball,
-                      const std::vector<uint32_t>& new_wall, std::size_t balls) {
-    merge_table<WallContactTable, &WallContactTable::ball, &WallContactTable::wall>(table, new_ball, new_wall, balls);
+void merge_wall_pairs(WallContactTable& table, std::vector<uint32_t> new_ball, std::vector<uint32_t> new_wall,
+                      std::size_t balls) {
+    merge_table<WallContactTable, &WallContactTable::ball, &WallContactTable::wall>(table, std::move(new_ball),
+                                                                                     std::move(new_wall), balls);
 }
 
 void WallContactTable::build_gather_index(std::size_t balls) {

@@ -52,6 +52,11 @@ struct ContactTable {
     void resize(std::size_t n);
     /// Rebuilds first/second_offset/second_row for `balls` balls (rows must be sorted by (i, j)).
     void build_gather_index(std::size_t balls);
+    /// The per-row columns a rebuild carries for a pair that stays: the last normal force and the shear
+    /// (and rolling) history.
+    std::vector<std::vector<double>*> history_columns();
+    /// The last evaluation's j-side outputs zeroed, one per row (after a rebuild).
+    void clear_outputs();
 };
 
 /// The CSR gather index of a pair table sorted by (i, j): rows as i are [first[b], first[b+1]); rows as j
@@ -62,8 +67,7 @@ void build_pair_gather_index(const std::vector<uint32_t>& i, const std::vector<u
 
 /// Replaces `table`'s pairs by `new_i`, `new_j` (sorted by (i, j)), keeping the history of the pairs
 /// present in both. Rebuilds the gather index.
-void merge_pairs(ContactTable& table, const std::vector<uint32_t>& new_i, const std::vector<uint32_t>& new_j,
-                 std::size_t balls);
+void merge_pairs(ContactTable& table, std::vector<uint32_t> new_i, std::vector<uint32_t> new_j, std::size_t balls);
 
 /// Ball-wall contacts: one row per (ball, wall) pair closer than R + skin, sorted by ball then wall.
 struct WallContactTable {
@@ -78,13 +82,16 @@ struct WallContactTable {
 
     std::size_t size() const { return ball.size(); }
     void resize(std::size_t n);
+    /// As ContactTable's.
+    std::vector<std::vector<double>*> history_columns();
+    void clear_outputs();
     /// Rebuilds `first` for `balls` balls (rows must be sorted by ball).
     void build_gather_index(std::size_t balls);
 };
 
 /// Same as merge_pairs, for ball-wall rows.
-void merge_wall_pairs(WallContactTable& table, const std::vector<uint32_t>& new_ball,
-                      const std::vector<uint32_t>& new_wall, std::size_t balls);
+void merge_wall_pairs(WallContactTable& table, std::vector<uint32_t> new_ball, std::vector<uint32_t> new_wall,
+                      std::size_t balls);
 
 /// Parallel bonds (PHYSICS.md 3), installed once and never re-formed. One row per bond, sorted by (i, j)
 /// (array indices); a bond lives until it breaks, whether or not its balls touch or are in the Verlet

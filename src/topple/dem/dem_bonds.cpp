@@ -340,7 +340,7 @@ void DemSystem::merge_with_joints(const std::vector<uint32_t>& pi, const std::ve
             ji.push_back(a), jj.push_back(b), jset.push_back(static_cast<uint16_t>(set));
         }
     }
-    merge_pairs(contacts, ci, cj, balls.size());
+    merge_pairs(contacts, std::move(ci), std::move(cj), balls.size());
     merge_joint_pairs(joints, ji, jj, jset, balls.size());
 }
 
@@ -407,7 +407,7 @@ std::size_t DemSystem::install_bonds(const BondInstallation& spec) {
         for (std::size_t k = 0; k < contacts.size(); ++k)
             if (joint_set_between(contacts.i[k], contacts.j[k]) < 0)
                 ki.push_back(contacts.i[k]), kj.push_back(contacts.j[k]);
-        merge_pairs(contacts, ki, kj, balls.size());
+        merge_pairs(contacts, std::move(ki), std::move(kj), balls.size());
     }
     rebuild_neighbors();
     if (settings.timestep_auto) dt = estimate_timestep();

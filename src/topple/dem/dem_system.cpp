@@ -114,7 +114,7 @@ void DemSystem::rebuild_neighbors() {
     std::vector<uint32_t> pi, pj;
     grid_.find_pairs(balls, settings.skin, pi, pj);
     if (settings.joints.empty() && joints.size() == 0)
-        merge_pairs(contacts, pi, pj, balls.size());
+        merge_pairs(contacts, std::move(pi), std::move(pj), balls.size());
     else
         merge_with_joints(pi, pj);
     std::vector<uint32_t> wb, ww;
@@ -129,7 +129,7 @@ void DemSystem::rebuild_neighbors() {
             }
         }
     }
-    merge_wall_pairs(wall_contacts, wb, ww, balls.size());
+    merge_wall_pairs(wall_contacts, std::move(wb), std::move(ww), balls.size());
     ref_x = balls.x, ref_y = balls.y, ref_z = balls.z;
     wall_travel.assign(walls.size(), 0.0);
     ++rebuilds;

@@ -2,7 +2,10 @@
 
 #include <xxhash.h>
 
+#include <cstdio>
 #include <cstring>
+#include <memory>
+#include <new>
 #include <stdexcept>
 #include <type_traits>
 #include <vector>
@@ -15,65 +18,96 @@ namespace {
 constexpr char kMagic[8] = {'T', 'O', 'P', 'P', 'L', 'E', 'C', 'K'};
 constexpr std::size_t kHeaderSize = 8 + 4 + 8 + 8;
 
+/// The payload, streamed to the file with its running XXH64 (the same hash as over the whole payload at
+/// once), so that the checkpoint is never held in memory: its size and hash go into the header at the end.
 class Writer {
 public:
+    explicit Writer(AtomicFileWriter& file) : file_(file), hash_(XXH64_createState()) {
+        if (hash_ == nullptr) throw std::bad_alloc();
+        XXH64_reset(hash_, 0);
+    }
+    ~Writer() { XXH64_freeState(hash_); }
+    Writer(const Writer&) = delete;
+    Writer& operator=(const Writer&) = delete;
+
     template <typename T>
     void put(const T& v) {
         static_assert(std::is_trivially_copyable_v<T>);
-        const char* p = reinterpret_cast<const char*>(&v);
-        buf.append(p, sizeof(T));
+        bytes(&v, sizeof(T));
     }
     template <typename T>
     void put_vec(const std::vector<T>& v) {
         put<uint64_t>(v.size());
-        if (!v.empty()) buf.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+        if (!v.empty()) bytes(v.data(), v.size() * sizeof(T));
     }
     void put_str(const std::string& s) {
         put<uint64_t>(s.size());
-        buf.append(s);
+        bytes(s.data(), s.size());
     }
-    std::string buf;
+    uint64_t size() const { return size_; }
+    uint64_t hash() const { return XXH64_digest(hash_); }
+
+private:
+    void bytes(const void* p, std::size_t n) {
+        file_.write(std::string_view(static_cast<const char*>(p), n));
+        XXH64_update(hash_, p, n);
+        size_ += n;
+    }
+    AtomicFileWriter& file_;
+    XXH64_state_t* hash_;
+    uint64_t size_ = 0;
 };
 
+/// The payload read from the file as it is parsed (never held whole in memory beside the state it
+/// becomes). `remaining` bytes are left; a length that exceeds them is refused before anything is
+/// allocated for it.
 class Reader {
 public:
-    Reader(const char* data, std::size_t size, std::string path) : p_(data), end_(data + size), path_(std::move(path)) {}
+    Reader(std::FILE* file, uint64_t size, std::string path) : file_(file), remaining_(size), path_(std::move(path)) {}
     template <typename T>
     T get() {
-        need(sizeof(T));
         T v;
-        std::memcpy(&v, p_, sizeof(T));
-        p_ += sizeof(T);
+        bytes(&v, sizeof(T));
         return v;
     }
     template <typename T>
     void get_vec(std::vector<T>& v) {
         const uint64_t n = get<uint64_t>();
-        if (n > static_cast<uint64_t>(end_ - p_) / sizeof(T)) fail("an array is longer than the file");
+        if (n > remaining_ / sizeof(T)) fail("an array is longer than the file");
         v.resize(n);
-        if (n) std::memcpy(v.data(), p_, n * sizeof(T));
-        p_ += n * sizeof(T);
+        if (n) bytes(v.data(), n * sizeof(T));
     }
     std::string get_str() {
         const uint64_t n = get<uint64_t>();
         need(n);
-        std::string s(p_, n);
-        p_ += n;
+        std::string s(n, '\0');
+        bytes(s.data(), n);
         return s;
     }
-    bool done() const { return p_ == end_; }
+    bool done() const { return remaining_ == 0; }
     [[noreturn]] void fail(const std::string& why) const {
         throw std::runtime_error("checkpoint " + path_ + " is corrupt: " + why);
     }
 
 private:
-    void need(std::size_t n) const {
-        if (static_cast<std::size_t>(end_ - p_) < n) fail("it ends early");
+    void need(uint64_t n) const {
+        if (remaining_ < n) fail("it ends early");
     }
-    const char* p_;
-    const char* end_;
+    void bytes(void* p, std::size_t n) {
+        need(n);
+        if (std::fread(p, 1, n, file_) != n) fail("it ends early");
+        remaining_ -= n;
+    }
+    std::FILE* file_;
+    uint64_t remaining_;
     std::string path_;
 };
+
+/// An open file, closed on every way out.
+struct FileCloser {
+    void operator()(std::FILE* f) const { std::fclose(f); }
+};
+using File = std::unique_ptr<std::FILE, FileCloser>;
 
 // One list of the state's columns, used by both directions, so writer and reader cannot drift apart.
 template <typename Io, typename Sys>
@@ -113,7 +147,9 @@ void particle_columns(Io&& io, Sys& s) {
 void write_checkpoint(const std::string& path, const std::string& case_toml, const RunCounters& counters,
                       const std::string& scenario_state, const dem::DemSystem& s,
                       const std::vector<double>& fluid_state) {
-    Writer w;
+    AtomicFileWriter file(path);
+    file.write(std::string(kHeaderSize, '\0'));  // filled in below, once the payload's size and hash are known
+    Writer w(file);
     w.put_str(case_toml);
     w.put(counters);
     w.put_str(scenario_state);
@@ -128,33 +164,50 @@ void write_checkpoint(const std::string& path, const std::string& case_toml, con
     }
     std::string header(kMagic, 8);
     const uint32_t version = kCheckpointVersion;
-    const uint64_t size = w.buf.size();
-    const uint64_t hash = XXH64(w.buf.data(), w.buf.size(), 0);
+    const uint64_t size = w.size();
+    const uint64_t hash = w.hash();
     header.append(reinterpret_cast<const char*>(&version), 4);
     header.append(reinterpret_cast<const char*>(&size), 8);
     header.append(reinterpret_cast<const char*>(&hash), 8);
-    write_file_atomic(path, {header, w.buf});
+    file.write_at(0, header);
+    file.commit();
 }
 
 Checkpoint read_checkpoint(const std::string& path) {
-    const std::string file = read_file(path);
-    if (file.size() < kHeaderSize || std::memcmp(file.data(), kMagic, 8) != 0)
+    File file(std::fopen(path.c_str(), "rb"));
+    if (!file) throw std::runtime_error("cannot read " + path);
+    char head[kHeaderSize];
+    const std::size_t got = std::fread(head, 1, kHeaderSize, file.get());
+    if (got < kHeaderSize || std::memcmp(head, kMagic, 8) != 0)
         throw std::runtime_error(path + " is not a Topple checkpoint (no TOPPLECK header)");
     uint32_t version;
     uint64_t size, hash;
-    std::memcpy(&version, file.data() + 8, 4);
-    std::memcpy(&size, file.data() + 12, 8);
-    std::memcpy(&hash, file.data() + 20, 8);
+    std::memcpy(&version, head + 8, 4);
+    std::memcpy(&size, head + 12, 8);
+    std::memcpy(&hash, head + 20, 8);
     if (version != kCheckpointVersion)
         throw std::runtime_error(path + " is a checkpoint of format version " + std::to_string(version) +
                                  "; this topple reads version " + std::to_string(kCheckpointVersion));
-    if (file.size() - kHeaderSize != size)
-        throw std::runtime_error(path + " is truncated or padded: payload " + std::to_string(file.size() - kHeaderSize) +
+    // The checksum over the whole payload first, in pieces, so that a damaged file is refused for what it
+    // is before any of it is parsed; then the payload again from the start, parsed as it is read.
+    std::vector<char> piece(std::size_t{1} << 20);
+    XXH64_state_t* state = XXH64_createState();
+    if (state == nullptr) throw std::bad_alloc();
+    XXH64_reset(state, 0);
+    uint64_t payload = 0;
+    for (std::size_t n; (n = std::fread(piece.data(), 1, piece.size(), file.get())) > 0; payload += n)
+        XXH64_update(state, piece.data(), n);
+    const uint64_t digest = XXH64_digest(state);
+    XXH64_freeState(state);
+    if (payload != size)
+        throw std::runtime_error(path + " is truncated or padded: payload " + std::to_string(payload) +
                                  " bytes, header says " + std::to_string(size));
-    const char* payload = file.data() + kHeaderSize;
-    if (XXH64(payload, size, 0) != hash) throw std::runtime_error(path + " is corrupt: checksum mismatch");
+    if (digest != hash) throw std::runtime_error(path + " is corrupt: checksum mismatch");
+    piece = {};
+    if (std::fseek(file.get(), static_cast<long>(kHeaderSize), SEEK_SET) != 0)
+        throw std::runtime_error("cannot read " + path);
 
-    Reader r(payload, size, path);
+    Reader r(file.get(), size, path);
     Checkpoint c;
     c.case_toml = r.get_str();
     c.counters = r.get<RunCounters>();

@@ -5,13 +5,16 @@
 #include <string>
 
 #include "topple/dem/particles.h"
+#include "topple/io/atomic_file.h"
 
 namespace topple::io {
 
 /// The header line of the particles CSV (without the newline).
 inline constexpr const char* particles_csv_header = "id,x,y,z,radius,density,vx,vy,vz,wx,wy,wz,fixed";
 
-/// The whole CSV text: header, then one row per ball sorted by id.
+/// The CSV: header, then one row per ball sorted by id, streamed to `out` in pieces.
+void particles_csv(const dem::Particles& balls, ByteSink& out);
+/// The same as one string (tests).
 std::string particles_csv(const dem::Particles& balls);
 
 /// Writes particles_csv(balls) to `path` atomically. Throws std::runtime_error.
@@ -31,6 +34,7 @@ inline constexpr const char* cracks_csv_header =
 
 /// cracks.csv: mode is "tension" or "shear", site "matrix" (a parallel bond of the rock) or "joint"
 /// (a bonded smooth joint); gravity_level is |g| / 9.81; doubles with %.17g.
+void cracks_csv(const std::vector<dem::Crack>& cracks, ByteSink& out);
 std::string cracks_csv(const std::vector<dem::Crack>& cracks);
 void write_cracks_csv(const std::string& path, const std::vector<dem::Crack>& cracks);
 

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <iterator>
 #include <numeric>
 #include <stdexcept>
@@ -23,39 +24,72 @@ static_assert(std::endian::native == std::endian::little, "VTK writer assumes a 
 
 namespace {
 
-/// Builds one VTK XML file with appended raw data: each data_array() call writes the XML tag and
-/// appends its block (UInt64 byte count, then the bytes) to the data section.
+/// One VTK XML file with appended raw data: each data_array() call writes the XML tag now and its block
+/// (UInt64 byte count, then the bytes) when the file is written. A block is made when it is written, so a
+/// snapshot holds one array at a time, never the whole file (docs/BENCHMARKS.md "Memory").
 class AppendedXml {
 public:
     std::string xml;
 
+    /// An array whose values are in `values`, which must outlive write().
     template <class T>
     void data_array(std::string_view indent, std::string_view type, std::string_view name, int components,
                     const std::vector<T>& values) {
-        fmt::format_to(std::back_inserter(xml), "{}<DataArray type=\"{}\"", indent, type);
-        if (!name.empty()) fmt::format_to(std::back_inserter(xml), " Name=\"{}\"", name);
-        if (components != 1) fmt::format_to(std::back_inserter(xml), " NumberOfComponents=\"{}\"", components);
-        fmt::format_to(std::back_inserter(xml), " format=\"appended\" offset=\"{}\"/>\n", data_.size());
-        const uint64_t bytes = values.size() * sizeof(T);
-        append_bytes(&bytes, sizeof bytes);
-        if (bytes > 0) append_bytes(values.data(), bytes);
+        tag(indent, type, name, components, values.size() * sizeof(T));
+        blocks_.push_back([&values](ByteSink& out) { block(out, values); });
+    }
+
+    /// An array of `count` values of T made by fill(std::vector<T>&) (sized already) when it is written.
+    template <class T, class Fill>
+    void data_array_made(std::string_view indent, std::string_view type, std::string_view name, int components,
+                         std::size_t count, Fill fill) {
+        tag(indent, type, name, components, count * sizeof(T));
+        blocks_.push_back([count, fill](ByteSink& out) {
+            std::vector<T> values(count);
+            fill(values);
+            block(out, values);
+        });
     }
 
     /// The header, then the AppendedData section, then the closing tag.
-    std::string finish() {
-        std::string out;
-        out.reserve(xml.size() + data_.size() + 64);
-        out += xml;
-        out += "  <AppendedData encoding=\"raw\">\n   _";
-        out += data_;
-        out += "\n  </AppendedData>\n</VTKFile>\n";
-        return out;
+    void write(ByteSink& out) const {
+        out.write(xml);
+        out.write("  <AppendedData encoding=\"raw\">\n   _");
+        for (const auto& make : blocks_) make(out);
+        out.write("\n  </AppendedData>\n</VTKFile>\n");
     }
 
 private:
-    void append_bytes(const void* p, std::size_t n) { data_.append(static_cast<const char*>(p), n); }
-    std::string data_;
+    void tag(std::string_view indent, std::string_view type, std::string_view name, int components, uint64_t bytes) {
+        fmt::format_to(std::back_inserter(xml), "{}<DataArray type=\"{}\"", indent, type);
+        if (!name.empty()) fmt::format_to(std::back_inserter(xml), " Name=\"{}\"", name);
+        if (components != 1) fmt::format_to(std::back_inserter(xml), " NumberOfComponents=\"{}\"", components);
+        fmt::format_to(std::back_inserter(xml), " format=\"appended\" offset=\"{}\"/>\n", offset_);
+        offset_ += sizeof(uint64_t) + bytes;
+    }
+    template <class T>
+    static void block(ByteSink& out, const std::vector<T>& values) {
+        const uint64_t bytes = values.size() * sizeof(T);
+        out.write_bytes(&bytes, 1);
+        if (bytes > 0) out.write_bytes(values.data(), values.size());
+    }
+    uint64_t offset_ = 0;
+    std::vector<std::function<void(ByteSink&)>> blocks_;
 };
+
+/// A file's text (the string forms of the writers, for tests).
+std::string text_of(const AppendedXml& f) {
+    StringSink text;
+    f.write(text);
+    return std::move(text.text);
+}
+
+/// A file written atomically.
+void write_atomic(const std::string& path, const AppendedXml& f) {
+    AtomicFileWriter file(path);
+    f.write(file);
+    file.commit();
+}
 
 void open_polydata(AppendedXml& f, const dem::DemSystem& sys) {
     f.xml +=
@@ -73,6 +107,15 @@ void open_polydata(AppendedXml& f, const dem::DemSystem& sys) {
                    sys.time, sys.step_index);
 }
 
+/// A file of `points` points, one vertex cell each (the balls, the cracks): the header up to the Piece.
+void open_vertex_piece(AppendedXml& f, const dem::DemSystem& sys, std::size_t points) {
+    open_polydata(f, sys);
+    fmt::format_to(std::back_inserter(f.xml),
+                   "    <Piece NumberOfPoints=\"{0}\" NumberOfVerts=\"{0}\" NumberOfLines=\"0\" "
+                   "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n",
+                   points);
+}
+
 /// Ball array indices sorted by id (ties by index, so the order is total).
 std::vector<std::size_t> order_by_id(const dem::Particles& b) {
     std::vector<std::size_t> order(b.size());
@@ -82,24 +125,60 @@ std::vector<std::size_t> order_by_id(const dem::Particles& b) {
     return order;
 }
 
+/// values[3p..3p+2] = get(order[p]) (a vector per ball, in id order).
 template <class Get>
-std::vector<double> gather3(const std::vector<std::size_t>& order, Get get) {
-    std::vector<double> v(3 * order.size());
+void gather3(const std::vector<std::size_t>& order, std::vector<double>& values, Get get) {
     for (std::size_t p = 0; p < order.size(); ++p) {
         const Vec3 a = get(order[p]);
-        v[3 * p] = a.x, v[3 * p + 1] = a.y, v[3 * p + 2] = a.z;
+        values[3 * p] = a.x, values[3 * p + 1] = a.y, values[3 * p + 2] = a.z;
     }
-    return v;
 }
 
 }  // namespace
 
-std::string particles_vtp(const dem::DemSystem& sys) {
+namespace {
+
+AppendedXml particles_file(const dem::DemSystem& sys, const std::vector<std::size_t>& order,
+                           const std::vector<int32_t>& count) {
     const dem::Particles& b = sys.balls;
     const std::size_t n = b.size();
-    const std::vector<std::size_t> order = order_by_id(b);
+    AppendedXml f;
+    open_vertex_piece(f, sys, n);
+    f.xml += "      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n";
+    const std::string_view in = "        ";
+    const auto per_ball = [&order](auto get) {
+        return [&order, get](auto& v) {
+            for (std::size_t p = 0; p < order.size(); ++p) v[p] = get(order[p]);
+        };
+    };
+    const auto per_ball3 = [&order](auto get) { return [&order, get](std::vector<double>& v) { gather3(order, v, get); }; };
+    f.data_array_made<int64_t>(in, "Int64", "id", 1, n, per_ball([&b](std::size_t k) { return b.id[k]; }));
+    f.data_array_made<double>(in, "Float64", "radius", 1, n, per_ball([&b](std::size_t k) { return b.radius[k]; }));
+    f.data_array_made<double>(in, "Float64", "velocity", 3, 3 * n,
+                              per_ball3([&b](std::size_t k) { return b.velocity(k); }));
+    f.data_array_made<double>(in, "Float64", "angular_velocity", 3, 3 * n,
+                              per_ball3([&b](std::size_t k) { return b.angular_velocity(k); }));
+    f.data_array_made<double>(in, "Float64", "displacement", 3, 3 * n, per_ball3([&b](std::size_t k) {
+                                  return Vec3{b.x[k] - b.x0[k], b.y[k] - b.y0[k], b.z[k] - b.z0[k]};
+                              }));
+    f.data_array_made<double>(in, "Float64", "force", 3, 3 * n, per_ball3([&b](std::size_t k) { return b.force(k); }));
+    f.data_array_made<int32_t>(in, "Int32", "contacts", 1, n, per_ball([&count](std::size_t k) { return count[k]; }));
+    f.xml += "      </PointData>\n      <CellData>\n      </CellData>\n      <Points>\n";
+    f.data_array_made<double>(in, "Float64", "Points", 3, 3 * n,
+                              per_ball3([&b](std::size_t k) { return b.position(k); }));
+    f.xml += "      </Points>\n      <Verts>\n";
+    const auto sequence = [](int64_t from) {
+        return [from](std::vector<int64_t>& v) { std::iota(v.begin(), v.end(), from); };
+    };
+    f.data_array_made<int64_t>(in, "Int64", "connectivity", 1, n, sequence(0));
+    f.data_array_made<int64_t>(in, "Int64", "offsets", 1, n, sequence(1));
+    f.xml += "      </Verts>\n    </Piece>\n  </PolyData>\n";
+    return f;
+}
 
-    // touching rows per ball (array index), ball-ball rows count for both balls
+/// Touching rows per ball (array index); ball-ball rows count for both balls.
+std::vector<int32_t> touching_rows(const dem::DemSystem& sys) {
+    const std::size_t n = sys.balls.size();
     std::vector<int32_t> count(n, 0);
     const dem::ContactTable& c = sys.contacts;
     const std::size_t rows = std::min({c.i.size(), c.j.size(), c.normal_force.size()});
@@ -112,52 +191,21 @@ std::string particles_vtp(const dem::DemSystem& sys) {
     const std::size_t wrows = std::min(w.ball.size(), w.normal_force.size());
     for (std::size_t r = 0; r < wrows; ++r)
         if (w.normal_force[r] > 0 && w.ball[r] < n) ++count[w.ball[r]];
+    return count;
+}
 
-    std::vector<int64_t> ids(n), conn(n), offsets(n);
-    std::vector<double> radius(n);
-    std::vector<int32_t> contacts(n);
-    for (std::size_t p = 0; p < n; ++p) {
-        const std::size_t k = order[p];
-        ids[p] = b.id[k];
-        radius[p] = b.radius[k];
-        contacts[p] = count[k];
-        conn[p] = static_cast<int64_t>(p);
-        offsets[p] = static_cast<int64_t>(p + 1);
-    }
-    const std::vector<double> points = gather3(order, [&](std::size_t k) { return b.position(k); });
-    const std::vector<double> vel = gather3(order, [&](std::size_t k) { return b.velocity(k); });
-    const std::vector<double> omega = gather3(order, [&](std::size_t k) { return b.angular_velocity(k); });
-    const std::vector<double> disp = gather3(order, [&](std::size_t k) {
-        return Vec3{b.x[k] - b.x0[k], b.y[k] - b.y0[k], b.z[k] - b.z0[k]};
-    });
-    const std::vector<double> force = gather3(order, [&](std::size_t k) { return b.force(k); });
+}  // namespace
 
-    AppendedXml f;
-    open_polydata(f, sys);
-    fmt::format_to(std::back_inserter(f.xml),
-                   "    <Piece NumberOfPoints=\"{0}\" NumberOfVerts=\"{0}\" NumberOfLines=\"0\" "
-                   "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n",
-                   n);
-    f.xml += "      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n";
-    const std::string_view in = "        ";
-    f.data_array(in, "Int64", "id", 1, ids);
-    f.data_array(in, "Float64", "radius", 1, radius);
-    f.data_array(in, "Float64", "velocity", 3, vel);
-    f.data_array(in, "Float64", "angular_velocity", 3, omega);
-    f.data_array(in, "Float64", "displacement", 3, disp);
-    f.data_array(in, "Float64", "force", 3, force);
-    f.data_array(in, "Int32", "contacts", 1, contacts);
-    f.xml += "      </PointData>\n      <CellData>\n      </CellData>\n      <Points>\n";
-    f.data_array(in, "Float64", "Points", 3, points);
-    f.xml += "      </Points>\n      <Verts>\n";
-    f.data_array(in, "Int64", "connectivity", 1, conn);
-    f.data_array(in, "Int64", "offsets", 1, offsets);
-    f.xml += "      </Verts>\n    </Piece>\n  </PolyData>\n";
-    return f.finish();
+std::string particles_vtp(const dem::DemSystem& sys) {
+    const std::vector<std::size_t> order = order_by_id(sys.balls);
+    const std::vector<int32_t> count = touching_rows(sys);
+    return text_of(particles_file(sys, order, count));
 }
 
 void write_particles_vtp(const std::string& path, const dem::DemSystem& sys) {
-    write_file_atomic(path, particles_vtp(sys));
+    const std::vector<std::size_t> order = order_by_id(sys.balls);
+    const std::vector<int32_t> count = touching_rows(sys);
+    write_atomic(path, particles_file(sys, order, count));
 }
 
 std::string contacts_vtp(const dem::DemSystem& sys) {
@@ -210,7 +258,7 @@ std::string contacts_vtp(const dem::DemSystem& sys) {
     f.data_array(in, "Int64", "connectivity", 1, conn);
     f.data_array(in, "Int64", "offsets", 1, offsets);
     f.xml += "      </Lines>\n    </Piece>\n  </PolyData>\n";
-    return f.finish();
+    return text_of(f);
 }
 
 void write_contacts_vtp(const std::string& path, const dem::DemSystem& sys) {
@@ -234,11 +282,7 @@ std::string cracks_vtp(const dem::DemSystem& sys) {
         conn[k] = static_cast<int64_t>(k), offsets[k] = static_cast<int64_t>(k + 1);
     }
     AppendedXml f;
-    open_polydata(f, sys);
-    fmt::format_to(std::back_inserter(f.xml),
-                   "    <Piece NumberOfPoints=\"{0}\" NumberOfVerts=\"{0}\" NumberOfLines=\"0\" "
-                   "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n",
-                   m);
+    open_vertex_piece(f, sys, m);
     f.xml += "      <PointData Scalars=\"mode\" Normals=\"normal\">\n";
     const std::string_view in = "        ";
     f.data_array(in, "Float64", "normal", 3, normal);
@@ -253,7 +297,7 @@ std::string cracks_vtp(const dem::DemSystem& sys) {
     f.data_array(in, "Int64", "connectivity", 1, conn);
     f.data_array(in, "Int64", "offsets", 1, offsets);
     f.xml += "      </Verts>\n    </Piece>\n  </PolyData>\n";
-    return f.finish();
+    return text_of(f);
 }
 
 void write_cracks_vtp(const std::string& path, const dem::DemSystem& sys) { write_file_atomic(path, cracks_vtp(sys)); }
@@ -375,7 +419,7 @@ std::string cells_vti(const CellGrid& grid, const std::vector<CellArray>& arrays
                    grid.spacing.z, time, step, n[0], n[1], n[2]);
     for (const CellArray& a : arrays) f.data_array("        ", "Float64", a.name, a.components, a.values);
     f.xml += "      </CellData>\n    </Piece>\n  </ImageData>\n";
-    return f.finish();
+    return text_of(f);
 }
 
 void write_cells_vti(const std::string& path, const CellGrid& grid, const std::vector<CellArray>& arrays, double time,

@@ -80,6 +80,8 @@ struct RunContext {
     long long fluid_steps = 0;                      ///< fluid steps of this process (outputs only)
     std::vector<ErgunPoint> ergun;                  ///< an Ergun test's points so far
     ErgunBed ergun_bed;
+    /// The step of the checkpoint on disk (-1: none yet): a diverged run's last good state.
+    long long checkpoint_step = -1;
 };
 
 /// What a failed fluid step ran into, for the log.
@@ -277,6 +279,7 @@ void write_checkpoint(RunContext& r, const dem::DemSystem& state, const std::str
                       const std::vector<double>& fluid) {
     fs::create_directories(r.dir + "/checkpoint");
     io::write_checkpoint(checkpoint_path(r.dir), r.case_toml, r.counters, scenario, state, fluid);
+    r.checkpoint_step = state.step_index;
     // cracks.csv follows the checkpoint: a resumed run rewrites it from the state, identically.
     if (has_bonds_or_joints(r)) io::write_cracks_csv(r.dir + "/cracks.csv", state.cracks);
 }
@@ -646,15 +649,18 @@ std::string stages_row(const dem::DemSystem& s, const SlopeRun& slope, const Gra
 /// The services every scenario's time loop uses, whatever the scenario: stop signals, the divergence
 /// path with the last good state, series.csv, snapshots, periodic checkpoints and the progress line, and
 /// at the end the final outputs. A loop reads: stop_requested, step, (its own work), after_step.
+///
+/// A diverged run's last good state is the last checkpoint on disk: the loop's start (written here
+/// unless the run resumed from it) or the last periodic one (`output.checkpoint_every`). No copy of the
+/// state is kept in memory for it: that copy was as large as the state (issue 13, docs/BENCHMARKS.md
+/// "Memory").
 class RunServices {
 public:
     RunServices(RunContext& r, long long last)
         : r_(r), first_(r.sys.step_index), last_(last),
-          // A copy of the state at the last series row: what a diverged run checkpoints.
-          good_every_(std::max<long long>(r.c.output.series_every, 1000)), last_good_(r.sys),
-          last_good_state_(scenario_state(r)), last_good_fluid_(fluid_state(r)),
           progress_(first_, last, r.sys.balls.size(), r.quiet ? 1e30 : r.c.output.progress_seconds),
           t0_(std::chrono::steady_clock::now()) {
+        if (r_.checkpoint_step != r_.sys.step_index) write_checkpoint(r_, r_.sys, scenario_state(r_), fluid_state(r_));
         install_stop_handlers();
     }
 
@@ -678,12 +684,12 @@ public:
             r_.sys.step();
         } catch (const RunError& e) {
             progress_.finish(r_.sys.step_index);
-            write_checkpoint(r_, last_good_, last_good_state_, last_good_fluid_);
             r_.log.info("error: the run diverged at step {} (ball id {}): {}", e.step(), e.particle_id(), e.what());
-            r_.log.info("the last good state (step {}, kept every {} steps) is checkpointed in {} for inspection; "
-                        "`topple resume {}` would replay the same physics: change the case (a smaller "
-                        "dem.timestep, stiffer contacts, walls) and start a new run",
-                        last_good_.step_index, good_every_, checkpoint_path(r_.dir), r_.dir);
+            r_.log.info("the last good state is the last checkpoint, of step {} ({}; one every "
+                        "output.checkpoint_every = {} steps), kept for inspection; `topple resume {}` would replay "
+                        "the same physics: change the case (a smaller dem.timestep, stiffer contacts, walls) and "
+                        "start a new run",
+                        r_.checkpoint_step, checkpoint_path(r_.dir), r_.counters.checkpoint_every, r_.dir);
             return kExitDiverged;
         }
         if (r_.fluid && r_.fluid->due(r_.sys.step_index)) return exchange();
@@ -701,7 +707,6 @@ public:
             return std::nullopt;
         }
         progress_.finish(r_.sys.step_index);
-        write_checkpoint(r_, last_good_, last_good_state_, last_good_fluid_);
         const cfd::GridGeometry& g = r_.fluid->grid();
         const std::size_t c = rep.fluid.worst_cell;
         const int ci = static_cast<int>(c % g.cells[0]), cj = static_cast<int>(c / g.cells[0] % g.cells[1]),
@@ -712,9 +717,9 @@ public:
                     fluid_failure(rep.fluid.status),
                     ci, cj, ck, rep.fluid.pressure_iterations, rep.fluid.pressure_residual,
                     r_.c.fluid.pressure_tolerance, rep.fluid.courant);
-        r_.log.info("the last good state (step {}) is checkpointed in {}: change the case (fluid.max_courant, "
-                    "fluid.pressure_max_iterations, fluid.coupling_interval) and start a new run",
-                    last_good_.step_index, checkpoint_path(r_.dir));
+        r_.log.info("the last good state is the last checkpoint, of step {} ({}): change the case "
+                    "(fluid.max_courant, fluid.pressure_max_iterations, fluid.coupling_interval) and start a new run",
+                    r_.checkpoint_step, checkpoint_path(r_.dir));
         return kExitDiverged;
     }
 
@@ -731,16 +736,11 @@ public:
         series_step_ = r_.sys.step_index;
     }
 
-    /// After a step and the scenario's own work on it: the series row when due, the last good copy, a
-    /// snapshot, a periodic checkpoint, the progress line.
+    /// After a step and the scenario's own work on it: the series row when due, a snapshot, a periodic
+    /// checkpoint, the progress line.
     void after_step() {
         const long long k = r_.sys.step_index;
         if (series_due()) write_series_row();
-        if (k % good_every_ == 0) {
-            last_good_ = r_.sys;
-            last_good_state_ = scenario_state(r_);
-            last_good_fluid_ = fluid_state(r_);
-        }
         const OutputSection& out = r_.c.output;
         if (out.snapshot_every > 0 && k % out.snapshot_every == 0 && k != last_) write_snapshot(r_);
         const long long ckpt_every = r_.counters.checkpoint_every;
@@ -772,11 +772,8 @@ public:
 
 private:
     RunContext& r_;
-    long long first_, last_, good_every_;
+    long long first_, last_;
     long long series_step_ = first_;  ///< the step of the last series row (the start's is in the file)
-    dem::DemSystem last_good_;
-    std::string last_good_state_;
-    std::vector<double> last_good_fluid_;
     Progress progress_;
     std::chrono::steady_clock::time_point t0_;
 };
@@ -1203,6 +1200,7 @@ int resume_run(const std::string& run_dir, int threads, bool quiet) {
     // Settings and walls from the case; the state from the checkpoint.
     dem::DemSystem& s = r.sys;
     s = std::move(ck.system);
+    r.checkpoint_step = s.step_index;
     const Vec3 gravity = s.settings.gravity;
     s.settings = make_settings(r.c);
     s.settings.gravity = gravity;
