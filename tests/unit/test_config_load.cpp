@@ -212,6 +212,9 @@ void expect_same_case(const Case& a, const Case& b) {
     EXPECT_EQ(a.lab.platen_velocity, b.lab.platen_velocity);
     EXPECT_EQ(a.lab.stop_fraction, b.lab.stop_fraction);
     EXPECT_EQ(a.lab.max_strain, b.lab.max_strain);
+    EXPECT_EQ(a.lab.grip_length, b.lab.grip_length);
+    EXPECT_EQ(a.lab.normal_stresses, b.lab.normal_stresses);
+    EXPECT_EQ(a.lab.shear_travel, b.lab.shear_travel);
     const auto &g = a.calibration, &h = b.calibration;
     EXPECT_EQ(g.enabled, h.enabled);
     EXPECT_EQ(g.ucs_case_resolved, h.ucs_case_resolved);
@@ -976,6 +979,37 @@ friction_angle = 25
     write_text(dir / "lab.toml", text);
     EXPECT_NE(resolved_toml(load_case((dir / "lab.toml").string())).find("dip = 80.1\n"), std::string::npos)
         << "angles written in short degrees";
+}
+
+// A direct shear case (issue 10): its keys resolve and load back bitwise, its defaults are filled, and the keys of
+// the other tests are refused in it (and its own in them).
+TEST(ConfigLoad, DirectShearCaseResolvesAndRoundTrips) {
+    const fs::path dir = fresh_dir("direct_shear");
+    std::string text = minimal_lab_case;
+    text.replace(text.find("test = \"ucs\""), 12, "test = \"direct_shear\"\nnormal_stresses = [2.5e4, 1e5, 3.3333333333333336e5]\n"
+                                                  "shear_travel = 2e-5");
+    text += "\n[[joints]]\nname = \"joint\"\ndip = 0\nkn = 1e11\nks = 4e10\nfriction_angle = 26\nbonded = true\ncohesion = 1.5e4\n";
+    write_text(dir / "shear.toml", text);
+    const Case a = load_case((dir / "shear.toml").string());
+    EXPECT_EQ(a.lab.test, topple::LabTest::direct_shear);
+    EXPECT_EQ(a.lab.normal_stresses, (std::vector<double>{2.5e4, 1e5, 3.3333333333333336e5}));
+    EXPECT_EQ(a.lab.grip_length, 0.2 * a.lab.height);  // the default
+    write_text(dir / "shear.resolved.toml", resolved_toml(a));
+    expect_same_case(a, load_case((dir / "shear.resolved.toml").string()));
+    for (const char* other : {"lab.stop_fraction=0.5", "lab.shape=\"prism\""}) {
+        try {
+            load_case((dir / "shear.toml").string(), {other});
+            ADD_FAILURE() << other << " was accepted";
+        } catch (const InputError& e) {
+            EXPECT_NE(std::string(e.what()).find("not applicable to test = \"direct_shear\""), std::string::npos) << e.what();
+        }
+    }
+    try {
+        load_case((dir / "shear.toml").string(), {"lab.test=\"ucs\""});
+        ADD_FAILURE() << "normal_stresses accepted in a UCS test";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("applies only to test = \"direct_shear\""), std::string::npos) << e.what();
+    }
 }
 
 TEST(ConfigLoad, CalibrationCase) {

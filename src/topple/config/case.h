@@ -130,10 +130,14 @@ struct JointSetSpec {
     double bonded_friction_angle = 0; ///< phi_b of the bonded joint [rad] (degrees in the case)
 };
 
-enum class LabTest { none, ucs, brazilian, tension };
-/// "ucs", "brazilian", "tension" (and "none").
+enum class LabTest { none, ucs, brazilian, tension, direct_shear };
+/// "ucs", "brazilian", "tension", "direct_shear" (and "none").
 inline const char* lab_test_name(LabTest t) {
-    return t == LabTest::ucs ? "ucs" : t == LabTest::brazilian ? "brazilian" : t == LabTest::tension ? "tension" : "none";
+    return t == LabTest::ucs           ? "ucs"
+           : t == LabTest::brazilian    ? "brazilian"
+           : t == LabTest::tension      ? "tension"
+           : t == LabTest::direct_shear ? "direct_shear"
+                                        : "none";
 }
 enum class SpecimenShape { prism, cylinder };
 
@@ -145,8 +149,13 @@ struct LabSection {
     SpecimenShape shape = SpecimenShape::prism;  ///< UCS and tension; the Brazilian specimen is a disc
     double width = 0;                 ///< UCS, tension: prism side or cylinder diameter; Brazilian: disc diameter D [m]
     double height = 0;                ///< UCS, tension: specimen height H; Brazilian: disc thickness t [m]
-    double grip_length = 0;           ///< tension: the end layers held as grips, each this long [m]
-    double platen_velocity = 0;       ///< speed of each platen toward the specimen (tension: of each grip away from it) [m/s], > 0
+    double grip_length = 0;           ///< tension, direct shear: the end layers held as grips, each this long [m]
+    double platen_velocity = 0;       ///< speed of each platen toward the specimen (tension: of each grip away from it;
+                                      ///< direct shear: of the upper grip along x, and its approach) [m/s], > 0
+    /// Direct shear (scenario/direct_shear.h): the normal stresses held on the joint, one test each [Pa], and
+    /// the shear travel of each test [m].
+    std::vector<double> normal_stresses;
+    double shear_travel = 0;
     double stop_fraction = 0.7;       ///< stop after the peak once the stress is below this fraction of it
     double max_strain = 0.05;         ///< stop at this axial (platen) strain at the latest [-]
 };

@@ -678,13 +678,45 @@ std::vector<JointSetSpec> read_joints(const Source& source, const TableReader& r
     return joints;
 }
 
+/// [lab] of a direct shear test (scenario/direct_shear.h): a prism width x width x height with one joint
+/// through its mid-height, its end layers held as grips, sheared along x under each normal stress in turn.
+void read_direct_shear(const TableReader& t, LabSection& l) {
+    for (const char* k : {"shape", "stop_fraction", "max_strain"}) {
+        if (t.has(k))
+            t.fail(k, "not applicable to test = \"direct_shear\": the specimen is a prism, each test runs for "
+                      "shear_travel");
+    }
+    l.width = t.real("width", positive("m", "prism side (x and y)"));
+    l.height = t.real("height", positive("m", "specimen height, the joint at its middle"));
+    // Each grip at most a third of the height, so that each half keeps free rock between its grip and the joint.
+    l.grip_length = t.real("grip_length", Range{0.0, l.height / 3, true, false, "m", "each end layer held"},
+                           0.2 * l.height);
+    l.platen_velocity = t.real("platen_velocity", Range{0.0, 10.0, true, false, "m/s", "the upper grip's shear speed"});
+    l.normal_stresses = t.reals("normal_stresses", Range{0.0, 1e9, true, false, "Pa", "one test each"}, 20);
+    if (l.normal_stresses.size() < 2) {
+        t.fail("normal_stresses", fmt::format("has {} value(s): a Mohr-Coulomb fit needs at least 2 (3 or more: "
+                                              "the issue's and ISRM's)", l.normal_stresses.size()));
+    }
+    l.shear_travel = t.real("shear_travel", Range{0.0, 0.5 * l.width, true, false, "m", "at most half the width"});
+}
+
 LabSection read_lab(const TableReader& t) {
     t.refuse_unknown({"test", "shape", "width", "height", "grip_length", "platen_velocity", "stop_fraction",
-                      "max_strain"});
+                      "max_strain", "normal_stresses", "shear_travel"});
     LabSection l;
-    const std::string test = t.choice("test", {"ucs", "brazilian", "tension"});
-    l.test = test == "ucs" ? LabTest::ucs : test == "brazilian" ? LabTest::brazilian : LabTest::tension;
-    const bool prism_like = l.test != LabTest::brazilian;  // UCS and tension: axis z, width x width x height
+    const std::string test = t.choice("test", {"ucs", "brazilian", "tension", "direct_shear"});
+    l.test = test == "ucs"         ? LabTest::ucs
+             : test == "brazilian" ? LabTest::brazilian
+             : test == "tension"   ? LabTest::tension
+                                   : LabTest::direct_shear;
+    const bool prism_like = l.test != LabTest::brazilian;  // axis z, width x width x height
+    if (l.test == LabTest::direct_shear) {
+        read_direct_shear(t, l);
+        return l;
+    }
+    for (const char* k : {"normal_stresses", "shear_travel"}) {
+        if (t.has(k)) t.fail(k, "applies only to test = \"direct_shear\"");
+    }
     if (prism_like) {
         l.shape = t.choice("shape", {"prism", "cylinder"}, "prism") == "prism" ? SpecimenShape::prism
                                                                                : SpecimenShape::cylinder;
@@ -1241,6 +1273,12 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
                            "rock's fragment, e.g. rock_dry.toml)");
     }
     c.joints = read_joints(source, root);
+    if (c.lab.test == LabTest::direct_shear && c.joints.size() != 1) {
+        root.fail("joints", fmt::format("has {} set(s): a direct shear test needs exactly one [[joints]] set, the "
+                                        "joint it shears (its plane is put through the specimen's mid-height: dip, "
+                                        "dip_direction, spacing and offset are not used)",
+                                        c.joints.size()));
+    }
     if (slope) {
         check_slope(*lab_table, c.slope, c.particles, c.joints);
         warn_slope(source, tree, c.slope, c.joints, c.warnings);

@@ -103,13 +103,20 @@ std::string resolved_toml(const Case& c) {
         const LabSection& l = c.lab;
         w.section("[lab]");
         w.string("test", lab_test_name(l.test));
-        if (l.test != LabTest::brazilian) w.string("shape", l.shape == SpecimenShape::prism ? "prism" : "cylinder");
+        const bool shear = l.test == LabTest::direct_shear;
+        if (l.test != LabTest::brazilian && !shear)
+            w.string("shape", l.shape == SpecimenShape::prism ? "prism" : "cylinder");
         w.real("width", l.width);
         w.real("height", l.height);
-        if (l.test == LabTest::tension) w.real("grip_length", l.grip_length);
+        if (l.test == LabTest::tension || shear) w.real("grip_length", l.grip_length);
         w.real("platen_velocity", l.platen_velocity);
-        w.real("stop_fraction", l.stop_fraction);
-        w.real("max_strain", l.max_strain);
+        if (shear) {
+            w.reals("normal_stresses", l.normal_stresses);
+            w.real("shear_travel", l.shear_travel);
+        } else {
+            w.real("stop_fraction", l.stop_fraction);
+            w.real("max_strain", l.max_strain);
+        }
         // The domain, the particles' region and the walls follow from [lab]: writing them would be refused.
         w.comment(fmt::format("specimen box [0, 0, 0] to {}, domain {} to {}: made from width/height",
                               config_detail::format_vec3(c.particles.region_max),

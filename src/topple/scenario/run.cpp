@@ -25,6 +25,7 @@
 #include "topple/io/particles_csv.h"
 #include "topple/io/vtk.h"
 #include "topple/scenario/build_system.h"
+#include "topple/scenario/direct_shear.h"
 #include "topple/scenario/ergun.h"
 #include "topple/scenario/failure_surface.h"
 #include "topple/scenario/fluid_setup.h"
@@ -82,6 +83,8 @@ struct RunContext {
     ErgunBed ergun_bed;
     /// The step of the checkpoint on disk (-1: none yet): a diverged run's last good state.
     long long checkpoint_step = -1;
+    std::optional<DirectShearSpecimen> shear;   ///< a direct shear test's specimen, before any test
+    std::vector<DirectShearTest> shear_tests;   ///< its tests so far
 };
 
 /// What a failed fluid step ran into, for the log.
@@ -366,6 +369,53 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
                          {"height", lab.height},
                          {"platen_gap", r.counters.lab_platen_gap},
                          {"platen_velocity", lab.platen_velocity}};
+    }
+    if (r.shear && r.shear_tests.size() >= 2) {
+        // The joint's Mohr-Coulomb envelopes (issue 10): the peaks against the normal stress at the peak, and the
+        // residual stresses (the last quarter of the travel); stiffness per area, means over the tests.
+        std::vector<double> peak_sigma, peak_tau, res_sigma, res_tau;
+        double ks = 0, kn = 0;
+        nlohmann::json tests = nlohmann::json::array();
+        for (const DirectShearTest& t : r.shear_tests) {
+            peak_sigma.push_back(t.normal_stress_at_peak), peak_tau.push_back(t.peak_shear_stress);
+            res_sigma.push_back(t.residual_normal_stress), res_tau.push_back(t.residual_shear_stress);
+            ks += t.shear_stiffness / static_cast<double>(r.shear_tests.size());
+            kn += t.normal_stiffness / static_cast<double>(r.shear_tests.size());
+            tests.push_back({{"normal_stress_target", t.normal_stress_target},
+                             {"peak_shear_stress", t.peak_shear_stress},
+                             {"normal_stress_at_peak", t.normal_stress_at_peak},
+                             {"shear_displacement_at_peak", t.shear_displacement_at_peak},
+                             {"residual_shear_stress", t.residual_shear_stress},
+                             {"residual_normal_stress", t.residual_normal_stress},
+                             {"shear_stiffness", t.shear_stiffness},
+                             {"normal_stiffness", t.normal_stiffness},
+                             {"joint_cracks", t.joint_cracks},
+                             {"matrix_cracks", t.matrix_cracks},
+                             {"normal_steps", t.normal_steps},
+                             {"shear_steps", t.shear_steps}});
+        }
+        const MohrCoulombFit peak = fit_mohr_coulomb(peak_sigma, peak_tau);
+        const MohrCoulombFit residual = fit_mohr_coulomb(res_sigma, res_tau);
+        const JointSetSpec& joint = r.c.joints.front();
+        j["joint_friction_angle"] = peak.friction_angle * 180 / std::numbers::pi;
+        j["joint_cohesion"] = peak.cohesion;
+        j["joint_fit_r2"] = peak.r2;
+        j["joint_residual_friction_angle"] = residual.friction_angle * 180 / std::numbers::pi;
+        j["joint_residual_cohesion"] = residual.cohesion;
+        j["joint_shear_stiffness"] = ks;
+        j["joint_normal_stiffness"] = kn;
+        j["joint_bonded_area_fraction"] = r.shear->joint_bonded_area_fraction;
+        j["joint_micro"] = {{"cohesion", joint.cohesion},
+                            {"tensile_strength", joint.tensile_strength},
+                            {"friction_angle", joint.friction_angle * 180 / std::numbers::pi},
+                            {"bonded_friction_angle", joint.bonded_friction_angle * 180 / std::numbers::pi},
+                            {"kn", joint.kn},
+                            {"ks", joint.ks}};
+        j["direct_shear_tests"] = tests;
+        j["specimen"] = {{"test", "direct_shear"}, {"width", r.c.lab.width}, {"height", r.c.lab.height},
+                         {"joint_z", r.shear->plane_z}, {"area", r.shear->area},
+                         {"grip_length", r.c.lab.grip_length}, {"platen_velocity", r.c.lab.platen_velocity},
+                         {"shear_travel", r.c.lab.shear_travel}};
     }
     j["energy"] = {{"kinetic", e.kinetic_translation}, {"kinetic_rotation", e.kinetic_rotation},
                    {"strain", e.strain},     {"bond_strain", e.bond_strain},
@@ -952,6 +1002,54 @@ int ergun_loop(RunContext& r) {
     return kExitOk;
 }
 
+// The direct shear test (scenario/direct_shear.h): one test per normal stress, each on a copy of the same
+// specimen, then the Mohr-Coulomb fits. Short (minutes): like the Ergun test it has no checkpoints, and a
+// stopped test is run again from the start.
+int direct_shear_loop(RunContext& r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::string csv = r.dir + "/direct_shear.csv";
+    io::write_file_atomic(csv, direct_shear_csv_header());
+    install_stop_handlers();
+    long long steps = 0;
+    for (double sigma : r.c.lab.normal_stresses) {
+        DirectShearTest t;
+        try {
+            t = run_direct_shear(r.c, *r.shear, sigma, r.c.output.series_every, [] { return stop_requested() != 0; },
+                                 &r.sys);
+        } catch (const RunError& e) {
+            r.log.info("error: the direct shear test at {:.4g} Pa diverged at its step {} (ball id {}): {}", sigma,
+                       e.step(), e.particle_id(), e.what());
+            return kExitDiverged;
+        } catch (const std::runtime_error& e) {
+            r.log.info("error: {}", e.what());
+            return kExitDiverged;
+        }
+        if (const int sig = stop_requested()) {
+            r.log.info("stopped by signal {} in the test at {:.4g} Pa; a direct shear test has no checkpoint: run it "
+                       "again", sig, sigma);
+            return kExitInterrupted;
+        }
+        append(csv, direct_shear_csv_rows(static_cast<int>(r.shear_tests.size()), t));
+        steps += t.normal_steps + t.shear_steps;
+        r.log.info("direct shear at {:.4g} Pa: peak {:.5g} Pa at {:.4g} mm (normal stress then {:.5g} Pa), residual {:.5g} "
+                   "Pa under {:.5g} Pa; stiffness per area: shear {:.4g} Pa/m, normal {:.4g} Pa/m; {} joint and {} "
+                   "matrix cracks; {} + {} steps",
+                   sigma, t.peak_shear_stress, 1e3 * t.shear_displacement_at_peak, t.normal_stress_at_peak,
+                   t.residual_shear_stress, t.residual_normal_stress, t.shear_stiffness, t.normal_stiffness,
+                   t.joint_cracks, t.matrix_cracks, t.normal_steps, t.shear_steps);
+        r.shear_tests.push_back(std::move(t));
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    write_series_row_now(r);
+    write_snapshot(r);
+    io::write_particles_csv(r.dir + "/particles.csv", r.sys.balls);
+    write_summary(r, wall, steps, resident_bytes());
+    r.log.info("done: {} direct shear tests in {:.2f} s ({} steps); results in {}", r.shear_tests.size(), wall, steps,
+               r.dir);
+    write_plots(r);
+    return kExitOk;
+}
+
 /// A submerged slope under a flow (seed 4.1): before the loading, the flow develops around the slope at
 /// g_start with the balls frozen (the DEM does not step: FluidCoupling::advance_fixed), until the velocity
 /// changes by less than slope.flow_steady_tolerance per second or for slope.flow_max_time; the loading's
@@ -999,6 +1097,7 @@ int develop_flow(RunContext& r) {
 
 int step_loop(RunContext& r) {
     if (r.c.ergun.enabled) return ergun_loop(r);
+    if (r.shear) return direct_shear_loop(r);
     if (r.slope) return slope_loop(r);
     if (r.lab) return lab_loop(r);
     return plain_loop(r);
@@ -1070,6 +1169,15 @@ int run_case(Case c, const RunOptions& options) {
             bonds = report.bonds;
             r.slope.emplace(r.c, r.sys.balls);
             r.slope->report = report;
+        } else if (r.c.lab.test == LabTest::direct_shear) {
+            // One specimen, copied for each normal stress (scenario/direct_shear.h).
+            if (options.lab_packing) {
+                r.shear = build_direct_shear_specimen(r.c, *options.lab_packing);
+            } else {
+                r.shear = build_direct_shear_specimen(r.c, pack_lab_box(r.c, packing));
+            }
+            r.sys = r.shear->sys;
+            bonds = r.shear->bonds;
         } else if (r.c.lab.test != LabTest::none) {
             if (options.lab_packing) {
                 r.sys = build_lab_specimen(r.c, *options.lab_packing, geometry, bonds);
@@ -1100,7 +1208,15 @@ int run_case(Case c, const RunOptions& options) {
     if (has_bonds_or_joints(r))
         r.log.info("bonding: {} parallel bonds, {} joint rows ({} active)", bonds, r.sys.joints.size(),
                    std::count(r.sys.joints.active.begin(), r.sys.joints.active.end(), uint8_t{1}));
-    if (r.c.lab.test != LabTest::none) {
+    if (r.shear) {
+        r.log.info("direct shear specimen: {} balls ({} in the lower grip, {} in the upper), the joint at z = {:.5g} m "
+                   "over {:.5g} m2, its bonded rows' area {:.4f} of the plane's (so a macro cohesion of at most {:.4g} "
+                   "Pa for the micro {:.4g} Pa); relaxed {} steps; {} normal stresses, shear at {:.4g} m/s over {:.4g} m",
+                   r.sys.balls.size(), r.shear->lower_grip, r.shear->upper_grip, r.shear->plane_z, r.shear->area,
+                   r.shear->joint_bonded_area_fraction, r.shear->joint_bonded_area_fraction * r.c.joints[0].cohesion,
+                   r.c.joints[0].cohesion, r.shear->relax_steps, r.c.lab.normal_stresses.size(),
+                   r.c.lab.platen_velocity, r.c.lab.shear_travel);
+    } else if (r.c.lab.test != LabTest::none) {
         r.counters.lab_platen_gap = geometry.platen_gap, r.counters.lab_area = geometry.area;
         r.counters.lab_diameter = geometry.diameter, r.counters.lab_thickness = geometry.thickness;
         r.counters.lab_axis_x = geometry.axis_x, r.counters.lab_axis_y = geometry.axis_y;
@@ -1150,7 +1266,7 @@ int run_case(Case c, const RunOptions& options) {
         if (const int failed = develop_flow(r)) return failed;
     }
     for (const std::string& w : r.c.warnings) r.log.info("{}", w);
-    r.counters.checkpoint_every = r.c.ergun.enabled ? 0 : r.c.output.checkpoint_every;
+    r.counters.checkpoint_every = r.c.ergun.enabled || r.shear ? 0 : r.c.output.checkpoint_every;
     r.counters.packing_porosity = packing.porosity;
     r.counters.packing_coordination = packing.coordination;
     if (packing.porosity >= 0)
