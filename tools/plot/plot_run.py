@@ -16,6 +16,9 @@ writes into RUN_DIR/plots/:
                    cracks drawn as segments (red tension, blue shear)
   heap.png         runs with [repose]: the heap's surface profile (RUN_DIR/heap_profile.csv), the fitted
                    line and the angle of repose from RUN_DIR/summary.json, over a side view of the heap
+  direct_shear.png direct shear tests (RUN_DIR/direct_shear.csv): shear stress against shear displacement for each
+                   normal stress, and the peaks and residuals against the normal stress with the Mohr-Coulomb
+                   lines of RUN_DIR/summary.json
   slope_gauges.png slope runs (RUN_DIR/stages.csv): horizontal displacement of gauges A and B (and the
                    face row, light) against the gravity level, at the end of each stage (seed Figure 7)
   slope_stages.png slope runs: cracks by mode and site, and the energies, against the gravity level
@@ -996,6 +999,55 @@ def plot_ergun(run, out, summary, case):
     return True
 
 
+def plot_direct_shear(run, out, summary, case):
+    """The direct shear test of a joint: each test's shear stress against the upper grip's travel, and the
+    envelopes (peaks against the normal stress at the peak, residuals against theirs) with their fitted lines."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+    rows = read_csv(os.path.join(run, "direct_shear.csv"))
+    if not rows or rows.get("test") is None or rows["test"].size == 0:
+        return False
+    fig, (left, right) = plt.subplots(1, 2, figsize=(13, 5.2))
+    for k in np.unique(rows["test"]):
+        m = rows["test"] == k
+        left.plot(1e6 * rows["shear_displacement"][m], rows["shear_stress"][m] / 1e3, lw=1.4,
+                  label="normal stress %.4g kPa" % (rows["normal_stress_target"][m][0] / 1e3))
+    left.set_xlabel("shear displacement of the upper grip [um]")
+    left.set_ylabel("shear stress on the joint [kPa]")
+    left.set_title(f"{case}: direct shear curves")
+    left.grid(True, alpha=0.3)
+    left.legend()
+    s = summary or {}
+    tests = s.get("direct_shear_tests") or []
+    if tests:
+        sp = np.array([t["normal_stress_at_peak"] for t in tests]) / 1e3
+        tp = np.array([t["peak_shear_stress"] for t in tests]) / 1e3
+        sr = np.array([t["residual_normal_stress"] for t in tests]) / 1e3
+        tr = np.array([t["residual_shear_stress"] for t in tests]) / 1e3
+        right.plot(sp, tp, "ro", label="peaks")
+        right.plot(sr, tr, "bs", label="residuals")
+        x = np.linspace(0, 1.05 * max(sp.max(), sr.max()), 50)
+        if "joint_friction_angle" in s:
+            right.plot(x, s["joint_cohesion"] / 1e3 + x * math.tan(math.radians(s["joint_friction_angle"])), "r-",
+                       label="peak: c %.3g kPa, phi %.2f deg" % (s["joint_cohesion"] / 1e3, s["joint_friction_angle"]))
+            right.plot(x, s["joint_residual_cohesion"] / 1e3 + x * math.tan(math.radians(s["joint_residual_friction_angle"])),
+                       "b--", label="residual: c %.2g kPa, phi %.2f deg" % (s["joint_residual_cohesion"] / 1e3,
+                                                                         s["joint_residual_friction_angle"]))
+        micro = s.get("joint_micro") or {}
+        if micro:
+            right.plot(x, micro["cohesion"] / 1e3 + x * math.tan(math.radians(micro["friction_angle"])), "k:",
+                       label="micro: c %.3g kPa, phi %.3g deg" % (micro["cohesion"] / 1e3, micro["friction_angle"]))
+    right.set_xlabel("normal stress [kPa]")
+    right.set_ylabel("shear stress [kPa]")
+    right.set_title("Mohr-Coulomb envelopes")
+    right.set_xlim(left=0)
+    right.set_ylim(bottom=0)
+    right.grid(True, alpha=0.3)
+    right.legend()
+    save(fig, os.path.join(out, "direct_shear.png"))
+    return True
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description="Plots of one Topple run directory.")
     parser.add_argument("run_dir", help="the run directory (holds series.csv, particles.csv)")
@@ -1088,6 +1140,12 @@ def main(argv=None):
             written.append("fluid")
     except Exception as e:
         warn(f"fluid.png failed: {type(e).__name__}: {e}")
+    if os.path.exists(os.path.join(run, "direct_shear.csv")):
+        try:
+            if plot_direct_shear(run, out, summary, case):
+                written.append("direct_shear")
+        except Exception as e:
+            warn(f"direct_shear.png failed: {type(e).__name__}: {e}")
     if os.path.exists(os.path.join(run, "ergun.csv")):
         try:
             if plot_ergun(run, out, summary, case):
