@@ -693,11 +693,18 @@ void read_direct_shear(const TableReader& t, LabSection& l) {
                            0.2 * l.height);
     l.platen_velocity = t.real("platen_velocity", Range{0.0, 10.0, true, false, "m/s", "the upper grip's shear speed"});
     l.normal_stresses = t.reals("normal_stresses", Range{0.0, 1e9, true, false, "Pa", "one test each"}, 20);
+    for (std::size_t k = 0; k < l.normal_stresses.size(); ++k)
+        for (std::size_t m = 0; m < k; ++m)
+            if (l.normal_stresses[k] == l.normal_stresses[m])
+                t.fail("normal_stresses", fmt::format("repeats the value {}: each test needs its own normal stress (the "
+                                                      "Mohr-Coulomb fit needs distinct ones)",
+                                                      format_number(l.normal_stresses[k])));
     if (l.normal_stresses.size() < 2) {
         t.fail("normal_stresses", fmt::format("has {} value(s): a Mohr-Coulomb fit needs at least 2 (3 or more: "
                                               "the issue's and ISRM's)", l.normal_stresses.size()));
     }
-    l.shear_travel = t.real("shear_travel", Range{0.0, 0.5 * l.width, true, false, "m", "at most half the width"});
+    // At most a tenth of the width: the stresses are on the nominal area, which the travel shrinks by u / width.
+    l.shear_travel = t.real("shear_travel", Range{0.0, 0.1 * l.width, true, false, "m", "at most a tenth of the width"});
 }
 
 LabSection read_lab(const TableReader& t) {

@@ -121,33 +121,39 @@ DirectShearTest run_direct_shear(const Case& c, DirectShearSpecimen specimen, do
     const Grips grips(s, specimen.plane_z);
     if (grips.upper.empty() || grips.lower.empty())
         throw std::runtime_error("direct shear: a grip holds no ball (lab.grip_length is below the balls' centres)");
-    const double target = normal_stress * specimen.area, v = lab.platen_velocity, dt = s.dt;
+    const double target = normal_stress * specimen.area, v = lab.platen_velocity;
     DirectShearTest t;
     t.normal_stress_target = normal_stress;
     const auto stopped = [&] { return stop && stop(); };
 
-    // 1. The normal load. The upper grip comes down at platen_velocity until the joint carries half the target;
-    //    the secant stiffness k of that approach sets the servo's gain: the grip's velocity is
-    //    alpha (N - N0) / (k dt), at most platen_velocity, so that each step closes alpha of the error as a
-    //    spring of stiffness k would (PFC's servo; alpha = 0.02 stays stable for a local stiffness up to 100 k,
-    //    the stiffness of the grip's own bonds being larger than the specimen's). It holds once the stress has
-    //    stayed within 1 % of the target for 2,000 steps.
+    // 1. The normal load. The joint may carry some load already (N_0: the packing's locked-in forces, held by the
+    //    grips). The upper grip moves at platen_velocity toward the target (down if N_0 is below it) until it has
+    //    covered half of the difference; the secant stiffness k = |N - N_0| / |dz| of that approach sets the
+    //    servo's gain: the grip's velocity is alpha (N - N_target) / (k dt), at most platen_velocity, so that each
+    //    step closes alpha of the error as a spring of stiffness k would (PFC's servo; alpha = 0.02 stays stable for
+    //    a local stiffness up to 100 k, the stiffness of the grip's own bonds being larger than the specimen's). It
+    //    holds once the stress has stayed within 1 % of the target for 2,000 steps.
     const double z_start = grips.upper_height(s.balls);
-    const double approach_limit = 0.05 * lab.height;  // no load by then: the grips do not hold the specimen
-    while (grips.loads(s.balls).normal < 0.5 * target) {
+    const double n_start = grips.loads(s.balls).normal;
+    const double toward = target >= n_start ? 1.0 : -1.0;  // +1: compress (the grip comes down)
+    const double approach_limit = 0.05 * lab.height;      // no change by then: the grips do not hold the specimen
+    constexpr long long kMinApproachSteps = 10;
+    while (t.normal_steps < kMinApproachSteps ||
+           toward * (grips.loads(s.balls).normal - n_start) < 0.5 * std::fabs(target - n_start)) {
         if (stopped()) return t;
-        if (z_start - grips.upper_height(s.balls) > approach_limit)
-            throw std::runtime_error(fmt::format("direct shear: the joint carries {:.4g} N after the upper grip came down "
-                                                 "{:.3g} m (target {:.4g} N)",
-                                                 grips.loads(s.balls).normal, approach_limit, target));
-        grips.drive(s.balls, 0, -v);
+        if (std::fabs(z_start - grips.upper_height(s.balls)) > approach_limit)
+            throw std::runtime_error(fmt::format("direct shear: the joint carries {:.4g} N after the upper grip moved "
+                                                 "{:.3g} m (from {:.4g} N toward the target {:.4g} N)",
+                                                 grips.loads(s.balls).normal, approach_limit, n_start, target));
+        grips.drive(s.balls, 0, -toward * v);
         s.step();
         ++t.normal_steps;
     }
-    const double stiffness = grips.loads(s.balls).normal / std::max(z_start - grips.upper_height(s.balls), 1e-300);
+    const double stiffness = std::fabs(grips.loads(s.balls).normal - n_start) /
+                             std::max(std::fabs(z_start - grips.upper_height(s.balls)), 1e-300);
     constexpr double kAlpha = 0.02;
-    const double gain = kAlpha / (stiffness * dt);
-    const auto servo = [&](double normal) { return std::clamp(gain * (normal - target), -v, v); };
+    const double gain = kAlpha / std::max(stiffness, 1e-300);
+    const auto servo = [&](double normal) { return std::clamp(gain / s.dt * (normal - target), -v, v); };
     constexpr long long kHoldSteps = 2000, kMaxNormalSteps = 200000;
     for (long long held = 0; held < kHoldSteps;) {
         if (stopped()) return t;
@@ -161,7 +167,8 @@ DirectShearTest run_direct_shear(const Case& c, DirectShearSpecimen specimen, do
         s.step();
         ++t.normal_steps;
     }
-    t.normal_stiffness = normal_stress / std::max(z_start - grips.upper_height(s.balls), 1e-300);
+    t.normal_stiffness = std::fabs(grips.loads(s.balls).normal - n_start) / specimen.area /
+                         std::max(std::fabs(z_start - grips.upper_height(s.balls)), 1e-300);
 
     // 2. The shear: the upper grip along +x over shear_travel, the servo holding the normal stress (a constant
     //    normal load, as a shear box with a dead weight). The grip's speed rises linearly to platen_velocity over
@@ -169,11 +176,7 @@ DirectShearTest run_direct_shear(const Case& c, DirectShearSpecimen specimen, do
     //    (about 1.2 kPa per mm/s here), which breaks the joint's bonds before any static load reaches them.
     const double z_shear = grips.upper_height(s.balls);
     constexpr long long kRampSteps = 5000;
-    const double ramp_travel = 0.5 * v * dt * static_cast<double>(kRampSteps);
-    const long long steps = lab.shear_travel <= ramp_travel
-                                ? static_cast<long long>(std::ceil(std::sqrt(2.0 * lab.shear_travel * kRampSteps / (v * dt))))
-                                : kRampSteps + static_cast<long long>(std::ceil((lab.shear_travel - ramp_travel) / (v * dt)));
-    double travel = 0;
+    double travel = 0;  // the grip's own: it moves by exactly its velocity times the step (whatever the step is)
     const auto sample = [&](long long k) {
         DirectShearSample x;
         const Grips::Loads f = grips.loads(s.balls);
@@ -187,14 +190,15 @@ DirectShearTest run_direct_shear(const Case& c, DirectShearSpecimen specimen, do
     };
     sample(0);
     const long long every = std::max<long long>(1, sample_every);
-    for (long long k = 1; k <= steps; ++k) {
+    for (long long k = 1; travel < lab.shear_travel; ++k) {
         if (stopped()) break;
         const double vx = v * std::min(1.0, static_cast<double>(k) / kRampSteps);
         grips.drive(s.balls, vx, servo(grips.loads(s.balls).normal));
+        const double dt = s.dt;  // the step this velocity is taken over (the auto timestep may change at a rebuild)
         s.step();
         travel += vx * dt;
         ++t.shear_steps;
-        if (k % every == 0 || k == steps) sample(k);
+        if (k % every == 0 || travel >= lab.shear_travel) sample(k);
     }
 
     // 3. What the curve gives: the peak, the residual (the last quarter of the travel), the secant stiffness at
@@ -211,13 +215,14 @@ DirectShearTest run_direct_shear(const Case& c, DirectShearSpecimen specimen, do
         if (x.shear_displacement >= 0.75 * travel) tau += x.shear_stress, sigma += x.normal_stress, n += 1;
     t.residual_shear_stress = n > 0 ? tau / n : 0;
     t.residual_normal_stress = n > 0 ? sigma / n : 0;
+    const double tau_start = t.samples.front().shear_stress;
+    const double half = tau_start + 0.5 * (t.peak_shear_stress - tau_start);
     for (std::size_t k = 1; k <= peak; ++k) {
         const DirectShearSample &a = t.samples[k - 1], &b = t.samples[k];
-        const double half = 0.5 * t.peak_shear_stress;
         if (b.shear_stress < half) continue;
         const double f = b.shear_stress > a.shear_stress ? (half - a.shear_stress) / (b.shear_stress - a.shear_stress) : 1;
         const double u = a.shear_displacement + f * (b.shear_displacement - a.shear_displacement);
-        if (u > 0) t.shear_stiffness = (half - t.samples.front().shear_stress) / u;
+        if (u > 0) t.shear_stiffness = (half - tau_start) / u;
         break;
     }
     count_cracks(s, t.joint_cracks, t.matrix_cracks);

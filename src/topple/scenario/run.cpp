@@ -375,11 +375,12 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
         // residual stresses (the last quarter of the travel); stiffness per area, means over the tests.
         std::vector<double> peak_sigma, peak_tau, res_sigma, res_tau;
         double ks = 0, kn = 0;
+        int ks_count = 0;
         nlohmann::json tests = nlohmann::json::array();
         for (const DirectShearTest& t : r.shear_tests) {
             peak_sigma.push_back(t.normal_stress_at_peak), peak_tau.push_back(t.peak_shear_stress);
             res_sigma.push_back(t.residual_normal_stress), res_tau.push_back(t.residual_shear_stress);
-            ks += t.shear_stiffness / static_cast<double>(r.shear_tests.size());
+            if (t.shear_stiffness > 0) ks += t.shear_stiffness, ++ks_count;  // 0: the curve never rose to half its peak
             kn += t.normal_stiffness / static_cast<double>(r.shear_tests.size());
             tests.push_back({{"normal_stress_target", t.normal_stress_target},
                              {"peak_shear_stress", t.peak_shear_stress},
@@ -402,7 +403,7 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
         j["joint_fit_r2"] = peak.r2;
         j["joint_residual_friction_angle"] = residual.friction_angle * 180 / std::numbers::pi;
         j["joint_residual_cohesion"] = residual.cohesion;
-        j["joint_shear_stiffness"] = ks;
+        j["joint_shear_stiffness"] = ks_count > 0 ? ks / ks_count : 0.0;
         j["joint_normal_stiffness"] = kn;
         j["joint_bonded_area_fraction"] = r.shear->joint_bonded_area_fraction;
         j["joint_micro"] = {{"cohesion", joint.cohesion},
