@@ -3,6 +3,7 @@
 // Cundall 2004 section 2.3). The engine records each one as an event when it happens, in a fixed order
 // (by ball chunk, then by row), so the list is the same for any thread count.
 #include <cstdint>
+#include <vector>
 
 namespace topple::dem {
 
@@ -21,5 +22,18 @@ struct Crack {
     CrackMode mode = CrackMode::tension;
     CrackSite site = CrackSite::matrix;
 };
+
+/// The cracks so far by mode and by site.
+struct CrackCounts {
+    long long tension = 0, shear = 0, matrix = 0, joint = 0;
+};
+inline CrackCounts count_cracks(const std::vector<Crack>& cracks) {
+    CrackCounts n;
+    for (const Crack& c : cracks) {
+        (c.mode == CrackMode::tension ? n.tension : n.shear)++;
+        (c.site == CrackSite::matrix ? n.matrix : n.joint)++;
+    }
+    return n;
+}
 
 }  // namespace topple::dem

@@ -106,11 +106,6 @@ struct Grips {
     }
 };
 
-void count_cracks(const dem::DemSystem& s, long long& joint, long long& matrix) {
-    joint = matrix = 0;
-    for (const dem::Crack& k : s.cracks) (k.site == dem::CrackSite::joint ? joint : matrix)++;
-}
-
 }  // namespace
 
 DirectShearTest run_direct_shear(const Case& c, DirectShearSpecimen specimen, double normal_stress,
@@ -185,7 +180,8 @@ DirectShearTest run_direct_shear(const Case& c, DirectShearSpecimen specimen, do
         x.normal_displacement = grips.upper_height(s.balls) - z_shear;
         x.shear_stress = f.shear / specimen.area;
         x.normal_stress = f.normal / specimen.area;
-        count_cracks(s, x.joint_cracks, x.matrix_cracks);
+        const dem::CrackCounts n = dem::count_cracks(s.cracks);
+        x.joint_cracks = n.joint, x.matrix_cracks = n.matrix;
         t.samples.push_back(x);
     };
     sample(0);
@@ -225,7 +221,8 @@ DirectShearTest run_direct_shear(const Case& c, DirectShearSpecimen specimen, do
         if (u > 0) t.shear_stiffness = (half - tau_start) / u;
         break;
     }
-    count_cracks(s, t.joint_cracks, t.matrix_cracks);
+    const dem::CrackCounts cracks = dem::count_cracks(s.cracks);
+    t.joint_cracks = cracks.joint, t.matrix_cracks = cracks.matrix;
     if (end_state) *end_state = std::move(s);
     return t;
 }

@@ -113,18 +113,8 @@ LabGeometry lab_geometry(const io::RunCounters& k) {
     return g;
 }
 
-struct CrackCounts {
-    long long tension = 0, shear = 0, matrix = 0, joint = 0;
-};
-
-CrackCounts count_cracks(const std::vector<dem::Crack>& cracks) {
-    CrackCounts n;
-    for (const dem::Crack& c : cracks) {
-        (c.mode == dem::CrackMode::tension ? n.tension : n.shear)++;
-        (c.site == dem::CrackSite::matrix ? n.matrix : n.joint)++;
-    }
-    return n;
-}
+using dem::count_cracks;
+using dem::CrackCounts;
 
 std::string checkpoint_path(const std::string& dir) { return dir + "/checkpoint/checkpoint.bin"; }
 
