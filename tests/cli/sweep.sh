@@ -10,7 +10,7 @@ fail() { echo "FAIL: $*"; exit 1; }
 "$TOPPLE" sweep "$S" --out "$W/s" --jobs 2 > "$W/out1.txt" || fail "the sweep failed: $(cat "$W/out1.txt")"
 [[ $(ls -d "$W"/s/point_* | wc -l) -eq 8 ]] || fail "expected 8 point directories"
 [[ $(grep -c ",done," "$W/s/sweep.csv") -eq 8 ]] || fail "sweep.csv: not 8 done rows: $(cat "$W/s/sweep.csv")"
-head -1 "$W/s/sweep.csv" | grep -q "^point,contact.friction,dem.local_damping,seed,status,collapse_g,failure_surface_angle_deg,failure_mode,wall_seconds,first_crack_g,damaged_zone_height,crack_band_angle_deg$" \
+head -1 "$W/s/sweep.csv" | grep -q "^point,contact.friction,dem.local_damping,seed,status,collapse_g,failure_surface_angle_deg,failure_mode,wall_seconds,first_crack_g,damaged_zone_height,crack_band_angle_deg,displacement_collapse_g$" \
   || fail "sweep.csv header: $(head -1 "$W/s/sweep.csv")"
 # Each point is the case with its overrides and its seed.
 grep -q "local_damping = 0.3" "$W/s/point_007/case.resolved.toml" || fail "point 7 has not damping 0.3"

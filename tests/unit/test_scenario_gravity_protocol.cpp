@@ -142,3 +142,22 @@ TEST(GravityProtocol, RestoredStateContinuesIdentically) {
     EXPECT_EQ(a.end(), b.end());
     EXPECT_EQ(a.state().cycles, b.state().cycles);
 }
+
+TEST(GravityProtocol, DisplacementCollapseIsTheStageInWhichTheCrestFirstMovedTheEarlyStopsDistance) {
+    // A slow, progressive collapse: the crest passes the distance (here 0.01 m) in stage 3 while every stage
+    // still finishes, so the protocol goes on; the displacement collapse load is stage 3's level, and it stays
+    // so when the crest moves back or the slope moves on.
+    GravityProtocol p(settings(10, 100000), 0.01);
+    EXPECT_LT(p.displacement_collapse_g(), 0);
+    for (int k = 0; k < 20; ++k) p.after_cycle(0, 0.004);  // stages 1 and 2
+    EXPECT_EQ(p.state().stage, 3);
+    EXPECT_LT(p.displacement_collapse_g(), 0);
+    for (int k = 0; k < 5; ++k) p.after_cycle(0, 0.004);
+    EXPECT_EQ(p.after_cycle(0, -0.0105), ProtocolEvent::none);  // its magnitude counts
+    EXPECT_EQ(p.displacement_collapse_g(), 3.0);
+    for (int k = 0; k < 30; ++k) p.after_cycle(0, k % 2 ? 0.002 : 0.05);
+    EXPECT_EQ(p.state().stage, 6);
+    EXPECT_TRUE(p.running());
+    EXPECT_EQ(p.displacement_collapse_g(), 3.0);
+    EXPECT_LT(p.collapse_g(), 0);  // the protocol's own collapse load: none yet
+}

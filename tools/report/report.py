@@ -177,6 +177,8 @@ def slope_section(page, s):
         ["ball density; bulk density; unit weight",
          f"{fmt(s.get('ball_density'))} kg/m3; {fmt(s.get('bulk_density'))} kg/m3; {fmt(s.get('bulk_unit_weight'))} kN/m3"],
         ["collapse rule; last stage held back by cracks", f"{fmt(s.get('collapse_rule'))}; {fmt(s.get('stage_cracking'))}"],
+        ["the crest (A) first moved the early stop's fraction of the height at",
+         f"{fmt(s.get('displacement_collapse_g'))} g"],
         ["stages; loading cycles", f"{fmt(s.get('stages'))}; {fmt(s.get('loading_cycles'))}"],
         ["first crack", f"stage {fmt(s.get('first_crack_stage'))} ({fmt(s.get('first_crack_g'))} g)"],
         ["cracks: tension, shear; rock, joints",

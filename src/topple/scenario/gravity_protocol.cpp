@@ -14,6 +14,7 @@ ProtocolEvent GravityProtocol::after_cycle(long long cracks, double crest_displa
     GravityProtocolState& s = state_;
     ++s.cycles;
     ++s.stage_cycles;
+    if (s.stage_crest_moved == 0 && std::fabs(crest_displacement) >= early_stop_displacement_) s.stage_crest_moved = s.stage;
     if (cracks > s.cracks) {
         // A new crack: the stage's count starts again (seed 3.1.3 step 2b).
         s.cracks = cracks;
@@ -58,6 +59,11 @@ double GravityProtocol::collapse_g() const {
     // is reported the same way, as the paper does; the summary says whether it was (stage_cracking).
     if (e == ProtocolEnd::early_stop || e == ProtocolEnd::cycle_cap) return state_.g;
     return -1;
+}
+
+double GravityProtocol::displacement_collapse_g() const {
+    if (state_.stage_crest_moved == 0) return -1;
+    return settings_.g_start + static_cast<double>(state_.stage_crest_moved - 1) * settings_.g_step;
 }
 
 const char* GravityProtocol::end_name(ProtocolEnd e) {

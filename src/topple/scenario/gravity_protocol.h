@@ -14,7 +14,9 @@
 //     is the collapse load.
 // Added here: an optional early stop once the collapse is unambiguous (a stage cracking for
 // early_stop_cycles without finishing, and the crest moved at least early_stop_displacement), and g_max, a
-// level no stage goes above (the run then ends with no collapse).
+// level no stage goes above (the run then ends with no collapse). And, beside the paper's collapse load, the
+// level at which the crest first moved early_stop_displacement (displacement_collapse_g): on the paper-scale
+// slope at 1 g steps the columns topple a little in many stages that still finish, and the two differ.
 #include <string>
 
 #include "topple/config/case.h"
@@ -44,6 +46,10 @@ struct GravityProtocolState {
     long long restarts = 0;            ///< times a new crack restarted this stage's count
     long long cracks = 0;              ///< the crack count at the last cycle
     long long stage_first_crack = 0;   ///< the first stage in which a crack appeared (0: none yet)
+    /// The first stage in which the crest's displacement reached the early stop's (early_stop_crest_fraction of
+    /// the height; 0: not yet). Recorded whether or not the early stop is on: a slow, progressive collapse may
+    /// pass it many stages before a stage cracks for early_stop_cycles (displacement_collapse_g()).
+    long long stage_crest_moved = 0;
     int end = 0;                       ///< ProtocolEnd
 };
 
@@ -65,6 +71,10 @@ public:
     /// The collapse load [g]: the level of the stage that cracking never let finish, when the run ended by
     /// the cap or the early stop with that stage cracking; negative when there was no collapse.
     double collapse_g() const;
+    /// The collapse load by the crest's displacement [g]: the level of the stage in which gauge A first moved
+    /// early_stop_crest_fraction of the slope's height (what an observer of a centrifuge test calls the collapse
+    /// when the slope moves on without a sudden failure); negative when it never did.
+    double displacement_collapse_g() const;
     const GravityProtocolState& state() const { return state_; }
     void restore(const GravityProtocolState& s) { state_ = s; }
     /// "running", "cycle_cap", "early_stop", "g_max" (summary.json `collapse_rule`).

@@ -425,6 +425,8 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
         auto number_or_null = [](bool ok, double v) { return ok ? nlohmann::ordered_json(v) : nlohmann::ordered_json(); };
         j["collapse_g"] = number_or_null(collapse > 0, collapse);
         j["collapse_rule"] = sl.protocol.running() ? "run_steps" : GravityProtocol::end_name(sl.protocol.end());
+        const double moved = sl.protocol.displacement_collapse_g();
+        j["displacement_collapse_g"] = number_or_null(moved > 0, moved);
         // Was the last stage held back by cracks (the paper's sign of collapse), or had it no new crack?
         j["stage_cracking"] = ps.restarts > 0 && !sl.protocol.stage_complete();
         j["g_final"] = ps.g;

@@ -126,10 +126,10 @@ void write_tables(const std::string& out, const std::string& results, const Swee
     std::string csv = "point";
     for (const std::string& k : spec.keys) csv += "," + csv_cell(k);
     csv += ",seed,status,collapse_g,failure_surface_angle_deg,failure_mode,wall_seconds,first_crack_g,"
-           "damaged_zone_height,crack_band_angle_deg\n";
+           "damaged_zone_height,crack_band_angle_deg,displacement_collapse_g\n";
     struct Group {
         std::vector<std::string> values;
-        Stats collapse, angle, wall, first_crack, damaged, band;
+        Stats collapse, angle, wall, first_crack, damaged, band, moved;
         std::map<std::string, int> modes;
         int points = 0, done = 0;
     };
@@ -162,10 +162,10 @@ void write_tables(const std::string& out, const std::string& results, const Swee
                                ? j["failure_mode"].get<std::string>()
                                : "",
                            number_cell(j, "wall_seconds"));
-        csv.pop_back();  // the two slope columns after wall_seconds (empty for other cases)
-        csv += fmt::format(",{},{},{}\n", number_cell(j, "first_crack_g"),
+        csv.pop_back();  // the slope columns after wall_seconds (empty for other cases)
+        csv += fmt::format(",{},{},{},{}\n", number_cell(j, "first_crack_g"),
                            j.is_object() && j.contains("damaged_zone") ? number_cell(j["damaged_zone"], "height_median") : "",
-                           number_cell(j, "crack_band_angle_deg"));
+                           number_cell(j, "crack_band_angle_deg"), number_cell(j, "displacement_collapse_g"));
         if (static_cast<int>(groups.size()) <= p.group) groups.resize(p.group + 1);
         Group& g = groups[p.group];
         g.values = p.values;
@@ -180,6 +180,7 @@ void write_tables(const std::string& out, const std::string& results, const Swee
         take(g.wall, "wall_seconds");
         take(g.first_crack, "first_crack_g");
         take(g.band, "crack_band_angle_deg");
+        take(g.moved, "displacement_collapse_g");
         if (j.contains("damaged_zone") && j["damaged_zone"].is_object() && j["damaged_zone"].contains("height_median") &&
             j["damaged_zone"]["height_median"].is_number())
             g.damaged.values.push_back(j["damaged_zone"]["height_median"].get<double>());
@@ -209,6 +210,7 @@ void write_tables(const std::string& out, const std::string& results, const Swee
                         {"first_crack_g", g.first_crack.json()},
                         {"damaged_zone_height", g.damaged.json()},
                         {"crack_band_angle_deg", g.band.json()},
+                        {"displacement_collapse_g", g.moved.json()},
                         {"wall_seconds", g.wall.json()}});
     }
     s["groups"] = list;
