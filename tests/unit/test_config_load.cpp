@@ -227,6 +227,11 @@ void expect_same_case(const Case& a, const Case& b) {
     EXPECT_EQ(g.max_iterations, h.max_iterations);
     EXPECT_EQ(g.ucs_specimens, h.ucs_specimens);
     EXPECT_EQ(g.brazilian_specimens, h.brazilian_specimens);
+    EXPECT_EQ(g.target, h.target);
+    EXPECT_EQ(g.direct_shear_case_resolved, h.direct_shear_case_resolved);
+    EXPECT_EQ(g.joint_friction_angle_deg, h.joint_friction_angle_deg);
+    EXPECT_EQ(g.joint_cohesion, h.joint_cohesion);
+    EXPECT_EQ(g.direct_shear_specimens, h.direct_shear_specimens);
 }
 
 /// A case with generated particles, deformability stiffness and every optional key left out.
@@ -1010,6 +1015,26 @@ TEST(ConfigLoad, DirectShearCaseResolvesAndRoundTrips) {
     } catch (const InputError& e) {
         EXPECT_NE(std::string(e.what()).find("applies only to test = \"direct_shear\""), std::string::npos) << e.what();
     }
+}
+
+TEST(ConfigLoad, JointCalibrationCaseResolvesAndRoundTrips) {
+    // cases/calibrate_joint.toml: the joint's targets and the direct shear case, nothing of the rock's.
+    const std::string file = std::string(TOPPLE_SOURCE_DIR) + "/cases/calibrate_joint.toml";
+    const Case a = load_case(file, {"calibration.direct_shear_specimens=3"});
+    EXPECT_TRUE(a.calibration.enabled);
+    EXPECT_EQ(a.calibration.target, topple::CalibrationSection::Target::joint);
+    EXPECT_EQ(a.calibration.direct_shear_case, "direct_shear.toml");
+    EXPECT_EQ(a.calibration.direct_shear_case_resolved,
+              (fs::path(TOPPLE_SOURCE_DIR) / "cases/direct_shear.toml").lexically_normal().string());
+    EXPECT_EQ(a.calibration.joint_friction_angle_deg, 26.0);
+    EXPECT_EQ(a.calibration.joint_cohesion, 15.0e3);
+    EXPECT_EQ(a.calibration.tolerance, 0.05);
+    EXPECT_EQ(a.calibration.direct_shear_specimens, 3);
+    EXPECT_TRUE(a.calibration.ucs_case.empty());
+    const fs::path dir = fresh_dir("joint_calibration");
+    write_text(dir / "case.resolved.toml", resolved_toml(a));
+    const Case b = load_case((dir / "case.resolved.toml").string());
+    expect_same_case(a, b);
 }
 
 TEST(ConfigLoad, CalibrationCase) {

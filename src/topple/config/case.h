@@ -163,12 +163,19 @@ struct LabSection {
 /// `topple calibrate`: macro targets, the lab cases that measure them, and the search settings.
 struct CalibrationSection {
     bool enabled = false;
+    /// What is calibrated: the bonded rock (a UCS and a Brazilian case, four macro targets) or one joint set
+    /// (a direct shear case, the joint's macro friction angle and cohesion).
+    enum class Target { rock, joint } target = Target::rock;
     std::string ucs_case, brazilian_case;            ///< as written (relative to this case file)
     std::string ucs_case_resolved, brazilian_case_resolved;
     double young_modulus = 0;         ///< target E [Pa]
     double poisson_ratio = 0;         ///< target nu [-]
     double ucs = 0;                   ///< target UCS [Pa]
     double tensile_strength = 0;      ///< target Brazilian tensile strength [Pa]
+    std::string direct_shear_case, direct_shear_case_resolved;   ///< the joint's lab case, as written and resolved
+    double joint_friction_angle_deg = 0;  ///< target macro friction angle of the joint [degrees]
+    double joint_cohesion = 0;            ///< target macro cohesion of the joint [Pa]
+    int direct_shear_specimens = 1;       ///< packings (seeds run.seed, +1, ...) per round; their means compared
     double tolerance = 0.03;          ///< relative, every target
     int max_iterations = 12;          ///< rounds of lab tests
     /// Specimens per test and round: packings of the lab case's seed, seed + 1, ...; each round compares

@@ -983,22 +983,45 @@ std::string resolve_case_path(const TableReader& t, const std::string& key, cons
 }
 
 CalibrationSection read_calibration(const TableReader& t, const fs::path& case_dir) {
-    t.refuse_unknown({"ucs_case", "brazilian_case", "young_modulus", "poisson_ratio", "ucs", "tensile_strength",
-                      "tolerance", "max_iterations", "ucs_specimens", "brazilian_specimens"});
+    const std::vector<std::string> rock_keys{"ucs_case",         "brazilian_case", "young_modulus", "poisson_ratio",
+                                             "ucs",              "tensile_strength", "ucs_specimens",
+                                             "brazilian_specimens"};
+    const std::vector<std::string> joint_keys{"direct_shear_case", "joint_friction_angle", "joint_cohesion",
+                                              "direct_shear_specimens"};
+    std::vector<std::string> known{"tolerance", "max_iterations"};
+    known.insert(known.end(), rock_keys.begin(), rock_keys.end());
+    known.insert(known.end(), joint_keys.begin(), joint_keys.end());
+    t.refuse_unknown(known);
     CalibrationSection c;
     c.enabled = true;
-    c.ucs_case = t.string("ucs_case");
-    c.ucs_case_resolved = resolve_case_path(t, "ucs_case", c.ucs_case, case_dir);
-    c.brazilian_case = t.string("brazilian_case");
-    c.brazilian_case_resolved = resolve_case_path(t, "brazilian_case", c.brazilian_case, case_dir);
-    c.young_modulus = t.real("young_modulus", positive("Pa"));
-    c.poisson_ratio = t.real("poisson_ratio", Range{0.0, 0.5, true, true, "", ""});
-    c.ucs = t.real("ucs", positive("Pa"));
-    c.tensile_strength = t.real("tensile_strength", positive("Pa"));
+    if (t.has("direct_shear_case")) {
+        // One joint set: its micro cohesion and bonded friction angle against the macro friction angle and
+        // cohesion of a direct shear test (scenario/calibrate.h).
+        c.target = CalibrationSection::Target::joint;
+        std::vector<std::string> used = joint_keys;
+        used.insert(used.end(), {"tolerance", "max_iterations"});
+        t.refuse_unused(used, "with direct_shear_case (a joint's calibration; the rock's is a case of its own)");
+        c.direct_shear_case = t.string("direct_shear_case");
+        c.direct_shear_case_resolved = resolve_case_path(t, "direct_shear_case", c.direct_shear_case, case_dir);
+        c.joint_friction_angle_deg = t.real("joint_friction_angle", Range{0.0, 90.0, true, true, "degrees", ""});
+        c.joint_cohesion = t.real("joint_cohesion", positive("Pa"));
+        c.direct_shear_specimens = static_cast<int>(t.integer("direct_shear_specimens", IntRange{1, 50}, 1));
+    } else {
+        c.ucs_case = t.string("ucs_case");
+        c.ucs_case_resolved = resolve_case_path(t, "ucs_case", c.ucs_case, case_dir);
+        c.brazilian_case = t.string("brazilian_case");
+        c.brazilian_case_resolved = resolve_case_path(t, "brazilian_case", c.brazilian_case, case_dir);
+        c.young_modulus = t.real("young_modulus", positive("Pa"));
+        c.poisson_ratio = t.real("poisson_ratio", Range{0.0, 0.5, true, true, "", ""});
+        c.ucs = t.real("ucs", positive("Pa"));
+        c.tensile_strength = t.real("tensile_strength", positive("Pa"));
+        c.ucs_specimens = static_cast<int>(t.integer("ucs_specimens", IntRange{1, 50}, 5));
+        c.brazilian_specimens = static_cast<int>(t.integer("brazilian_specimens", IntRange{1, 50}, 10));
+        for (const std::string& k : joint_keys)
+            if (t.has(k)) t.fail(k, "not applicable without direct_shear_case (this is the rock's calibration)");
+    }
     c.tolerance = t.real("tolerance", Range{0.0, 0.5, true, false, "", "relative"}, 0.03);
     c.max_iterations = static_cast<int>(t.integer("max_iterations", IntRange{1, 100}, 12));
-    c.ucs_specimens = static_cast<int>(t.integer("ucs_specimens", IntRange{1, 50}, 5));
-    c.brazilian_specimens = static_cast<int>(t.integer("brazilian_specimens", IntRange{1, 50}, 10));
     return c;
 }
 

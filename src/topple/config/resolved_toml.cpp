@@ -68,18 +68,26 @@ std::string resolved_calibration(const Case& c, TomlWriter& w) {
     const CalibrationSection& k = c.calibration;
     w.section("[calibration]");
     // Absolute paths, so that the text loads from wherever it is saved.
-    w.comment("written as " + toml_string(k.ucs_case) + " in the case file");
-    w.string("ucs_case", k.ucs_case_resolved);
-    w.comment("written as " + toml_string(k.brazilian_case) + " in the case file");
-    w.string("brazilian_case", k.brazilian_case_resolved);
-    w.real("young_modulus", k.young_modulus);
-    w.real("poisson_ratio", k.poisson_ratio);
-    w.real("ucs", k.ucs);
-    w.real("tensile_strength", k.tensile_strength);
+    if (k.target == CalibrationSection::Target::joint) {
+        w.comment("written as " + toml_string(k.direct_shear_case) + " in the case file");
+        w.string("direct_shear_case", k.direct_shear_case_resolved);
+        w.real("joint_friction_angle", k.joint_friction_angle_deg);
+        w.real("joint_cohesion", k.joint_cohesion);
+        w.integer("direct_shear_specimens", k.direct_shear_specimens);
+    } else {
+        w.comment("written as " + toml_string(k.ucs_case) + " in the case file");
+        w.string("ucs_case", k.ucs_case_resolved);
+        w.comment("written as " + toml_string(k.brazilian_case) + " in the case file");
+        w.string("brazilian_case", k.brazilian_case_resolved);
+        w.real("young_modulus", k.young_modulus);
+        w.real("poisson_ratio", k.poisson_ratio);
+        w.real("ucs", k.ucs);
+        w.real("tensile_strength", k.tensile_strength);
+        w.integer("ucs_specimens", k.ucs_specimens);
+        w.integer("brazilian_specimens", k.brazilian_specimens);
+    }
     w.real("tolerance", k.tolerance);
     w.integer("max_iterations", k.max_iterations);
-    w.integer("ucs_specimens", k.ucs_specimens);
-    w.integer("brazilian_specimens", k.brazilian_specimens);
     return w.text();
 }
 

@@ -156,21 +156,21 @@ std::string fragment_text(const Case& ucs, const Micro& m, const Macro& target, 
     return t;
 }
 
-}  // namespace
-
-int calibrate_case(const Case& c, const RunOptions& options) {
-    const CalibrationSection& cal = c.calibration;
-    const std::string dir = options.out_dir.empty() ? "runs/" + c.run.name : options.out_dir;
-    if (fs::exists(dir) && !fs::is_empty(dir)) {
-        if (!options.force) {
-            std::fprintf(stderr,
-                         "error: run directory %s exists and is not empty; use --force to overwrite it, or --out "
-                         "to choose another\n",
-                         dir.c_str());
-            return kExitInputError;
-        }
-        for (const auto& entry : fs::directory_iterator(dir)) fs::remove_all(entry.path());
+/// The last log line of a calibration, and its exit code.
+int calibration_end(Log& log, bool met, std::size_t rounds, double worst, double tolerance) {
+    if (!met) {
+        log.info("not calibrated: after {} rounds the worst difference is {:.2f} % (tolerance {:.2f} %); the best "
+                 "round is written",
+                 rounds, 100 * worst, 100 * tolerance);
+        return kExitNotCalibrated;
     }
+    log.info("calibrated in {} rounds: every target within {:.2f} %", rounds, 100 * tolerance);
+    return kExitOk;
+}
+
+/// The rock's calibration (calibrate.h): E, nu and the strength level from a UCS and a Brazilian case.
+int calibrate_rock(const Case& c, const RunOptions& options, const std::string& dir) {
+    const CalibrationSection& cal = c.calibration;
     Case ucs = load_case(cal.ucs_case_resolved);
     Case braz = load_case(cal.brazilian_case_resolved);
     if (ucs.lab.test != LabTest::ucs)
@@ -321,14 +321,221 @@ int calibrate_case(const Case& c, const RunOptions& options) {
              "strength {:.4g} Pa, cohesion {:.4g} Pa -> {}/calibrated.toml",
              best.micro.contact_emod, best.micro.contact_kratio, best.micro.bond_emod, best.micro.bond_kratio,
              best.micro.tensile_strength, best.micro.cohesion, dir);
-    if (!met) {
-        log.info("not calibrated: after {} rounds the worst difference is {:.2f} % (tolerance {:.2f} %); the best "
-                 "round is written",
-                 rounds.size(), 100 * best.worst, 100 * cal.tolerance);
-        return kExitNotCalibrated;
+    return calibration_end(log, met, rounds.size(), best.worst, cal.tolerance);
+}
+
+/// The joint's micro parameters a round runs with.
+struct JointMicro {
+    double cohesion = 0, tensile_strength = 0, bonded_friction_angle = 0;  ///< [Pa], [Pa], [rad]
+};
+
+/// The joint's macro values: the Mohr-Coulomb fit of the direct shear peaks, means over the specimens.
+struct JointMacro {
+    double friction_angle_deg = 0, cohesion = 0;
+};
+
+std::string joint_fragment_text(const JointSetSpec& j, const JointMicro& m, const JointMacro& target,
+                                const JointMacro& got, const std::string& calibration_file) {
+    constexpr double deg = 180.0 / 3.14159265358979323846;
+    return fmt::format(
+        "# Micro parameters of the joint set '{}', written by `topple calibrate {}`.\n"
+        "# Targets (direct shear, the peaks' Mohr-Coulomb fit): friction angle {:.6g} degrees, cohesion {:.6g} Pa.\n"
+        "# Obtained: friction angle {:.6g} degrees, cohesion {:.6g} Pa.\n"
+        "# The direct shear case's [[joints]] table with the calibrated strength (cohesion, tensile_strength,\n"
+        "# bonded_friction_angle). Its geometry keys are the test's (the test makes the joint a horizontal plane): a\n"
+        "# case with other joints copies the strength keys into its own [[joints]] table (an included array of\n"
+        "# tables is replaced whole).\n\n"
+        "[[joints]]\nname = \"{}\"\ndip = {:.17g}\ndip_direction = {:.17g}\nspacing = {:.17g}\noffset = {:.17g}\n"
+        "kn = {:.17g}\nks = {:.17g}\nfriction_angle = {:.17g}\ndilation_angle = {:.17g}\nradius_multiplier = {:.17g}\n"
+        "bonded = true\ncohesion = {:.17g}\ntensile_strength = {:.17g}\nbonded_friction_angle = {:.17g}\n",
+        j.name, calibration_file, target.friction_angle_deg, target.cohesion, got.friction_angle_deg, got.cohesion,
+        j.name, j.dip * deg, j.dip_direction * deg, j.spacing, j.offset, j.kn, j.ks, j.friction_angle * deg,
+        j.dilation_angle * deg, j.radius_multiplier, m.cohesion, m.tensile_strength, m.bonded_friction_angle * deg);
+}
+
+/// The joint's calibration (calibrate.h): its micro cohesion and bonded friction angle from a direct shear case.
+int calibrate_joint(const Case& c, const RunOptions& options, const std::string& dir) {
+    constexpr double deg = 180.0 / 3.14159265358979323846;
+    const CalibrationSection& cal = c.calibration;
+    const Case shear = load_case(cal.direct_shear_case_resolved);
+    if (shear.lab.test != LabTest::direct_shear)
+        throw InputError(c.file, 0, "calibration.direct_shear_case",
+                         cal.direct_shear_case + " is not a direct shear case ([lab] test = \"direct_shear\")");
+    if (!shear.joints.front().bonded)
+        throw InputError(cal.direct_shear_case_resolved, 0, "joints[0].bonded",
+                         "the joint's cohesion is calibrated through its bonds: set bonded = true");
+    if (!(shear.joints.front().cohesion > 0))
+        throw InputError(cal.direct_shear_case_resolved, 0, "joints[0].cohesion",
+                         "the calibration scales the joint's micro cohesion: start from a value > 0");
+    fs::create_directories(dir);
+    Log log;
+    log.open(dir + "/log.txt");
+    log.info("topple calibrate {} -> {}: the joint set '{}' of the direct shear case {}", c.file, dir,
+             shear.joints.front().name, cal.direct_shear_case);
+    io::write_file_atomic(dir + "/case.resolved.toml", resolved_toml(c));
+
+    RunOptions run_options;
+    run_options.threads = options.threads;
+    run_options.quiet = true;
+    run_options.force = true;
+    const Specimens set = pack_specimens(shear, cal.direct_shear_specimens);
+    log.info("packed: {} direct shear boxes of {} balls (porosity {:.4f}; seeds {} to {})", set.seeds.size(),
+             set.mean_balls, set.mean_porosity, set.seeds.front(), set.seeds.back());
+
+    const JointSetSpec& j0 = shear.joints.front();
+    const double tension_over_cohesion = j0.tensile_strength / j0.cohesion;
+    const JointMacro target{cal.joint_friction_angle_deg, cal.joint_cohesion};
+    // The unknowns u = (c / c_target, tan phi_b) and the measures y = (c_macro / c_target, tan phi_macro). The
+    // macro values depend on both micro ones, and not in proportion: a bonded row adds its cohesion only while it
+    // holds, and the rows break one by one where their normal stresses scatter by more than c, so the plane's
+    // peak gains less from c the higher the normal stress (docs/VALIDATION.md "Direct shear of a joint"). So:
+    // round 1 at the case's values, rounds 2 and 3 each move one unknown (c x 1.5, tan phi_b + 0.1) for a
+    // finite-difference Jacobian, then Newton steps on it, which Broyden's update corrects after each round. Steps
+    // are limited to a factor 2 on c and 0.2 on tan phi_b. The micro tensile strength keeps its ratio to the micro
+    // cohesion (the case's rule: a direct shear test under compression does not measure it).
+    using V2 = std::array<double, 2>;
+    const V2 u0{j0.cohesion / target.cohesion, std::tan(j0.bonded_friction_angle)};
+    const V2 goal{1.0, std::tan(target.friction_angle_deg / deg)};
+    const V2 probe{0.5 * u0[0], 0.1};  // the finite differences of rounds 2 and 3
+    std::array<V2, 2> jac{};           // jac[r][q] = d y_r / d u_q
+    std::vector<V2> us, ys;
+    V2 u = u0;
+    struct Round {
+        JointMicro micro;
+        JointMacro macro, scatter;
+        double worst;
+    };
+    std::vector<Round> rounds;
+    std::string history =
+        "round,joint_cohesion_micro,joint_tensile_strength_micro,joint_bonded_friction_angle_deg,"
+        "joint_friction_angle_deg,joint_cohesion,worst_difference,joint_friction_angle_scatter,joint_cohesion_scatter,"
+        "joint_residual_friction_angle_deg\n";
+    bool met = false;
+    for (int k = 1; k <= cal.max_iterations; ++k) {
+        const double cohesion = u[0] * target.cohesion;
+        const JointMicro m{cohesion, cohesion * tension_over_cohesion, std::atan(u[1])};
+        const std::string round_dir = fmt::format("{}/round_{:02}", dir, k);
+        std::vector<nlohmann::json> summaries;
+        std::string specimens_csv = "seed,joint_friction_angle_deg,joint_cohesion,joint_residual_friction_angle_deg,"
+                                    "joint_bonded_area_fraction\n";
+        for (std::size_t s = 0; s < set.seeds.size(); ++s) {
+            Case one = set.cases[s];
+            JointSetSpec& j = one.joints.front();
+            j.cohesion = m.cohesion, j.tensile_strength = m.tensile_strength, j.bonded_friction_angle = m.bonded_friction_angle;
+            RunOptions o = run_options;
+            o.out_dir = fmt::format("{}/direct_shear_seed{:02}", round_dir, set.seeds[s]);
+            o.lab_packing = set.packings[s];
+            const int rc = run_case(one, o);
+            if (rc != kExitOk) {
+                log.info("round {}: the direct shear run failed (exit code {}); see {}", k, rc, o.out_dir);
+                return rc;
+            }
+            summaries.push_back(read_summary(o.out_dir));
+            const nlohmann::json& js = summaries.back();
+            specimens_csv += fmt::format("{},{:.17g},{:.17g},{:.17g},{:.17g}\n", set.seeds[s],
+                                         js.at("joint_friction_angle").get<double>(), js.at("joint_cohesion").get<double>(),
+                                         js.at("joint_residual_friction_angle").get<double>(),
+                                         js.at("joint_bonded_area_fraction").get<double>());
+            log.info("  specimen {}/{} (seed {}): {:.3f} degrees, {:.4g} kPa in {:.1f} s", s + 1, set.seeds.size(),
+                     set.seeds[s], js.at("joint_friction_angle").get<double>(),
+                     1e-3 * js.at("joint_cohesion").get<double>(), js.at("wall_seconds").get<double>());
+        }
+        io::write_file_atomic(round_dir + "/specimens.csv", specimens_csv);
+        const Statistic phi = statistic(summaries, "joint_friction_angle"), coh = statistic(summaries, "joint_cohesion"),
+                        residual = statistic(summaries, "joint_residual_friction_angle");
+        const JointMacro got{phi.mean, coh.mean};
+        const double worst = std::max(std::fabs(relative(got.friction_angle_deg, target.friction_angle_deg)),
+                                      std::fabs(relative(got.cohesion, target.cohesion)));
+        rounds.push_back({m, got, {phi.scatter, coh.scatter}, worst});
+        history += fmt::format("{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.6g},{:.6g},{:.6g},{:.17g}\n", k, m.cohesion,
+                               m.tensile_strength, m.bonded_friction_angle * deg, got.friction_angle_deg, got.cohesion,
+                               worst, phi.scatter, coh.scatter, residual.mean);
+        io::write_file_atomic(dir + "/rounds.csv", history);
+        log.info("round {:2} (micro c {:.4g} kPa, phi_b {:.3f} degrees; means of {} specimens): friction angle {:.3f} "
+                 "degrees, cohesion {:.4g} kPa, residual friction {:.3f} degrees, worst {:+.2f} %",
+                 k, 1e-3 * m.cohesion, m.bonded_friction_angle * deg, summaries.size(), got.friction_angle_deg,
+                 1e-3 * got.cohesion, residual.mean, 100 * worst);
+        met = worst <= cal.tolerance;
+        if (met || k == cal.max_iterations) break;
+        us.push_back(u);
+        ys.push_back({got.cohesion / target.cohesion, std::tan(got.friction_angle_deg / deg)});
+        if (k == 1) {
+            u = {u0[0] + probe[0], u0[1]};
+            continue;
+        }
+        if (k == 2) {
+            u = {u0[0], u0[1] + probe[1]};
+            continue;
+        }
+        V2 base_u = us.back(), base_y = ys.back();
+        if (k == 3) {  // the finite differences, about round 1
+            for (int r = 0; r < 2; ++r) {
+                jac[r][0] = (ys[1][r] - ys[0][r]) / probe[0];
+                jac[r][1] = (ys[2][r] - ys[0][r]) / probe[1];
+            }
+            base_u = us[0], base_y = ys[0];
+        } else {  // Broyden: the Jacobian made to map the last step onto the change it caused
+            const V2 du{us[k - 1][0] - us[k - 2][0], us[k - 1][1] - us[k - 2][1]};
+            const double dd = du[0] * du[0] + du[1] * du[1];
+            if (dd > 1e-12) {
+                for (int r = 0; r < 2; ++r) {
+                    const double miss = (ys[k - 1][r] - ys[k - 2][r]) - (jac[r][0] * du[0] + jac[r][1] * du[1]);
+                    for (int q = 0; q < 2; ++q) jac[r][q] += miss * du[q] / dd;
+                }
+            }
+        }
+        double det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+        if (!(std::fabs(det) > 1e-6)) {  // a singular Jacobian: each unknown on its own measure
+            jac = {{{std::max(jac[0][0], 0.1), 0.0}, {0.0, std::max(jac[1][1], 0.1)}}};
+            det = jac[0][0] * jac[1][1];
+        }
+        const V2 miss{goal[0] - base_y[0], goal[1] - base_y[1]};
+        V2 next{base_u[0] + (jac[1][1] * miss[0] - jac[0][1] * miss[1]) / det,
+                base_u[1] + (jac[0][0] * miss[1] - jac[1][0] * miss[0]) / det};
+        next[0] = std::clamp(next[0], 0.5 * base_u[0], 2.0 * base_u[0]);
+        next[1] = std::clamp(next[1], std::max(0.0, base_u[1] - 0.2), std::min(std::tan(80.0 / deg), base_u[1] + 0.2));
+        u = next;
     }
-    log.info("calibrated in {} rounds: every target within {:.2f} %", rounds.size(), 100 * cal.tolerance);
-    return kExitOk;
+
+    const Round& best = *std::min_element(rounds.begin(), rounds.end(),
+                                          [](const Round& a, const Round& b) { return a.worst < b.worst; });
+    std::string table = "macro_parameter,target,obtained,difference_percent,specimens,scatter_percent\n";
+    table += fmt::format("joint_friction_angle_deg,{:.6g},{:.6g},{:.2f},{},{:.2f}\n", target.friction_angle_deg,
+                         best.macro.friction_angle_deg, 100 * relative(best.macro.friction_angle_deg, target.friction_angle_deg),
+                         set.seeds.size(), 100 * best.scatter.friction_angle_deg);
+    table += fmt::format("joint_cohesion_Pa,{:.6g},{:.6g},{:.2f},{},{:.2f}\n", target.cohesion, best.macro.cohesion,
+                         100 * relative(best.macro.cohesion, target.cohesion), set.seeds.size(),
+                         100 * best.scatter.cohesion);
+    io::write_file_atomic(dir + "/calibration.csv", table);
+    io::write_file_atomic(dir + "/calibrated.toml", joint_fragment_text(j0, best.micro, target, best.macro, c.file));
+    log.info("");
+    log.info("{:<32}{:>14}{:>14}{:>12}", "Joint macro parameter", "Target", "Obtained", "Diff. (%)");
+    log.info("{:<32}{:>14.3f}{:>14.3f}{:>12.2f}", "Friction angle (degrees)", target.friction_angle_deg,
+             best.macro.friction_angle_deg, 100 * relative(best.macro.friction_angle_deg, target.friction_angle_deg));
+    log.info("{:<32}{:>14.3f}{:>14.3f}{:>12.2f}", "Cohesion (kPa)", 1e-3 * target.cohesion, 1e-3 * best.macro.cohesion,
+             100 * relative(best.macro.cohesion, target.cohesion));
+    log.info("micro parameters: cohesion {:.6g} Pa, tensile strength {:.6g} Pa, bonded friction angle {:.4f} degrees "
+             "-> {}/calibrated.toml",
+             best.micro.cohesion, best.micro.tensile_strength, best.micro.bonded_friction_angle * deg, dir);
+    return calibration_end(log, met, rounds.size(), best.worst, cal.tolerance);
+}
+
+}  // namespace
+
+int calibrate_case(const Case& c, const RunOptions& options) {
+    const std::string dir = options.out_dir.empty() ? "runs/" + c.run.name : options.out_dir;
+    if (fs::exists(dir) && !fs::is_empty(dir)) {
+        if (!options.force) {
+            std::fprintf(stderr,
+                         "error: run directory %s exists and is not empty; use --force to overwrite it, or --out "
+                         "to choose another\n",
+                         dir.c_str());
+            return kExitInputError;
+        }
+        for (const auto& entry : fs::directory_iterator(dir)) fs::remove_all(entry.path());
+    }
+    return c.calibration.target == CalibrationSection::Target::joint ? calibrate_joint(c, options, dir)
+                                                                     : calibrate_rock(c, options, dir);
 }
 
 }  // namespace topple::scenario

@@ -1,7 +1,8 @@
 #pragma once
 // `topple calibrate CASE`: finds the micro parameters of the bonded-particle model that give the
 // macro properties a calibration case names (E, nu, UCS, Brazilian tensile strength), by running the
-// case's UCS and Brazilian lab tests itself (PHYSICS.md 10e; the seed's section 3.1.2, Tables 3-4).
+// case's UCS and Brazilian lab tests itself; or those of a joint (its macro friction angle and cohesion,
+// from a direct shear case; below) (PHYSICS.md 10e; the seed's section 3.1.2, Tables 3-4).
 //
 // The algorithm (docs/VALIDATION.md "Calibration"): three multiplicative factors, each paired with the
 // macro quantity it dominates (Potyondy & Cundall 2004 section 3; the PHYSICS.md 10e order):
@@ -28,6 +29,17 @@
 // factor here moves it (docs/VALIDATION.md "What sets UCS/sigma_t" and "Specimen size").
 // The specimens are packed once (pack_lab_box is geometric and deterministic), so each round differs
 // only by the micro parameters, and a run of the lab case with run.seed = s repeats specimen s exactly.
+//
+// A joint (calibration.direct_shear_case; issue 10): the micro cohesion c and bonded friction angle phi_b of
+// the direct shear case's one joint set, against the macro cohesion and friction angle of the Mohr-Coulomb fit
+// of its peaks (means over direct_shear_specimens packings). Table 2's 15 kPa and 26 degrees are a plane's; a
+// plane of bonded rows with those micro values shows about 8 kPa and 24 degrees, because the rows break one by
+// one where their normal stresses scatter (docs/VALIDATION.md "Direct shear of a joint"). The two macro values
+// depend on both micro ones (a higher c lowers the fitted angle: the bonds add more at low normal stress), so
+// the search is Newton's on (c / c_target, tan phi_b) -> (c_macro / c_target, tan phi_macro): round 1 at the
+// case's values, rounds 2 and 3 each move one unknown for a finite-difference Jacobian, then Newton steps on
+// it, corrected by Broyden's update after each round; steps at most a factor 2 on c and 0.2 on tan phi_b. The
+// micro tensile strength keeps its ratio to c; the sliding friction angle is the case's (the residual follows it).
 #include <string>
 
 #include "topple/config/case.h"
