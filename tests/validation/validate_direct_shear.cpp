@@ -3,8 +3,7 @@
 // every joint row slides in the plane's own frame whatever the balls' geometry, so a planar joint whose rows all
 // slide resists exactly sigma_n tan(phi_j) (its macro friction angle is the micro one, with no cohesion); a
 // bonded row holds c A + F_n tan(phi_b) before it breaks, so a plane's peak lies between its sliding resistance and
-// that of every row at its strength at once, sigma_n tan(phi) + c (bonded rows' area / plane's area) (here
-// phi_b = phi). And the least-squares line of the Mohr-Coulomb fit, against a line by hand.
+// that of every row at its strength at once, sigma_n tan(phi_b) + c (bonded rows' area / plane's area). And the least-squares line of the Mohr-Coulomb fit, against a line by hand.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -59,7 +58,7 @@ TEST(MohrCoulomb, FitRecoversALineAndRefusesOneStress) {
 // A joint whose bonds have no strength slides from the start: the plane's friction is the rows' 26 degrees and
 // its cohesion nothing, at both normal stresses, and the servo holds the normal stress while it slides.
 TEST(DirectShear, AJointWithoutStrengthSlidesAtItsMicroFrictionAngle) {
-    const Case c = small_shear({"joints[0].cohesion=0", "joints[0].tensile_strength=0"});
+    const Case c = small_shear({"joints[0].cohesion=0", "joints[0].tensile_strength=0", "joints[0].bonded_friction_angle=26"});
     const std::vector<DirectShearTest> tests = run_all(c);
     std::vector<double> sigma, tau;
     for (const DirectShearTest& t : tests) {
@@ -73,21 +72,22 @@ TEST(DirectShear, AJointWithoutStrengthSlidesAtItsMicroFrictionAngle) {
     EXPECT_NEAR(f.cohesion, 0.0, 500.0);  // under 1 % of the larger shear stress
 }
 
-// The bonded joint (the case's 15 kPa): each peak between the plane's sliding resistance and every bonded row at
-// its strength at once, and after the bonds broke it slides at 26 degrees.
+// The bonded joint (the case's calibrated 21 kPa and 36.2 degrees): each peak between the plane's sliding
+// resistance and every bonded row at its strength at once, and after the bonds broke it slides at 26 degrees.
 TEST(DirectShear, ABondedJointPeaksBetweenSlidingAndEveryBondAtOnce) {
     const Case c = small_shear();
     const DirectShearSpecimen specimen = build_direct_shear_specimen(c, packing());
-    const double tan_phi = std::tan(c.joints[0].friction_angle), c_plane = c.joints[0].cohesion * specimen.joint_bonded_area_fraction;
+    const double tan_phi = std::tan(c.joints[0].friction_angle), tan_phi_b = std::tan(c.joints[0].bonded_friction_angle),
+                 c_plane = c.joints[0].cohesion * specimen.joint_bonded_area_fraction;
     std::vector<double> sigma, tau;
     for (double target : c.lab.normal_stresses) {
         const DirectShearTest t = run_direct_shear(c, specimen, target, 20);
         const double s = t.normal_stress_at_peak;
         std::printf("sigma %.4g Pa: peak %.5g Pa (sliding %.5g, every bond %.5g), residual %.5g; %lld joint cracks\n",
-                    target, t.peak_shear_stress, s * tan_phi, s * tan_phi + c_plane, t.residual_shear_stress,
+                    target, t.peak_shear_stress, s * tan_phi, s * tan_phi_b + c_plane, t.residual_shear_stress,
                     t.joint_cracks);
         EXPECT_GT(t.peak_shear_stress, s * tan_phi);
-        EXPECT_LE(t.peak_shear_stress, s * tan_phi + c_plane);
+        EXPECT_LE(t.peak_shear_stress, s * tan_phi_b + c_plane);
         EXPECT_GT(t.joint_cracks, 0);
         sigma.push_back(t.residual_normal_stress), tau.push_back(t.residual_shear_stress);
     }
