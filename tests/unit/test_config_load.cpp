@@ -215,6 +215,7 @@ void expect_same_case(const Case& a, const Case& b) {
     EXPECT_EQ(a.lab.grip_length, b.lab.grip_length);
     EXPECT_EQ(a.lab.normal_stresses, b.lab.normal_stresses);
     EXPECT_EQ(a.lab.shear_travel, b.lab.shear_travel);
+    EXPECT_EQ(a.lab.depth, b.lab.depth);
     const auto &g = a.calibration, &h = b.calibration;
     EXPECT_EQ(g.enabled, h.enabled);
     EXPECT_EQ(g.ucs_case_resolved, h.ucs_case_resolved);
@@ -999,8 +1000,18 @@ TEST(ConfigLoad, DirectShearCaseResolvesAndRoundTrips) {
     EXPECT_EQ(a.lab.test, topple::LabTest::direct_shear);
     EXPECT_EQ(a.lab.normal_stresses, (std::vector<double>{2.5e4, 1e5, 3.3333333333333336e5}));
     EXPECT_EQ(a.lab.grip_length, 0.2 * a.lab.height);  // the default
+    EXPECT_EQ(a.lab.depth, a.lab.width);                // the default: a square joint
+    EXPECT_EQ(a.particles.region_max.y, a.lab.width);
     write_text(dir / "shear.resolved.toml", resolved_toml(a));
     expect_same_case(a, load_case((dir / "shear.resolved.toml").string()));
+    // A slab: depth sets the box's y size (and the joint's area with it), and round-trips.
+    const Case slab = load_case((dir / "shear.toml").string(), {"lab.depth=" + std::to_string(0.25 * a.lab.width)});
+    EXPECT_EQ(slab.particles.region_max.y, slab.lab.depth);
+    EXPECT_EQ(slab.particles.region_max.x, slab.lab.width);
+    write_text(dir / "slab.resolved.toml", resolved_toml(slab));
+    const Case slab_back = load_case((dir / "slab.resolved.toml").string());
+    expect_same_case(slab, slab_back);
+    EXPECT_EQ(slab_back.lab.depth, slab.lab.depth);
     for (const char* other : {"lab.stop_fraction=0.5", "lab.shape=\"prism\""}) {
         try {
             load_case((dir / "shear.toml").string(), {other});

@@ -156,6 +156,9 @@ struct LabSection {
     /// the shear travel of each test [m].
     std::vector<double> normal_stresses;
     double shear_travel = 0;
+    /// Direct shear: the prism's size across the shear (y) [m]; the width by default (a square joint). A slab as thin as the
+    /// slope's (its wall gap, 2-3 balls) is packed as the slope's block is, between walls that close (the mould).
+    double depth = 0;
     double stop_fraction = 0.7;       ///< stop after the peak once the stress is below this fraction of it
     double max_strain = 0.05;         ///< stop at this axial (platen) strain at the latest [-]
 };

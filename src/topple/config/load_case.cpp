@@ -686,8 +686,9 @@ void read_direct_shear(const TableReader& t, LabSection& l) {
             t.fail(k, "not applicable to test = \"direct_shear\": the specimen is a prism, each test runs for "
                       "shear_travel");
     }
-    l.width = t.real("width", positive("m", "prism side (x and y)"));
+    l.width = t.real("width", positive("m", "prism side along the shear (x), and across it unless depth is given"));
     l.height = t.real("height", positive("m", "specimen height, the joint at its middle"));
+    l.depth = t.real("depth", Range{0.0, l.width, true, false, "m", "the prism's size across the shear (y)"}, l.width);
     // Each grip at most a third of the height, so that each half keeps free rock between its grip and the joint.
     l.grip_length = t.real("grip_length", Range{0.0, l.height / 3, true, false, "m", "each end layer held"},
                            0.2 * l.height);
@@ -709,7 +710,7 @@ void read_direct_shear(const TableReader& t, LabSection& l) {
 
 LabSection read_lab(const TableReader& t) {
     t.refuse_unknown({"test", "shape", "width", "height", "grip_length", "platen_velocity", "stop_fraction",
-                      "max_strain", "normal_stresses", "shear_travel"});
+                      "max_strain", "normal_stresses", "shear_travel", "depth"});
     LabSection l;
     const std::string test = t.choice("test", {"ucs", "brazilian", "tension", "direct_shear"});
     l.test = test == "ucs"         ? LabTest::ucs
@@ -721,7 +722,7 @@ LabSection read_lab(const TableReader& t) {
         read_direct_shear(t, l);
         return l;
     }
-    for (const char* k : {"normal_stresses", "shear_travel"}) {
+    for (const char* k : {"normal_stresses", "shear_travel", "depth"}) {
         if (t.has(k)) t.fail(k, "applies only to test = \"direct_shear\"");
     }
     if (prism_like) {
@@ -1280,7 +1281,9 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
         // thickness height in y). The domain leaves L = max(width, height) of room on every side.
         const double w = c.lab.width, h = c.lab.height, room = std::max(w, h);
         const Vec3 region_min{0, 0, 0};
-        const Vec3 region_max = c.lab.test != LabTest::brazilian ? Vec3{w, w, h} : Vec3{w, h, w};
+        const Vec3 region_max = c.lab.test == LabTest::brazilian      ? Vec3{w, h, w}
+                                : c.lab.test == LabTest::direct_shear ? Vec3{w, c.lab.depth, h}
+                                                                      : Vec3{w, w, h};
         c.domain.min = region_min - Vec3{room, room, room};
         c.domain.max = region_max + Vec3{room, room, room};
         lab_box.emplace(LabBox{*lab_table, &c.lab, region_min, region_max, set_by_lab, "a lab case"});

@@ -121,6 +121,7 @@ std::string resolved_toml(const Case& c) {
         if (shear) {
             w.reals("normal_stresses", l.normal_stresses);
             w.real("shear_travel", l.shear_travel);
+            w.real("depth", l.depth);
         } else {
             w.real("stop_fraction", l.stop_fraction);
             w.real("max_strain", l.max_strain);

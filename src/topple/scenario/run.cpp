@@ -403,7 +403,7 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
                             {"kn", joint.kn},
                             {"ks", joint.ks}};
         j["direct_shear_tests"] = tests;
-        j["specimen"] = {{"test", "direct_shear"}, {"width", r.c.lab.width}, {"height", r.c.lab.height},
+        j["specimen"] = {{"test", "direct_shear"}, {"width", r.c.lab.width}, {"depth", r.c.lab.depth}, {"height", r.c.lab.height},
                          {"joint_z", r.shear->plane_z}, {"area", r.shear->area},
                          {"grip_length", r.c.lab.grip_length}, {"platen_velocity", r.c.lab.platen_velocity},
                          {"shear_travel", r.c.lab.shear_travel}};
