@@ -162,6 +162,10 @@ void expect_same_case(const Case& a, const Case& b) {
         expect_vec3(v.velocity, w.velocity, "wall velocity");
         EXPECT_EQ(v.friction, w.friction);
         EXPECT_EQ(v.rolling_friction, w.rolling_friction);
+        EXPECT_EQ(v.servo_stress, w.servo_stress);
+        EXPECT_EQ(v.servo_area, w.servo_area);
+        EXPECT_EQ(v.servo_gain, w.servo_gain);
+        EXPECT_EQ(v.servo_max_speed, w.servo_max_speed);
     }
     EXPECT_EQ(a.dem.timestep_auto, b.dem.timestep_auto);
     EXPECT_EQ(a.dem.timestep, b.dem.timestep);
@@ -410,6 +414,27 @@ TEST(ConfigLoad, ResolvedTomlRoundTrip) {
     EXPECT_EQ(third.substr(third.find('\n')), again.substr(again.find('\n')));
     EXPECT_NE(text.find("safety_factor = 0.8"), std::string::npos) << text;  // defaults written out
     EXPECT_EQ(text.find("0.02,0.02"), std::string::npos) << "no particle list in the resolved case";
+}
+
+TEST(ConfigLoad, ServoWallResolvesAndRoundTrips) {
+    // A plane wall under servo control (dem/walls.h): its keys load, default and round-trip; the resolved text
+    // gives it no velocity (the servo's own).
+    const fs::path dir = fresh_dir("servo_wall");
+    const std::string lid = "\n[[walls]]\nname = \"lid\"\ntype = \"plane\"\npoint = [0.0, 0.0, 0.09]\n"
+                            "normal = [0.0, 0.0, -1.0]\nservo_stress = 2.5e3\nservo_area = 0.01\nservo_max_speed = 0.2\n";
+    write_text(dir / "servo.toml", good_text() + lid);
+    const Case a = load_case((dir / "servo.toml").string());
+    const topple::WallSpec& w = a.walls.back();
+    EXPECT_EQ(w.name, "lid");
+    EXPECT_EQ(w.servo_stress, 2.5e3);
+    EXPECT_EQ(w.servo_area, 0.01);
+    EXPECT_EQ(w.servo_gain, 0.5);  // the default
+    EXPECT_EQ(w.servo_max_speed, 0.2);
+    const std::string text = resolved_toml(a);
+    write_text(dir / "servo.resolved.toml", text);
+    expect_same_case(a, load_case((dir / "servo.resolved.toml").string()));
+    const std::string lid_text = text.substr(text.find("name = \"lid\""));
+    EXPECT_EQ(lid_text.substr(0, lid_text.find("[[")).find("velocity"), std::string::npos) << lid_text;
 }
 
 TEST(ConfigLoad, ResolvedTomlRoundTripOfGeneratedCases) {

@@ -71,7 +71,7 @@ TEST(ContactOpening, ShearHistoryGoesWhenTheBallsPartAtARebuild) {
 TEST(ContactOpening, WallShearHistoryGoesWhenTheBallLeavesAtARebuild) {
     DemSystem sys;
     sys.settings = free_space();
-    sys.walls.push_back({"floor", {0, 0, 0}, {0, 0, 1}, {0, 0, 0}, sticky_model(), {}, 0});
+    sys.walls.push_back({"floor", {0, 0, 0}, {0, 0, 1}, {0, 0, 0}, sticky_model(), {}, 0, {}, 0});
     sys.balls.add(0, {0, 0, kR - 1e-6}, {1e-3, 0, 0}, {0, 0, 0}, kR, kDensity);
     sys.initialize();
     for (int k = 0; k < 20; ++k) sys.step();

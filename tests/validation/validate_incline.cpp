@@ -58,7 +58,7 @@ Measured run_incline(double theta, double mu) {
     wall.dashpot = Dashpot::critical;
     wall.damping_normal = 0.3;
     wall.damping_shear = 0.3;
-    sys.walls.push_back({"incline", {0, 0, 0}, n, {0, 0, 0}, wall, {}, 0});
+    sys.walls.push_back({"incline", {0, 0, 0}, n, {0, 0, 0}, wall, {}, 0, {}, 0});
     sys.balls.add(0, kRadius * n, {0, 0, 0}, {0, 0, 0}, kRadius, kDensity);
     sys.initialize();
 

@@ -119,7 +119,7 @@ Impact sphere_wall(Dashpot mode, double param, const Analytic& a) {
     sys.settings = validation::fixed_step_settings(step_for(a.duration), {0, 0, 0}, {-0.1, -0.1, -0.1}, {0.1, 0.1, 0.1},
                                                    0.1 * kRadius);
     sys.settings.contact = validation::linear_model(kKn, kKn, 0.3);
-    sys.walls.push_back({"floor", {0, 0, 0}, {0, 0, 1}, {0, 0, 0}, dashpot_model(mode, param), {}, 0});
+    sys.walls.push_back({"floor", {0, 0, 0}, {0, 0, 1}, {0, 0, 0}, dashpot_model(mode, param), {}, 0, {}, 0});
     sys.balls.add(0, {0, 0, kRadius + gap}, {0, 0, -kSpeed}, {0, 0, 0}, kRadius, kDensity);
     sys.initialize();
     auto overlap = [&] { return kRadius - sys.balls.z[0]; };

@@ -53,7 +53,7 @@ DemSystem ball_on_wall(Vec3 n, Vec3 gravity, double mu_r, Vec3 v0 = {}, Vec3 w0 
     wall.damping_normal = 0.3;
     wall.damping_shear = 0.3;
     wall.rolling_friction = mu_r;
-    sys.walls.push_back({"plane", {0, 0, 0}, n, {0, 0, 0}, wall, {}, 0});
+    sys.walls.push_back({"plane", {0, 0, 0}, n, {0, 0, 0}, wall, {}, 0, {}, 0});
     // Start at the static overlap m g / kn, so that the normal spring does not ring.
     const double overlap = validation::sphere_mass(kRadius, kDensity) * norm(gravity) / kKn;
     sys.balls.add(0, (kRadius - overlap) * n, v0, w0, kRadius, kDensity);

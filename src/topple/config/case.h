@@ -76,6 +76,12 @@ struct WallSpec {
     Vec3 velocity;                    ///< prescribed translation velocity [m/s]
     double friction = -1;             ///< Coulomb coefficient; < 0 means "as [contact].friction"
     double rolling_friction = -1;     ///< rolling resistance mu_r; < 0 means "as [contact].rolling_friction"
+    /// A plane wall under servo control (dem/walls.h WallServo): servo_area > 0 turns it on; its velocity then
+    /// follows the target normal stress (velocity is refused with it).
+    double servo_stress = 0;          ///< target compressive normal stress [Pa]
+    double servo_area = 0;            ///< the area the stress acts on [m^2]; 0 = no servo
+    double servo_gain = 0.5;          ///< fraction of the force error closed per step
+    double servo_max_speed = 0;       ///< [m/s]; 0 = no limit
 };
 
 struct DemSection {

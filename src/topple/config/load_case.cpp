@@ -491,7 +491,8 @@ std::vector<WallSpec> read_walls(const Source& source, const TableReader& root) 
     std::map<std::string, std::size_t> index_of_name;
     for (std::size_t i = 0; i < list->as_array().size(); ++i) {
         const TableReader t = as_table(source, list->as_array()[i], fmt::format("walls[{}]", i));
-        t.refuse_unknown({"name", "type", "point", "normal", "min", "max", "velocity", "friction", "rolling_friction"});
+        t.refuse_unknown({"name", "type", "point", "normal", "min", "max", "velocity", "friction", "rolling_friction",
+                          "servo_stress", "servo_area", "servo_gain", "servo_max_speed"});
         WallSpec w;
         w.name = t.string("name");
         if (w.name.empty()) t.fail("name", "the name is empty");
@@ -503,10 +504,23 @@ std::vector<WallSpec> read_walls(const Source& source, const TableReader& root) 
         const std::string type = t.choice("type", {"plane", "box"});
         if (type == "plane") {
             w.type = WallType::plane;
-            t.refuse_unused({"name", "type", "point", "normal", "velocity", "friction", "rolling_friction"},
+            t.refuse_unused({"name", "type", "point", "normal", "velocity", "friction", "rolling_friction",
+                             "servo_stress", "servo_area", "servo_gain", "servo_max_speed"},
                             "with type = \"plane\"");
             w.point = t.vec3("point");
             w.normal = unit_normal(t, "normal", t.vec3("normal"));
+            if (t.has("servo_stress") || t.has("servo_area")) {
+                // A servo wall (dem/walls.h): the velocity is its own, along its normal.
+                if (t.has("velocity"))
+                    t.fail("velocity", "not applicable to a servo wall: its velocity follows servo_stress");
+                w.servo_stress = t.real("servo_stress", non_negative("Pa", "compression positive"));
+                w.servo_area = t.real("servo_area", positive("m2", "the area the stress acts on"));
+                w.servo_gain = t.real("servo_gain", Range{0.0, 1.0, true, false, "", "of the force error per step"}, 0.5);
+                w.servo_max_speed = t.real("servo_max_speed", non_negative("m/s", "0 = no limit"), 0.0);
+            } else {
+                for (const char* k : {"servo_gain", "servo_max_speed"})
+                    if (t.has(k)) t.fail(k, "applies only to a servo wall (with servo_stress and servo_area)");
+            }
         } else {
             w.type = WallType::box;
             t.refuse_unused({"name", "type", "min", "max", "velocity", "friction", "rolling_friction"},

@@ -232,7 +232,14 @@ std::string resolved_toml(const Case& c) {
             w.vec3("min", wall.min);
             w.vec3("max", wall.max);
         }
-        w.vec3("velocity", wall.velocity);
+        if (wall.servo_area > 0) {
+            w.real("servo_stress", wall.servo_stress);
+            w.real("servo_area", wall.servo_area);
+            w.real("servo_gain", wall.servo_gain);
+            w.real("servo_max_speed", wall.servo_max_speed);
+        } else {
+            w.vec3("velocity", wall.velocity);
+        }
         if (wall.friction >= 0) {
             w.real("friction", wall.friction);
         } else {

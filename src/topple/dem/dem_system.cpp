@@ -801,6 +801,36 @@ void DemSystem::gather_and_kick(bool kick) {
             energy_ledger.wall_work += work;
         }
     }
+    update_servo_walls();  // after the work of this step's motion is booked: the new velocity is the next step's
+}
+
+void DemSystem::update_servo_walls() {
+    bool any = false;
+    for (const Wall& w : walls) any = any || w.servo.on();
+    if (!any) return;
+    // The stiffness each servo wall feels: the sum of its touching rows' kn (PFC's servo gain).
+    std::vector<double> stiffness(walls.size(), 0.0);
+    const WallContactTable& wc = wall_contacts;
+    for (std::size_t r = 0; r < wc.size(); ++r) {
+        const Wall& w = walls[wc.wall[r]];
+        if (!w.servo.on() || !(wc.normal_force[r] > 0)) continue;
+        stiffness[wc.wall[r]] += linear_stiffness(w.contact, balls.radius[wc.ball[r]], 0).kn;
+    }
+    for (std::size_t k = 0; k < walls.size(); ++k) {
+        Wall& w = walls[k];
+        if (!w.servo.on()) continue;
+        // The balls push the wall against its normal (which points to their side): compression positive.
+        w.servo_measured = -dot(w.force, w.normal) / w.servo.area;
+        const double error = w.servo.stress - w.servo_measured;
+        double speed = 0;
+        if (stiffness[k] > 0 && dt > 0) {
+            speed = w.servo.gain * error * w.servo.area / (stiffness[k] * dt);
+        } else if (error > 0) {
+            speed = w.servo.max_speed;  // touching nothing: approach the balls at the largest speed
+        }
+        if (w.servo.max_speed > 0) speed = std::clamp(speed, -w.servo.max_speed, w.servo.max_speed);
+        w.velocity = speed * w.normal;
+    }
 }
 
 void DemSystem::check_faults() {

@@ -202,6 +202,10 @@ struct DemSystem {
     /// number of steps taken.
     long long relax(double unbalanced_ratio_target, long long max_steps, long long check_every = 100);
 
+    /// The servo walls' velocities from the last forces (walls.h WallServo); nothing without one. Called at the
+    /// end of every force evaluation; by hand after turning a servo on, for the next step.
+    void update_servo_walls();
+
 private:
     // The phases of a force evaluation, in this order (each a plain loop over rows or balls).
     void compute_forces(bool kick);

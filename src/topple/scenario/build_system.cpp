@@ -118,7 +118,9 @@ std::vector<dem::Wall> make_walls(const Case& c) {
         if (w.friction >= 0) m.friction = w.friction;
         if (w.rolling_friction >= 0) m.rolling_friction = w.rolling_friction;
         if (w.type == WallType::plane) {
-            walls.push_back({w.name, w.point, normalized(w.normal), w.velocity, m, {}, 0});
+            dem::Wall plane{w.name, w.point, normalized(w.normal), w.velocity, m, {}, 0, {}, 0};
+            plane.servo = {w.servo_stress, w.servo_area, w.servo_gain, w.servo_max_speed};
+            walls.push_back(plane);
         } else {
             for (dem::Wall& face : dem::box_walls(w.name, w.min, w.max, w.velocity, m)) walls.push_back(face);
         }
