@@ -22,10 +22,19 @@ for k in ("young_modulus", "poisson_ratio", "ucs", "young_modulus_gauge", "poiss
     assert isinstance(s[k], float) and s[k] > 0, (k, s[k])
 assert 0 < s["poisson_ratio_gauge"] < 0.5, s["poisson_ratio_gauge"]
 assert s["young_modulus_gauge"] > s["young_modulus"], (s["young_modulus_gauge"], s["young_modulus"])
+# The cracks before the peak near the ends: a share, of a count no larger than the cracks at the end, and the
+# same count as cracks.csv's rows up to the peak (the step of stress_strain.csv's highest stress).
+assert 0 <= s["end_zone_crack_fraction"] <= 1, s["end_zone_crack_fraction"]
+assert 0 < s["cracks_before_peak"] <= s["cracks_tension"] + s["cracks_shear"], s["cracks_before_peak"]
+curve = list(csv.DictReader(open(run + "/stress_strain.csv")))
+peak_step = int(max(curve, key=lambda r: float(r["stress"]))["step"])
+cracks = list(csv.DictReader(open(run + "/cracks.csv")))
+assert sum(1 for c in cracks if int(c["step"]) <= peak_step) == s["cracks_before_peak"], (peak_step, len(cracks))
 rows = list(csv.DictReader(open(run + "/stress_strain.csv")))
 assert "gauge_axial_strain" in rows[0] and "gauge_lateral_strain" in rows[0], list(rows[0])
 assert max(float(r["gauge_axial_strain"]) for r in rows) > 0
 print(f"small UCS prism: E {s['young_modulus']:.4g} Pa (gauge {s['young_modulus_gauge']:.4g}), nu "
-      f"{s['poisson_ratio']:.4f} (gauge {s['poisson_ratio_gauge']:.4f}), UCS {s['ucs']:.4g} Pa")
+      f"{s['poisson_ratio']:.4f} (gauge {s['poisson_ratio_gauge']:.4f}), UCS {s['ucs']:.4g} Pa; "
+      f"{s['cracks_before_peak']} cracks before the peak, {100 * s['end_zone_crack_fraction']:.0f} % near the ends")
 PY
 echo "1 passed, 0 failed"

@@ -229,6 +229,18 @@ bool LabMonitor::finished() const {
            last.stress < lab_.stop_fraction * peak_stress;
 }
 
+EndZoneCracks end_zone_cracks(const std::vector<dem::Crack>& cracks, long long peak_step, double z_bottom, double z_top) {
+    EndZoneCracks e;
+    const double band = (z_top - z_bottom) / 8;
+    for (const dem::Crack& c : cracks) {
+        if (c.step > peak_step) continue;
+        ++e.before_peak;
+        if (c.z < z_bottom + band || c.z > z_top - band) ++e.near_ends;
+    }
+    e.fraction = e.before_peak > 0 ? static_cast<double>(e.near_ends) / static_cast<double>(e.before_peak) : 0.0;
+    return e;
+}
+
 LabResult LabMonitor::result() const {
     LabResult r;
     if (samples_.empty()) return r;
@@ -237,6 +249,7 @@ LabResult LabMonitor::result() const {
     r.peak_strain = samples_[peak].axial_strain;
     const LabSample& last = samples_.back();
     r.peak_passed = last.stress < lab_.stop_fraction * r.peak_stress;
+    r.peak_step = samples_[peak].step;
     if (lab_.test == LabTest::brazilian || r.peak_stress <= 0) return r;
     const Secant s = secant_at(0.5 * r.peak_stress);  // E secant at 50 % of the peak (PHYSICS.md 10e)
     r.young_modulus = s.young_modulus;

@@ -66,7 +66,17 @@ struct LabResult {
     /// UCS: E and nu from the gauge's strains, secant at half the peak as the others (0 in the other tests).
     double young_modulus_gauge = 0, poisson_ratio_gauge = 0;
     bool peak_passed = false;    ///< the stress fell below stop_fraction of the peak after it
+    long long peak_step = 0;     ///< the step of the peak's sample
 };
+
+/// Where a UCS prism cracks before its peak (issue 10: a prism that fails from its ends measures its platens):
+/// the cracks up to peak_step and the share of them within an eighth of the height of either end (those two
+/// zones hold a quarter of the volume). The ends are the platens' positions at the start.
+struct EndZoneCracks {
+    long long before_peak = 0, near_ends = 0;
+    double fraction = 0;  ///< near_ends / before_peak (0 without cracks)
+};
+EndZoneCracks end_zone_cracks(const std::vector<dem::Crack>& cracks, long long peak_step, double z_bottom, double z_top);
 
 class LabMonitor {
 public:

@@ -342,6 +342,13 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
             // the same secants from the gauge (the middle half of the height: an extensometer's strains)
             j["young_modulus_gauge"] = lr.young_modulus_gauge;
             j["poisson_ratio_gauge"] = lr.poisson_ratio_gauge;
+            // The cracks before the peak near the ends (the platens' start positions: they move at a constant
+            // speed from time 0 of the test).
+            const dem::Wall &bottom = s.walls[0], &top = s.walls[1];
+            const EndZoneCracks ez = end_zone_cracks(s.cracks, lr.peak_step, bottom.point.z - bottom.velocity.z * s.time,
+                                                     top.point.z - top.velocity.z * s.time);
+            j["cracks_before_peak"] = ez.before_peak;
+            j["end_zone_crack_fraction"] = ez.fraction;  // within H/8 of either platen, of those before the peak
         } else if (lab.test == LabTest::tension) {
             j["tensile_strength"] = lr.peak_stress;  // direct: F_max / A
             j["young_modulus"] = lr.young_modulus;   // in tension, secant at half the peak
