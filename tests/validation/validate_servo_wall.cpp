@@ -4,16 +4,15 @@
 // Reference: the servo law v = G (sigma_target - sigma) n with G = gain A / (sum kn dt) drives the wall until
 // the balls push on it with sigma_target A; then, at rest, Newton's first law for the whole packing says the
 // floor carries the weight plus the lid's load, F_floor = W + sigma_target A (the side walls and the lid are
-// frictionless, so only the floor takes vertical load). Set-up as validate_floor_reaction: ~320 balls settled in
-// a 0.1 x 0.1 m box (local damping 0.7), then the box's top face, 0.2 m up, becomes a servo wall with a target of
-// 1 kPa (3.3 times the packing's own weight per area) and comes down at most 0.5 m/s. Checked: the lid's
+// frictionless, so only the floor takes vertical load). Set-up: validation::settled_box (validate_floor_reaction's
+// ~320 balls settled in a 0.1 x 0.1 m box, local damping 0.7), then the box's top face, 0.2 m up, becomes a servo
+// wall with a target of 1 kPa (3.3 times the packing's own weight per area) and comes down at most 0.5 m/s. Checked: the lid's
 // stress within 1e-3 of the target, the floor reaction within 5e-3 of W + sigma A, the lid at rest; and a lid
 // with a target of 0 backs away (it does not pull).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
-#include <random>
 
 #include "topple/dem/walls.h"
 #include "validation_helpers.h"
@@ -22,55 +21,13 @@ using namespace topple;
 using namespace topple::dem;
 using topple::validation::rel_err;
 
-namespace {
-
-double uniform(std::mt19937_64& g, double lo, double hi) {
-    return lo + (hi - lo) * static_cast<double>(g() >> 11) * 0x1.0p-53;
-}
-
-constexpr double kRadius = 0.005, kDensity = 2500.0, kKn = 1e4, kG = 9.81, kWidth = 0.1, kHeight = 0.2;
-
-/// The settled packing of validate_floor_reaction; `weight` receives sum m g.
-DemSystem settled_packing(double& weight) {
-    const double dt = 0.2 * std::sqrt(validation::sphere_mass(0.8 * kRadius, kDensity) / kKn);
-    DemSystem sys;
-    sys.settings = validation::fixed_step_settings(dt, {0, 0, -kG}, {-0.01, -0.01, -0.01},
-                                                   {kWidth + 0.01, kWidth + 0.01, kHeight + 0.01}, 0.1 * kRadius);
-    sys.settings.local_damping = 0.7;
-    sys.settings.contact = validation::linear_model(kKn, 0.5 * kKn, 0.5);
-    sys.walls = box_walls("box", {0, 0, 0}, {kWidth, kWidth, kHeight}, {0, 0, 0},
-                          validation::linear_model(kKn, 0.5 * kKn, 0.0));
-    sys.walls[4].contact.friction = 0.5;  // box.zmin, the floor
-    std::mt19937_64 rng(2024);
-    const int per_side = 8, layers = 5;
-    const double spacing = kWidth / per_side;
-    long long id = 0;
-    weight = 0;
-    for (int k = 0; k < layers; ++k)
-        for (int i = 0; i < per_side; ++i)
-            for (int j = 0; j < per_side; ++j) {
-                const Vec3 pos{(i + 0.5) * spacing, (j + 0.5) * spacing, kRadius + 0.002 + k * spacing};
-                const double r = kRadius * uniform(rng, 0.8, 1.0);
-                sys.balls.add(id++, pos, {uniform(rng, -0.05, 0.05), uniform(rng, -0.05, 0.05), 0}, {0, 0, 0}, r,
-                              kDensity);
-                weight += validation::sphere_mass(r, kDensity) * kG;
-            }
-    sys.initialize();
-    for (long long steps = 0; steps < 200000; steps += 100) {
-        for (int k = 0; k < 100; ++k) sys.step();
-        if (steps > 2000 && sys.unbalanced_force_ratio() < 1e-4) break;
-    }
-    return sys;
-}
-
-}  // namespace
-
 TEST(ServoWall, HoldsItsStressAndThePackingCarriesItToTheFloor) {
-    double weight = 0;
-    DemSystem sys = settled_packing(weight);
+    validation::SettledBox box = validation::settled_box();
+    DemSystem& sys = box.sys;
+    const double weight = box.weight;
     ASSERT_EQ(sys.walls[5].name, "box.zmax");
-    ASSERT_EQ(sys.walls[4].name, "box.zmin");
-    const double target = 1000.0, area = kWidth * kWidth;
+    ASSERT_EQ(box.floor, 4u);
+    const double target = 1000.0, area = validation::SettledBox::width * validation::SettledBox::width;
     sys.walls[5].servo = {target, area, 0.5, 0.5};
     sys.update_servo_walls();  // the velocity for the first step (it touches nothing yet: the largest speed)
     EXPECT_NEAR(sys.walls[5].velocity.z, -0.5, 1e-15);

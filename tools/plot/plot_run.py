@@ -1034,9 +1034,11 @@ def plot_direct_shear(run, out, summary, case):
                        "b--", label="residual: c %.2g kPa, phi %.2f deg" % (s["joint_residual_cohesion"] / 1e3,
                                                                          s["joint_residual_friction_angle"]))
         micro = s.get("joint_micro") or {}
-        if micro:
-            right.plot(x, micro["cohesion"] / 1e3 + x * math.tan(math.radians(micro["friction_angle"])), "k:",
-                       label="micro: c %.3g kPa, phi %.3g deg" % (micro["cohesion"] / 1e3, micro["friction_angle"]))
+        if micro and "joint_bonded_area_fraction" in s:
+            # Every bonded row at its strength at once, c A_b + F_n tan(phi_b): the peak's upper bound.
+            c_all = micro["cohesion"] * s["joint_bonded_area_fraction"] / 1e3
+            right.plot(x, c_all + x * math.tan(math.radians(micro["bonded_friction_angle"])), "k:",
+                       label="every bond at once: c A_b/A %.3g kPa, phi_b %.3g deg" % (c_all, micro["bonded_friction_angle"]))
     right.set_xlabel("normal stress [kPa]")
     right.set_ylabel("shear stress [kPa]")
     right.set_title("Mohr-Coulomb envelopes")
@@ -1140,24 +1142,16 @@ def main(argv=None):
             written.append("fluid")
     except Exception as e:
         warn(f"fluid.png failed: {type(e).__name__}: {e}")
-    if os.path.exists(os.path.join(run, "direct_shear.csv")):
+    # The scenarios' own plots, each where its table is in the run directory.
+    for table, plot, name in (("direct_shear.csv", plot_direct_shear, "direct_shear"), ("ergun.csv", plot_ergun, "ergun"),
+                              ("heap_profile.csv", plot_heap, "heap")):
+        if not os.path.exists(os.path.join(run, table)):
+            continue
         try:
-            if plot_direct_shear(run, out, summary, case):
-                written.append("direct_shear")
+            if plot(run, out, summary, case):
+                written.append(name)
         except Exception as e:
-            warn(f"direct_shear.png failed: {type(e).__name__}: {e}")
-    if os.path.exists(os.path.join(run, "ergun.csv")):
-        try:
-            if plot_ergun(run, out, summary, case):
-                written.append("ergun")
-        except Exception as e:
-            warn(f"ergun.png failed: {type(e).__name__}: {e}")
-    if os.path.exists(os.path.join(run, "heap_profile.csv")):
-        try:
-            if plot_heap(run, out, summary, case):
-                written.append("heap")
-        except Exception as e:
-            warn(f"heap.png failed: {type(e).__name__}: {e}")
+            warn(f"{name}.png failed: {type(e).__name__}: {e}")
     if written:
         print(f"plots written to {out}: " + ", ".join(f"{w}.png" for w in written))
     return 0

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <numbers>
 
 #include "topple/config/load_case.h"
 #include "topple/core/error.h"
@@ -21,6 +22,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr std::size_t kPairs = 3;  // E, nu, the strength level sqrt(UCS sigma_t)
+constexpr double kDegrees = 180.0 / std::numbers::pi;  // degrees per radian
 
 /// The micro parameters a round runs with.
 struct Micro {
@@ -152,8 +154,23 @@ std::string fragment_text(const Case& ucs, const Micro& m, const Macro& target, 
         "tensile_strength = {:.17g}\ntensile_strength_sd = {:.17g}\ncohesion = {:.17g}\ncohesion_sd = {:.17g}\n"
         "friction_angle = {:.17g}\nmoment_contribution = {:.17g}\n",
         b.gap_ratio, b.radius_multiplier, m.bond_emod, m.bond_kratio, m.tensile_strength, b.tensile_strength_sd,
-        m.cohesion, b.cohesion_sd, b.friction_angle * 180.0 / 3.14159265358979323846, b.moment_contribution);
+        m.cohesion, b.cohesion_sd, b.friction_angle * kDegrees, b.moment_contribution);
     return t;
+}
+
+/// The run directory's log (its first line names the calibration's cases) and case.resolved.toml, once the
+/// cases are checked; returns the options of the lab runs (quiet, each into its own folder).
+RunOptions start_calibration(const Case& c, const RunOptions& options, const std::string& dir, const std::string& cases,
+                             Log& log) {
+    fs::create_directories(dir);
+    log.open(dir + "/log.txt");
+    log.info("topple calibrate {} -> {}: {}", c.file, dir, cases);
+    io::write_file_atomic(dir + "/case.resolved.toml", resolved_toml(c));
+    RunOptions run_options;
+    run_options.threads = options.threads;
+    run_options.quiet = true;
+    run_options.force = true;
+    return run_options;
 }
 
 /// The last log line of a calibration, and its exit code.
@@ -181,18 +198,10 @@ int calibrate_rock(const Case& c, const RunOptions& options, const std::string& 
     if (ucs.contact.stiffness != StiffnessMode::deformability)
         throw InputError(cal.ucs_case_resolved, 0, "contact.emod",
                          "calibration scales the deformability moduli: give [contact] as emod and kratio");
-    fs::create_directories(dir);
     Log log;
-    log.open(dir + "/log.txt");
-    log.info("topple calibrate {} -> {}: UCS case {}, Brazilian case {}", c.file, dir, cal.ucs_case,
-             cal.brazilian_case);
-    io::write_file_atomic(dir + "/case.resolved.toml", resolved_toml(c));
-
+    const RunOptions run_options =
+        start_calibration(c, options, dir, fmt::format("UCS case {}, Brazilian case {}", cal.ucs_case, cal.brazilian_case), log);
     // The specimens' packings, once: geometric and deterministic (pack_lab_box), one per seed.
-    RunOptions run_options;
-    run_options.threads = options.threads;
-    run_options.quiet = true;
-    run_options.force = true;
     const Specimens ucs_set = pack_specimens(ucs, cal.ucs_specimens);
     const Specimens braz_set = pack_specimens(braz, cal.brazilian_specimens);
     log.info("packed: {} UCS boxes of {} balls (porosity {:.4f}; seeds {} to {}), {} Brazilian boxes of {} balls "
@@ -336,7 +345,6 @@ struct JointMacro {
 
 std::string joint_fragment_text(const JointSetSpec& j, const JointMicro& m, const JointMacro& target,
                                 const JointMacro& got, const std::string& calibration_file) {
-    constexpr double deg = 180.0 / 3.14159265358979323846;
     return fmt::format(
         "# Micro parameters of the joint set '{}', written by `topple calibrate {}`.\n"
         "# Targets (direct shear, the peaks' Mohr-Coulomb fit): friction angle {:.6g} degrees, cohesion {:.6g} Pa.\n"
@@ -349,13 +357,12 @@ std::string joint_fragment_text(const JointSetSpec& j, const JointMicro& m, cons
         "kn = {:.17g}\nks = {:.17g}\nfriction_angle = {:.17g}\ndilation_angle = {:.17g}\nradius_multiplier = {:.17g}\n"
         "bonded = true\ncohesion = {:.17g}\ntensile_strength = {:.17g}\nbonded_friction_angle = {:.17g}\n",
         j.name, calibration_file, target.friction_angle_deg, target.cohesion, got.friction_angle_deg, got.cohesion,
-        j.name, j.dip * deg, j.dip_direction * deg, j.spacing, j.offset, j.kn, j.ks, j.friction_angle * deg,
-        j.dilation_angle * deg, j.radius_multiplier, m.cohesion, m.tensile_strength, m.bonded_friction_angle * deg);
+        j.name, j.dip * kDegrees, j.dip_direction * kDegrees, j.spacing, j.offset, j.kn, j.ks, j.friction_angle * kDegrees,
+        j.dilation_angle * kDegrees, j.radius_multiplier, m.cohesion, m.tensile_strength, m.bonded_friction_angle * kDegrees);
 }
 
 /// The joint's calibration (calibrate.h): its micro cohesion and bonded friction angle from a direct shear case.
 int calibrate_joint(const Case& c, const RunOptions& options, const std::string& dir) {
-    constexpr double deg = 180.0 / 3.14159265358979323846;
     const CalibrationSection& cal = c.calibration;
     const Case shear = load_case(cal.direct_shear_case_resolved);
     if (shear.lab.test != LabTest::direct_shear)
@@ -367,17 +374,11 @@ int calibrate_joint(const Case& c, const RunOptions& options, const std::string&
     if (!(shear.joints.front().cohesion > 0))
         throw InputError(cal.direct_shear_case_resolved, 0, "joints[0].cohesion",
                          "the calibration scales the joint's micro cohesion: start from a value > 0");
-    fs::create_directories(dir);
     Log log;
-    log.open(dir + "/log.txt");
-    log.info("topple calibrate {} -> {}: the joint set '{}' of the direct shear case {}", c.file, dir,
-             shear.joints.front().name, cal.direct_shear_case);
-    io::write_file_atomic(dir + "/case.resolved.toml", resolved_toml(c));
-
-    RunOptions run_options;
-    run_options.threads = options.threads;
-    run_options.quiet = true;
-    run_options.force = true;
+    const RunOptions run_options = start_calibration(
+        c, options, dir,
+        fmt::format("the joint set '{}' of the direct shear case {}", shear.joints.front().name, cal.direct_shear_case),
+        log);
     const Specimens set = pack_specimens(shear, cal.direct_shear_specimens);
     log.info("packed: {} direct shear boxes of {} balls (porosity {:.4f}; seeds {} to {})", set.seeds.size(),
              set.mean_balls, set.mean_porosity, set.seeds.front(), set.seeds.back());
@@ -395,7 +396,7 @@ int calibrate_joint(const Case& c, const RunOptions& options, const std::string&
     // cohesion (the case's rule: a direct shear test under compression does not measure it).
     using V2 = std::array<double, 2>;
     const V2 u0{j0.cohesion / target.cohesion, std::tan(j0.bonded_friction_angle)};
-    const V2 goal{1.0, std::tan(target.friction_angle_deg / deg)};
+    const V2 goal{1.0, std::tan(target.friction_angle_deg / kDegrees)};
     const V2 probe{0.5 * u0[0], 0.1};  // the finite differences of rounds 2 and 3
     std::array<V2, 2> jac{};           // jac[r][q] = d y_r / d u_q
     std::vector<V2> us, ys;
@@ -448,17 +449,17 @@ int calibrate_joint(const Case& c, const RunOptions& options, const std::string&
                                       std::fabs(relative(got.cohesion, target.cohesion)));
         rounds.push_back({m, got, {phi.scatter, coh.scatter}, worst});
         history += fmt::format("{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.6g},{:.6g},{:.6g},{:.17g}\n", k, m.cohesion,
-                               m.tensile_strength, m.bonded_friction_angle * deg, got.friction_angle_deg, got.cohesion,
+                               m.tensile_strength, m.bonded_friction_angle * kDegrees, got.friction_angle_deg, got.cohesion,
                                worst, phi.scatter, coh.scatter, residual.mean);
         io::write_file_atomic(dir + "/rounds.csv", history);
         log.info("round {:2} (micro c {:.4g} kPa, phi_b {:.3f} degrees; means of {} specimens): friction angle {:.3f} "
                  "degrees, cohesion {:.4g} kPa, residual friction {:.3f} degrees, worst {:+.2f} %",
-                 k, 1e-3 * m.cohesion, m.bonded_friction_angle * deg, summaries.size(), got.friction_angle_deg,
+                 k, 1e-3 * m.cohesion, m.bonded_friction_angle * kDegrees, summaries.size(), got.friction_angle_deg,
                  1e-3 * got.cohesion, residual.mean, 100 * worst);
         met = worst <= cal.tolerance;
         if (met || k == cal.max_iterations) break;
         us.push_back(u);
-        ys.push_back({got.cohesion / target.cohesion, std::tan(got.friction_angle_deg / deg)});
+        ys.push_back({got.cohesion / target.cohesion, std::tan(got.friction_angle_deg / kDegrees)});
         if (k == 1) {
             u = {u0[0] + probe[0], u0[1]};
             continue;
@@ -493,7 +494,7 @@ int calibrate_joint(const Case& c, const RunOptions& options, const std::string&
         V2 next{base_u[0] + (jac[1][1] * miss[0] - jac[0][1] * miss[1]) / det,
                 base_u[1] + (jac[0][0] * miss[1] - jac[1][0] * miss[0]) / det};
         next[0] = std::clamp(next[0], 0.5 * base_u[0], 2.0 * base_u[0]);
-        next[1] = std::clamp(next[1], std::max(0.0, base_u[1] - 0.2), std::min(std::tan(80.0 / deg), base_u[1] + 0.2));
+        next[1] = std::clamp(next[1], std::max(0.0, base_u[1] - 0.2), std::min(std::tan(80.0 / kDegrees), base_u[1] + 0.2));
         u = next;
     }
 
@@ -516,7 +517,7 @@ int calibrate_joint(const Case& c, const RunOptions& options, const std::string&
              100 * relative(best.macro.cohesion, target.cohesion));
     log.info("micro parameters: cohesion {:.6g} Pa, tensile strength {:.6g} Pa, bonded friction angle {:.4f} degrees "
              "-> {}/calibrated.toml",
-             best.micro.cohesion, best.micro.tensile_strength, best.micro.bonded_friction_angle * deg, dir);
+             best.micro.cohesion, best.micro.tensile_strength, best.micro.bonded_friction_angle * kDegrees, dir);
     return calibration_end(log, met, rounds.size(), best.worst, cal.tolerance);
 }
 
