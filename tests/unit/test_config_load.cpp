@@ -220,6 +220,7 @@ void expect_same_case(const Case& a, const Case& b) {
     EXPECT_EQ(a.lab.normal_stresses, b.lab.normal_stresses);
     EXPECT_EQ(a.lab.shear_travel, b.lab.shear_travel);
     EXPECT_EQ(a.lab.depth, b.lab.depth);
+    EXPECT_EQ(a.lab.platen_friction, b.lab.platen_friction);
     const auto &g = a.calibration, &h = b.calibration;
     EXPECT_EQ(g.enabled, h.enabled);
     EXPECT_EQ(g.ucs_case_resolved, h.ucs_case_resolved);
@@ -232,6 +233,8 @@ void expect_same_case(const Case& a, const Case& b) {
     EXPECT_EQ(g.max_iterations, h.max_iterations);
     EXPECT_EQ(g.ucs_specimens, h.ucs_specimens);
     EXPECT_EQ(g.brazilian_specimens, h.brazilian_specimens);
+    EXPECT_EQ(g.tension_case_resolved, h.tension_case_resolved);
+    EXPECT_EQ(g.tension_specimens, h.tension_specimens);
     EXPECT_EQ(g.target, h.target);
     EXPECT_EQ(g.direct_shear_case_resolved, h.direct_shear_case_resolved);
     EXPECT_EQ(g.joint_friction_angle_deg, h.joint_friction_angle_deg);
@@ -817,6 +820,7 @@ void write_lab_pair(const fs::path& dir) {
     fs::create_directories(dir / "labs");
     write_text(dir / "labs/ucs.toml", minimal_lab_case);
     write_text(dir / "labs/brazilian.toml", replaced(minimal_lab_case, "test = \"ucs\"", "test = \"brazilian\""));
+    write_text(dir / "labs/tension.toml", replaced(minimal_lab_case, "test = \"ucs\"", "test = \"tension\""));
 }
 
 }  // namespace
@@ -931,6 +935,8 @@ TEST(ConfigLoad, LabCaseFillsRegionAndDomain) {
     EXPECT_EQ(c.lab.platen_velocity, 0.05);
     EXPECT_EQ(c.lab.stop_fraction, 0.7);
     EXPECT_EQ(c.lab.max_strain, 0.05);
+    EXPECT_EQ(c.lab.platen_friction, 0.2);  // steel on rock (docs/VALIDATION.md "The platens' friction")
+    EXPECT_EQ(load_case((dir / "ucs.toml").string(), {"lab.platen_friction=0"}).lab.platen_friction, 0.0);
     EXPECT_EQ(c.run.steps, 0);  // until the stop criterion
     EXPECT_EQ(c.particles.source, topple::ParticleSource::generate);
     EXPECT_EQ(c.particles.method, topple::PackingMethod::radius_expansion);  // the lab default
@@ -990,7 +996,7 @@ friction_angle = 25
 )";
     const std::vector<std::vector<std::string>> variants = {
         {},
-        {"lab.shape=\"cylinder\"", "run.steps=100", "lab.stop_fraction=0.5", "lab.max_strain=0.5"},
+        {"lab.shape=\"cylinder\"", "run.steps=100", "lab.stop_fraction=0.5", "lab.max_strain=0.5", "lab.platen_friction=0.35"},
         {"lab.test=\"brazilian\"", "lab.height=0.01", "particles.porosity=0.37", "dem.timestep=1e-7"},
     };
     for (const auto& sets : variants) {
@@ -1136,6 +1142,21 @@ TEST(ConfigLoad, CalibrationCase) {
     const InputError e = load_error(dir, "cal.toml", missing);
     EXPECT_EQ(e.key(), "calibration.young_modulus");
     EXPECT_EQ(e.line(), line_of(missing, "[calibration]"));
+
+    // The tensile strength from a direct tension case instead of the Brazilian one: 3 prisms by default, and the
+    // round trip keeps it.
+    const std::string direct = replaced(minimal_calibration_case, "brazilian_case = \"labs/brazilian.toml\"",
+                                        "tension_case = \"labs/tension.toml\"");
+    write_text(dir / "cal_tension.toml", direct);
+    const Case t = load_case((dir / "cal_tension.toml").string(), {"calibration.tension_specimens=4"});
+    EXPECT_TRUE(t.calibration.direct_tension());
+    EXPECT_EQ(t.calibration.tension_case_resolved, fs::absolute(dir / "labs/tension.toml").lexically_normal().string());
+    EXPECT_EQ(t.calibration.tension_specimens, 4);
+    EXPECT_EQ(load_case((dir / "cal_tension.toml").string()).calibration.tension_specimens, 3);
+    write_text(dir / "runs/cal/case_tension.resolved.toml", resolved_toml(t));
+    expect_same_case(t, load_case((dir / "runs/cal/case_tension.resolved.toml").string()));
+    const InputError both = load_error(dir, "cal_tension.toml", direct, {"calibration.brazilian_specimens=10"});
+    EXPECT_EQ(both.key(), "calibration.brazilian_specimens") << both.what();
 }
 
 TEST(ConfigLoad, NewSectionErrorsNameFileLineAndKey) {

@@ -4,7 +4,7 @@
 // the submerged rock (seed section 3.2). The issue asks for all four within 3 %, each on its own.
 // The calibration itself is checked in the default tests by validate_calibration (recovery of known
 // parameters).
-//  1. cases/ucs.toml and cases/brazilian.toml (and their *_soft twins), with the committed fragments
+//  1. cases/ucs.toml and cases/tension.toml (and their *_soft twins), with the committed fragments
 //     cases/rock_dry.toml / rock_soft.toml, give the targets within 3 %: anyone can rerun a line of the
 //     table.
 //  2. `topple calibrate` reaches the targets from the seed's own micro parameters (Table 4 for the dry
@@ -30,7 +30,7 @@ namespace {
 const std::string kCases = std::string(TOPPLE_SOURCE_DIR) + "/cases/";
 
 /// The mean of `count` specimens of a lab case (what `topple calibrate` compares with the targets, with
-/// its default 5 UCS and 10 Brazilian specimens).
+/// its default 5 UCS and 3 direct tension specimens).
 LabResult lab(const std::string& file, int count) { return mean_lab_result(load_case(kCases + file), count); }
 
 void expect_within(const char* what, double obtained, double target, double tol) {
@@ -39,11 +39,12 @@ void expect_within(const char* what, double obtained, double target, double tol)
     EXPECT_LE(std::fabs(obtained - target) / target, tol) << what;
 }
 
-// E, nu, UCS and sigma_t each within 3 % (means of 5 prisms of 100 x 100 x 200 mm and 10 discs, as the
-// calibration takes them; the prism's size: docs/VALIDATION.md "Specimen size").
+// E, nu, UCS and sigma_t each within 3 % (means of 5 UCS prisms of 100 x 100 x 200 mm and 3 direct tension
+// prisms of the same size, as the calibration takes them; the prism's size: docs/VALIDATION.md "Specimen size";
+// why the direct pull: "Calibration").
 void check_rock(const std::string& suffix, double factor) {
     const LabResult u = lab("ucs" + suffix + ".toml", 5);
-    const LabResult b = lab("brazilian" + suffix + ".toml", 10);
+    const LabResult b = lab("tension" + suffix + ".toml", 3);
     expect_within("Young's modulus", u.young_modulus, factor * 2.4e9, 0.03);
     expect_within("Poisson's ratio", u.poisson_ratio, factor * 0.16, 0.03);
     expect_within("UCS", u.peak_stress, factor * 5.6e6, 0.03);
@@ -63,7 +64,7 @@ TEST(CalibratedRock, CalibrationFromTheSeedsTableFourConverges) {
     std::ofstream(dir / "table4.toml") << "[contact]\nemod = 1.2e9\nkratio = 1.4\nfriction = 0.2\n"
                                           "[bonds]\nemod = 1.2e9\nkratio = 1.4\ntensile_strength = 1.4e6\n"
                                           "cohesion = 1.8e6\nfriction_angle = 10.0\n";
-    for (const char* t : {"ucs", "brazilian"}) {
+    for (const char* t : {"ucs", "tension"}) {
         std::ifstream in(kCases + t + ".toml");
         std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
         const std::string from = "include = [\"rock_dry.toml\"]";
@@ -71,7 +72,7 @@ TEST(CalibratedRock, CalibrationFromTheSeedsTableFourConverges) {
         std::ofstream(dir / (std::string(t) + ".toml")) << text;
     }
     std::ofstream(dir / "calibrate.toml") << "[run]\nname = \"calibrate_long\"\n[calibration]\nucs_case = \"ucs.toml\"\n"
-                                             "brazilian_case = \"brazilian.toml\"\nyoung_modulus = 2.4e9\n"
+                                             "tension_case = \"tension.toml\"\nyoung_modulus = 2.4e9\n"
                                              "poisson_ratio = 0.16\nucs = 5.6e6\ntensile_strength = 1.4e6\n"
                                              "max_iterations = 20\n";
     const Case c = load_case((dir / "calibrate.toml").string());

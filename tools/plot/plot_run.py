@@ -409,11 +409,14 @@ def plot_stress_strain(path, out, summary, case):
         # the secant from the first sample to the point where the curve reaches half the peak
         peak_stress = number(summary, "tensile_strength" if test == "tension" else "ucs")
         peak_stress = peak_stress if peak_stress is not None else float(curve["stress"][peak])
-        s0, e0 = float(curve["stress"][0]), float(curve["axial_strain"][0])
+        # UCS: the secant is the gauge's (summary.json moduli_from), drawn on the gauge's curve
+        gauge = summary.get("moduli_from") == "gauge" and "gauge_axial_strain" in curve
+        s0, e0 = float(curve["stress"][0]), float(curve["gauge_axial_strain" if gauge else "axial_strain"][0])
         half = 0.5 * peak_stress
         e_half = e0 + (half - s0) / young
         handles += ax.plot([100 * e0, 100 * e_half], [s0 / 1e6, half / 1e6], "--", color="tab:orange", lw=2,
-                           label=f"secant modulus E = {young / 1e9:.3g} GPa (first sample to 50 % of the peak)")
+                           label=f"secant modulus E = {young / 1e9:.3g} GPa ({'gauge, ' if gauge else ''}first "
+                                 f"sample to 50 % of the peak)")
         ax.plot([100 * e_half], [half / 1e6], "s", color="tab:orange", ms=5)
 
     # the crack counts on a twin axis, against the axial strain
@@ -466,9 +469,10 @@ def plot_stress_strain(path, out, summary, case):
         nu = number(summary, "poisson_ratio")
         if nu is not None:
             lines.append(f"nu = {nu:.3g}")
-        young_gauge, nu_gauge = number(summary, "young_modulus_gauge"), number(summary, "poisson_ratio_gauge")
-        if young_gauge and nu_gauge is not None:
-            lines.append(f"gauge: E = {young_gauge / 1e9:.3g} GPa, nu = {nu_gauge:.3g}")
+        young_platens, nu_platens = number(summary, "young_modulus_platens"), number(summary, "poisson_ratio_platens")
+        if young_platens and nu_platens is not None:
+            lines[-2:] = [f"E = {young / 1e9:.3g} GPa, nu = {nu:.3g} (gauge: the middle half)",
+                          f"platens: E = {young_platens / 1e9:.3g} GPa, nu = {nu_platens:.3g}"]
     eps_peak = number(summary, "peak_axial_strain")
     if eps_peak is not None:
         lines.append(f"axial strain at peak = {100 * eps_peak:.3g} %")

@@ -165,6 +165,10 @@ struct LabSection {
     /// Direct shear: the prism's size across the shear (y) [m]; the width by default (a square joint). A slab as thin as the
     /// slope's (its wall gap, 2-3 balls) is packed as the slope's block is, between walls that close (the mould).
     double depth = 0;
+    /// UCS and Brazilian: the platens' Coulomb friction coefficient with the balls. Frictionless platens let the
+    /// layer of balls on them spread freely: the layer above wedges it apart and its bonds break in tension long
+    /// before the body's (docs/VALIDATION.md "The platens' friction"); steel on rock is about 0.2.
+    double platen_friction = 0.2;
     double stop_fraction = 0.7;       ///< stop after the peak once the stress is below this fraction of it
     double max_strain = 0.05;         ///< stop at this axial (platen) strain at the latest [-]
 };
@@ -191,6 +195,11 @@ struct CalibrationSection {
     /// their means with the targets (ISRM suggested methods: at least five UCS and ten Brazilian specimens).
     int ucs_specimens = 5;
     int brazilian_specimens = 10;
+    /// The tensile strength from a direct tension case instead of the Brazilian one (exactly one of the two is
+    /// given): its mean over tension_specimens prisms is what the target tensile_strength is compared with.
+    std::string tension_case, tension_case_resolved;
+    int tension_specimens = 3;
+    bool direct_tension() const { return !tension_case.empty(); }
 };
 
 /// A box of fixed balls: the balls whose centres lie in it at step 0, after any packing, do not move

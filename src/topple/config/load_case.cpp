@@ -724,7 +724,7 @@ void read_direct_shear(const TableReader& t, LabSection& l) {
 
 LabSection read_lab(const TableReader& t) {
     t.refuse_unknown({"test", "shape", "width", "height", "grip_length", "platen_velocity", "stop_fraction",
-                      "max_strain", "normal_stresses", "shear_travel", "depth"});
+                      "max_strain", "normal_stresses", "shear_travel", "depth", "platen_friction"});
     LabSection l;
     const std::string test = t.choice("test", {"ucs", "brazilian", "tension", "direct_shear"});
     l.test = test == "ucs"         ? LabTest::ucs
@@ -732,6 +732,11 @@ LabSection read_lab(const TableReader& t) {
              : test == "tension"   ? LabTest::tension
                                    : LabTest::direct_shear;
     const bool prism_like = l.test != LabTest::brazilian;  // axis z, width x width x height
+    if (l.test == LabTest::direct_shear || l.test == LabTest::tension) {
+        if (t.has("platen_friction"))
+            t.fail("platen_friction", "applies only to test = \"ucs\" or \"brazilian\": this test loads by grips, "
+                                      "its platens never touch the specimen");
+    }
     if (l.test == LabTest::direct_shear) {
         read_direct_shear(t, l);
         return l;
@@ -757,6 +762,8 @@ LabSection read_lab(const TableReader& t) {
         t.fail("grip_length", "applies only to test = \"tension\": the other tests load by platens");
     }
     l.platen_velocity = t.real("platen_velocity", Range{0.0, 10.0, true, false, "m/s", ""});
+    if (l.test != LabTest::tension)
+        l.platen_friction = t.real("platen_friction", Range{0.0, 10.0, false, false, "", "Coulomb coefficient"}, 0.2);
     l.stop_fraction = t.real("stop_fraction", Range{0.0, 1.0, true, true, "", "fraction of the peak stress"}, 0.7);
     l.max_strain = t.real("max_strain", Range{0.0, 0.5, true, false, "", ""}, 0.05);
     return l;
@@ -1000,7 +1007,7 @@ std::string resolve_case_path(const TableReader& t, const std::string& key, cons
 CalibrationSection read_calibration(const TableReader& t, const fs::path& case_dir) {
     const std::vector<std::string> rock_keys{"ucs_case",         "brazilian_case", "young_modulus", "poisson_ratio",
                                              "ucs",              "tensile_strength", "ucs_specimens",
-                                             "brazilian_specimens"};
+                                             "brazilian_specimens", "tension_case", "tension_specimens"};
     const std::vector<std::string> joint_keys{"direct_shear_case", "joint_friction_angle", "joint_cohesion",
                                               "direct_shear_specimens"};
     std::vector<std::string> known{"tolerance", "max_iterations"};
@@ -1024,14 +1031,24 @@ CalibrationSection read_calibration(const TableReader& t, const fs::path& case_d
     } else {
         c.ucs_case = t.string("ucs_case");
         c.ucs_case_resolved = resolve_case_path(t, "ucs_case", c.ucs_case, case_dir);
-        c.brazilian_case = t.string("brazilian_case");
-        c.brazilian_case_resolved = resolve_case_path(t, "brazilian_case", c.brazilian_case, case_dir);
+        // The tensile strength's test: a Brazilian case or a direct tension case, one of them.
+        if (t.has("tension_case")) {
+            for (const char* k : {"brazilian_case", "brazilian_specimens"})
+                if (t.has(k)) t.fail(k, "not applicable with tension_case: the tensile strength is the direct pull's");
+            c.tension_case = t.string("tension_case");
+            c.tension_case_resolved = resolve_case_path(t, "tension_case", c.tension_case, case_dir);
+            c.tension_specimens = static_cast<int>(t.integer("tension_specimens", IntRange{1, 50}, 3));
+        } else {
+            if (t.has("tension_specimens")) t.fail("tension_specimens", "applies only with tension_case");
+            c.brazilian_case = t.string("brazilian_case");
+            c.brazilian_case_resolved = resolve_case_path(t, "brazilian_case", c.brazilian_case, case_dir);
+            c.brazilian_specimens = static_cast<int>(t.integer("brazilian_specimens", IntRange{1, 50}, 10));
+        }
         c.young_modulus = t.real("young_modulus", positive("Pa"));
         c.poisson_ratio = t.real("poisson_ratio", Range{0.0, 0.5, true, true, "", ""});
         c.ucs = t.real("ucs", positive("Pa"));
         c.tensile_strength = t.real("tensile_strength", positive("Pa"));
         c.ucs_specimens = static_cast<int>(t.integer("ucs_specimens", IntRange{1, 50}, 5));
-        c.brazilian_specimens = static_cast<int>(t.integer("brazilian_specimens", IntRange{1, 50}, 10));
         for (const std::string& k : joint_keys)
             if (t.has(k)) t.fail(k, "not applicable without direct_shear_case (this is the rock's calibration)");
     }

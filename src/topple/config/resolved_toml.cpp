@@ -77,14 +77,22 @@ std::string resolved_calibration(const Case& c, TomlWriter& w) {
     } else {
         w.comment("written as " + toml_string(k.ucs_case) + " in the case file");
         w.string("ucs_case", k.ucs_case_resolved);
-        w.comment("written as " + toml_string(k.brazilian_case) + " in the case file");
-        w.string("brazilian_case", k.brazilian_case_resolved);
+        if (k.direct_tension()) {
+            w.comment("written as " + toml_string(k.tension_case) + " in the case file");
+            w.string("tension_case", k.tension_case_resolved);
+        } else {
+            w.comment("written as " + toml_string(k.brazilian_case) + " in the case file");
+            w.string("brazilian_case", k.brazilian_case_resolved);
+        }
         w.real("young_modulus", k.young_modulus);
         w.real("poisson_ratio", k.poisson_ratio);
         w.real("ucs", k.ucs);
         w.real("tensile_strength", k.tensile_strength);
         w.integer("ucs_specimens", k.ucs_specimens);
-        w.integer("brazilian_specimens", k.brazilian_specimens);
+        if (k.direct_tension())
+            w.integer("tension_specimens", k.tension_specimens);
+        else
+            w.integer("brazilian_specimens", k.brazilian_specimens);
     }
     w.real("tolerance", k.tolerance);
     w.integer("max_iterations", k.max_iterations);
@@ -118,6 +126,7 @@ std::string resolved_toml(const Case& c) {
         w.real("height", l.height);
         if (l.test == LabTest::tension || shear) w.real("grip_length", l.grip_length);
         w.real("platen_velocity", l.platen_velocity);
+        if (l.test == LabTest::ucs || l.test == LabTest::brazilian) w.real("platen_friction", l.platen_friction);
         if (shear) {
             w.reals("normal_stresses", l.normal_stresses);
             w.real("shear_travel", l.shear_travel);

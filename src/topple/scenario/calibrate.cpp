@@ -95,6 +95,7 @@ std::vector<nlohmann::json> run_specimens(const Specimens& set, const Micro& m, 
                                           RunOptions options, std::string& csv, int& rc, Log& log) {
     std::vector<nlohmann::json> out;
     const bool ucs = set.cases.front().lab.test == LabTest::ucs;
+    const char* test = lab_test_name(set.cases.front().lab.test);
     for (std::size_t k = 0; k < set.seeds.size(); ++k) {
         Case c = set.cases[k];
         apply(c, m);
@@ -106,9 +107,9 @@ std::vector<nlohmann::json> run_specimens(const Specimens& set, const Micro& m, 
         const nlohmann::json& j = out.back();
         csv += ucs ? fmt::format("ucs,{},{:.17g},{:.17g},{:.17g},\n", set.seeds[k], j.at("young_modulus").get<double>(),
                                  j.at("poisson_ratio").get<double>(), j.at("ucs").get<double>())
-                   : fmt::format("brazilian,{},,,,{:.17g}\n", set.seeds[k], j.at("tensile_strength").get<double>());
+                   : fmt::format("{},{},,,,{:.17g}\n", test, set.seeds[k], j.at("tensile_strength").get<double>());
         // Progress: a round is 15 lab runs by default, minutes on the full-size specimens.
-        log.info("  {} specimen {}/{} (seed {}): {} {:.4g} MPa in {:.1f} s", ucs ? "UCS" : "Brazilian", k + 1,
+        log.info("  {} specimen {}/{} (seed {}): {} {:.4g} MPa in {:.1f} s", ucs ? "UCS" : test, k + 1,
                  set.seeds.size(), set.seeds[k], ucs ? "UCS" : "sigma_t",
                  1e-6 * j.at(ucs ? "ucs" : "tensile_strength").get<double>(), j.at("wall_seconds").get<double>());
     }
@@ -185,30 +186,38 @@ int calibration_end(Log& log, bool met, std::size_t rounds, double worst, double
     return kExitOk;
 }
 
-/// The rock's calibration (calibrate.h): E, nu and the strength level from a UCS and a Brazilian case.
+/// The rock's calibration (calibrate.h): E, nu and the strength level from a UCS case and a Brazilian or direct
+/// tension case.
 int calibrate_rock(const Case& c, const RunOptions& options, const std::string& dir) {
     const CalibrationSection& cal = c.calibration;
     Case ucs = load_case(cal.ucs_case_resolved);
-    Case braz = load_case(cal.brazilian_case_resolved);
+    const bool direct = cal.direct_tension();
+    const LabTest tensile_test = direct ? LabTest::tension : LabTest::brazilian;
+    const std::string& tensile_case = direct ? cal.tension_case : cal.brazilian_case;
+    const std::string tensile_key = direct ? "calibration.tension_case" : "calibration.brazilian_case";
+    const char* tensile_name = direct ? "direct tension" : "Brazilian";
+    const int tensile_specimens = direct ? cal.tension_specimens : cal.brazilian_specimens;
+    Case tensile = load_case(direct ? cal.tension_case_resolved : cal.brazilian_case_resolved);
     if (ucs.lab.test != LabTest::ucs)
         throw InputError(c.file, 0, "calibration.ucs_case", cal.ucs_case + " is not a UCS lab case ([lab] test = \"ucs\")");
-    if (braz.lab.test != LabTest::brazilian)
-        throw InputError(c.file, 0, "calibration.brazilian_case",
-                         cal.brazilian_case + " is not a Brazilian lab case ([lab] test = \"brazilian\")");
+    if (tensile.lab.test != tensile_test)
+        throw InputError(c.file, 0, tensile_key,
+                         fmt::format("{} is not a {} lab case ([lab] test = \"{}\")", tensile_case, tensile_name,
+                                     lab_test_name(tensile_test)));
     if (ucs.contact.stiffness != StiffnessMode::deformability)
         throw InputError(cal.ucs_case_resolved, 0, "contact.emod",
                          "calibration scales the deformability moduli: give [contact] as emod and kratio");
     Log log;
     const RunOptions run_options =
-        start_calibration(c, options, dir, fmt::format("UCS case {}, Brazilian case {}", cal.ucs_case, cal.brazilian_case), log);
+        start_calibration(c, options, dir, fmt::format("UCS case {}, {} case {}", cal.ucs_case, tensile_name, tensile_case), log);
     // The specimens' packings, once: geometric and deterministic (pack_lab_box), one per seed.
     const Specimens ucs_set = pack_specimens(ucs, cal.ucs_specimens);
-    const Specimens braz_set = pack_specimens(braz, cal.brazilian_specimens);
-    log.info("packed: {} UCS boxes of {} balls (porosity {:.4f}; seeds {} to {}), {} Brazilian boxes of {} balls "
+    const Specimens tensile_set = pack_specimens(tensile, tensile_specimens);
+    log.info("packed: {} UCS boxes of {} balls (porosity {:.4f}; seeds {} to {}), {} {} boxes of {} balls "
              "(porosity {:.4f}; seeds {} to {})",
              ucs_set.seeds.size(), ucs_set.mean_balls, ucs_set.mean_porosity, ucs_set.seeds.front(),
-             ucs_set.seeds.back(), braz_set.seeds.size(), braz_set.mean_balls, braz_set.mean_porosity,
-             braz_set.seeds.front(), braz_set.seeds.back());
+             ucs_set.seeds.back(), tensile_set.seeds.size(), tensile_name, tensile_set.mean_balls, tensile_set.mean_porosity,
+             tensile_set.seeds.front(), tensile_set.seeds.back());
     const Micro start = micro_of(ucs);
     const Macro target{cal.young_modulus, cal.poisson_ratio, cal.ucs, cal.tensile_strength};
     const std::array<double, kPairs> goal = driven(target);
@@ -238,10 +247,11 @@ int calibrate_rock(const Case& c, const RunOptions& options, const std::string& 
         const std::vector<nlohmann::json> su =
             run_specimens(ucs_set, m, round_dir + "/ucs", run_options, specimens_csv, ru, log);
         std::vector<nlohmann::json> sb;
-        if (ru == kExitOk) sb = run_specimens(braz_set, m, round_dir + "/brazilian", run_options, specimens_csv, rb, log);
+        if (ru == kExitOk)
+            sb = run_specimens(tensile_set, m, round_dir + "/" + lab_test_name(tensile_test), run_options, specimens_csv, rb, log);
         io::write_file_atomic(round_dir + "/specimens.csv", specimens_csv);
         if (ru != kExitOk || rb != kExitOk) {
-            log.info("round {}: a lab run failed (exit codes UCS {}, Brazilian {}); see {}", k, ru, rb, round_dir);
+            log.info("round {}: a lab run failed (exit codes UCS {}, {} {}); see {}", k, ru, tensile_name, rb, round_dir);
             return ru != kExitOk ? ru : rb;
         }
         const Statistic e = statistic(su, "young_modulus"), nu = statistic(su, "poisson_ratio"),
@@ -265,9 +275,9 @@ int calibrate_rock(const Case& c, const RunOptions& options, const std::string& 
             got.young_modulus, got.poisson_ratio, got.ucs, got.tensile_strength, worst, scatter.young_modulus,
             scatter.poisson_ratio, scatter.ucs, scatter.tensile_strength);
         io::write_file_atomic(dir + "/rounds.csv", history);
-        log.info("round {:2} (means of {} UCS and {} Brazilian specimens): E {:.4g} GPa  nu {:.4f}  UCS {:.4g} MPa "
+        log.info("round {:2} (means of {} UCS and {} {} specimens): E {:.4g} GPa  nu {:.4f}  UCS {:.4g} MPa "
                  "(scatter {:.1f} %)  sigma_t {:.4g} MPa (scatter {:.1f} %)  worst {:+.2f} %",
-                 k, su.size(), sb.size(), got.young_modulus * 1e-9, got.poisson_ratio, got.ucs * 1e-6,
+                 k, su.size(), sb.size(), tensile_name, got.young_modulus * 1e-9, got.poisson_ratio, got.ucs * 1e-6,
                  100 * scatter.ucs, got.tensile_strength * 1e-6, 100 * scatter.tensile_strength, 100 * worst);
         met = worst <= cal.tolerance;
         // Done when every target is met, or when the three driven quantities are within a third of the
@@ -305,7 +315,7 @@ int calibrate_rock(const Case& c, const RunOptions& options, const std::string& 
                              100 * scatter);
     };
     line("ucs_Pa", target.ucs, best.macro.ucs, cal.ucs_specimens, best.scatter.ucs);
-    line("tensile_strength_Pa", target.tensile_strength, best.macro.tensile_strength, cal.brazilian_specimens,
+    line("tensile_strength_Pa", target.tensile_strength, best.macro.tensile_strength, tensile_specimens,
          best.scatter.tensile_strength);
     line("poisson_ratio", target.poisson_ratio, best.macro.poisson_ratio, cal.ucs_specimens,
          best.scatter.poisson_ratio);

@@ -1,7 +1,8 @@
 #pragma once
 // `topple calibrate CASE`: finds the micro parameters of the bonded-particle model that give the
-// macro properties a calibration case names (E, nu, UCS, Brazilian tensile strength), by running the
-// case's UCS and Brazilian lab tests itself; or those of a joint (its macro friction angle and cohesion,
+// macro properties a calibration case names (E, nu, UCS, tensile strength), by running the case's UCS and
+// Brazilian or direct tension lab tests itself (calibration.brazilian_case or tension_case: the shipped
+// calibrations use the direct pull, docs/VALIDATION.md "Calibration"); or those of a joint (its macro friction angle and cohesion,
 // from a direct shear case; below) (PHYSICS.md 10e; the seed's section 3.1.2, Tables 3-4).
 //
 // The algorithm (docs/VALIDATION.md "Calibration"): three multiplicative factors, each paired with the
@@ -11,11 +12,12 @@
 //   f_s  scales both bond strengths sigma-bar_c and c-bar      -> the strength level sqrt(UCS sigma_t)
 // Each round runs both tests on every specimen with the current parameters and compares the MEANS with the
 // targets, as a laboratory does (ISRM suggested methods: at least five UCS and ten Brazilian specimens;
-// calibration.ucs_specimens / brazilian_specimens). One specimen is not enough: with these specimens
-// (11 balls across the disc) the Brazilian strength of single discs scatters by 10-14 % (sample standard
-// deviation, 10 seeds), the UCS of 50 mm prisms by 4 % (1-2 % at 100 mm) and E and nu of 100 mm prisms
-// by 3.5 % and 6-13 %, so one pair of specimens gives UCS/sigma_t anywhere from 2.9 to 4.4, and
-// calibrating it would fit the packing, not the rock.
+// calibration.ucs_specimens / brazilian_specimens; tension_specimens, 3 by default, with a direct tension case).
+// One specimen is not enough: between frictionless platens (11 balls across the disc) the Brazilian strength of
+// single discs scattered by 10-14 % (sample standard deviation, 10 seeds; 5 % with the platens' friction 0.2),
+// the UCS of 50 mm prisms by 4 % (1-2 % at 100 mm) and E and nu of 100 mm prisms by 3.5 % and 6-13 % (2.5 and
+// 4.4 % by the gauge), so one pair of specimens gave UCS/sigma_t anywhere from 2.9 to 4.4, and calibrating it
+// would fit the packing, not the rock.
 // Then one step per pair in log-log space: log f += (log target - log measured) / slope. For E and the
 // strength level the slope is 1, exactly: by dimensional analysis of the quasi-static BPM (Potyondy &
 // Cundall 2004 section 3; validate_lab_tests checks it) E is proportional to the moduli and the

@@ -19,8 +19,10 @@ std::vector<dem::Wall> lab_platens(const Case& c, Vec3 bottom_point, Vec3 top_po
     WallSpec bottom, top;
     bottom.name = "platen.bottom", bottom.point = bottom_point, bottom.normal = {0, 0, 1};
     top.name = "platen.top", top.point = top_point, top.normal = {0, 0, -1};
-    bottom.friction = top.friction = 0;
-    bottom.rolling_friction = top.rolling_friction = 0;  // frictionless platens resist no rolling either
+    // The platens' friction (lab.platen_friction; none in the tension test, whose platens never touch); they resist
+    // no rolling.
+    bottom.friction = top.friction = c.lab.test == LabTest::tension ? 0.0 : c.lab.platen_friction;
+    bottom.rolling_friction = top.rolling_friction = 0;
     platens.walls = {bottom, top};
     return make_walls(platens);
 }
@@ -77,7 +79,7 @@ dem::DemSystem build_lab_specimen(const Case& c, const dem::DemSystem& packed, L
         zmax = std::max(zmax, p.z[b] + p.radius[b]);
     }
 
-    // 3. The platens: frictionless planes touching the specimen's lowest and highest points. In the tension
+    // 3. The platens: planes touching the specimen's lowest and highest points. In the tension
     //    test they stand a largest radius off and move away with the grips: they never touch a ball.
     const bool tension = lab.test == LabTest::tension;
     double clearance = 0;
@@ -251,13 +253,15 @@ LabResult LabMonitor::result() const {
     r.peak_passed = last.stress < lab_.stop_fraction * r.peak_stress;
     r.peak_step = samples_[peak].step;
     if (lab_.test == LabTest::brazilian || r.peak_stress <= 0) return r;
-    const Secant s = secant_at(0.5 * r.peak_stress);  // E secant at 50 % of the peak (PHYSICS.md 10e)
+    // E secant at 50 % of the peak (PHYSICS.md 10e): UCS from the gauge, the platens' beside it.
+    const bool ucs = lab_.test == LabTest::ucs;
+    const Secant s = secant_at(0.5 * r.peak_stress, ucs);
     r.young_modulus = s.young_modulus;
     r.poisson_ratio = s.poisson_ratio;
-    if (lab_.test == LabTest::ucs) {
-        const Secant gauge = secant_at(0.5 * r.peak_stress, true);
-        r.young_modulus_gauge = gauge.young_modulus;
-        r.poisson_ratio_gauge = gauge.poisson_ratio;
+    if (ucs) {
+        const Secant platens = secant_at(0.5 * r.peak_stress);
+        r.young_modulus_platens = platens.young_modulus;
+        r.poisson_ratio_platens = platens.poisson_ratio;
     }
     return r;
 }

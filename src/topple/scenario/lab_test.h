@@ -1,8 +1,9 @@
 #pragma once
 // Laboratory tests of the bonded rock as scenarios (PHYSICS.md 10e; Potyondy & Cundall 2004; ISRM
 // suggested methods): a UCS prism or cylinder (H/W given by the case) and a Brazilian disc, cut from a
-// radius-expansion packing of the case's size distribution, bonded, and loaded between two frictionless
-// platens that move toward each other at a constant speed; and a direct tension prism or cylinder whose end
+// radius-expansion packing of the case's size distribution, bonded, and loaded between two platens (Coulomb
+// friction lab.platen_friction: frictionless ones let the layer of balls on them be wedged apart, so that the
+// specimen fails from its ends) that move toward each other at a constant speed; and a direct tension prism or cylinder whose end
 // layers (grip_length each) are held as grips and pulled apart at that speed. The monitor samples the stress-strain curve,
 // stops the test after the peak, and derives E, nu, UCS or the tensile strength from the curve.
 #include <string>
@@ -26,7 +27,8 @@ struct LabGeometry {
 };
 
 /// The two platens of a lab test (walls "platen.bottom" and "platen.top", normals +z and -z,
-/// frictionless, the case's contact law otherwise), through the given points.
+/// the friction lab.platen_friction, none in the tension test; the case's contact law otherwise), through the
+/// given points.
 std::vector<dem::Wall> lab_platens(const Case& c, Vec3 bottom_point, Vec3 top_point);
 
 /// The geometric stage of a lab test: the specimen's box packed by radius expansion (frictionless, with
@@ -57,14 +59,17 @@ struct LabSample {
 };
 
 /// What the curve gives (PHYSICS.md 10e). UCS: E = secant modulus at 50 % of the peak, nu = lateral over
-/// axial strain at the same point, ucs = peak stress. Brazilian: tensile_strength = 2 F_max/(pi D t).
-/// Tension: tensile_strength = F_max / A, E and nu as the UCS test's, in tension.
+/// axial strain at the same point, both from the gauge's strains (the middle half of the height, as an
+/// extensometer: the platens' strains hold the layers on them too), ucs = peak stress. Brazilian:
+/// tensile_strength = 2 F_max/(pi D t). Tension: tensile_strength = F_max / A, E and nu as the UCS test's, in
+/// tension, from the free balls' strains.
 struct LabResult {
     double peak_stress = 0;      ///< UCS: peak axial stress; Brazilian: 2 F_max/(pi D t) [Pa]
     double peak_strain = 0;
     double young_modulus = 0, poisson_ratio = 0;
-    /// UCS: E and nu from the gauge's strains, secant at half the peak as the others (0 in the other tests).
-    double young_modulus_gauge = 0, poisson_ratio_gauge = 0;
+    /// UCS: the same secants from the platens' strains (their gap and the balls' mean radial strain; 0 in the
+    /// other tests).
+    double young_modulus_platens = 0, poisson_ratio_platens = 0;
     bool peak_passed = false;    ///< the stress fell below stop_fraction of the peak after it
     long long peak_step = 0;     ///< the step of the peak's sample
 };

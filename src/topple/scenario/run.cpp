@@ -336,12 +336,14 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
         const LabResult lr = r.lab->result();
         const LabSection& lab = r.c.lab;
         if (lab.test == LabTest::ucs) {
-            j["young_modulus"] = lr.young_modulus;
-            j["poisson_ratio"] = lr.poisson_ratio;
+            // E and nu from the gauge (the middle half of the height: an extensometer's strains), also under their
+            // _gauge names, and the platens' beside them.
+            j["young_modulus"] = j["young_modulus_gauge"] = lr.young_modulus;
+            j["poisson_ratio"] = j["poisson_ratio_gauge"] = lr.poisson_ratio;
+            j["young_modulus_platens"] = lr.young_modulus_platens;
+            j["poisson_ratio_platens"] = lr.poisson_ratio_platens;
+            j["moduli_from"] = "gauge";
             j["ucs"] = lr.peak_stress;
-            // the same secants from the gauge (the middle half of the height: an extensometer's strains)
-            j["young_modulus_gauge"] = lr.young_modulus_gauge;
-            j["poisson_ratio_gauge"] = lr.poisson_ratio_gauge;
             // The cracks before the peak near the ends (the platens' start positions: they move at a constant
             // speed from time 0 of the test).
             const dem::Wall &bottom = s.walls[0], &top = s.walls[1];
