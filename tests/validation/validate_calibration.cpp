@@ -32,10 +32,11 @@ constexpr int kUcsSpecimens = 2, kBrazilianSpecimens = 3;
 /// A small lab case: the committed one, with the small specimen's size and rate and the given micro
 /// parameters (the includer's keys win over the included case's).
 void write_lab(const fs::path& file, const char* test, const std::string& micro) {
-    const bool ucs = std::string(test) == "ucs";
+    const std::string t = test;
     std::ofstream(file) << "include = [\"" << kCases << test << ".toml\"]\n[lab]\n"
-                        << (ucs ? "width = 0.03\nheight = 0.06\nplaten_velocity = 0.012\n"
-                                : "width = 0.04\nheight = 0.02\nplaten_velocity = 0.016\n")
+                        << (t == "ucs"         ? "width = 0.03\nheight = 0.06\nplaten_velocity = 0.012\n"
+                            : t == "tension" ? "width = 0.03\nheight = 0.06\ngrip_length = 0.006\nplaten_velocity = 0.003\n"
+                                             : "width = 0.04\nheight = 0.02\nplaten_velocity = 0.016\n")
                         << micro;
 }
 
@@ -123,6 +124,56 @@ TEST(Calibration, RecoversKnownMicroParametersFromTheirMacroValues) {
     EXPECT_NEAR(found.bonds.tensile_strength / tensile, 1.0, 0.06);
     EXPECT_NEAR(found.bonds.cohesion / found.bonds.tensile_strength, cohesion / tensile, 1e-12 * cohesion / tensile)
         << "the two bond strengths are scaled together";
+}
+
+// Against the direct pull the calibration also drives the ratio UCS / sigma_t, by the bond cohesion alone
+// (calibrate.h: the prism's UCS follows the cohesion, the pull's sigma_t does not). Reference as above: the
+// targets are what known parameters give (here with the cohesion over the tensile strength 1.6 times the
+// committed rock's); the start is off in all four, the ratio of the two bond strengths included (x 0.7), and
+// the calibration must meet the four targets and find that ratio again.
+TEST(Calibration, RecoversTheBondStrengthsRatioAgainstTheDirectPull) {
+    const fs::path dir = fs::temp_directory_path() / "topple_calibration_recovery_tension";
+    fs::remove_all(dir);
+    fs::create_directories(dir / "known");
+    const Case rock = load_case(kCases + "ucs.toml");
+    const double emod = rock.bonds.emod, kratio = rock.bonds.kratio, tensile = rock.bonds.tensile_strength,
+                 cohesion = 1.6 * rock.bonds.cohesion;
+    constexpr int kTensionSpecimens = 2;
+
+    write_lab(dir / "known/ucs.toml", "ucs", micro_text(emod, kratio, tensile, cohesion));
+    write_lab(dir / "known/tension.toml", "tension", micro_text(emod, kratio, tensile, cohesion));
+    const LabResult u = mean_of(dir / "known/ucs.toml", kUcsSpecimens);
+    const LabResult t = mean_of(dir / "known/tension.toml", kTensionSpecimens);
+    std::printf("targets: E %.5g Pa, nu %.5g, UCS %.5g Pa, sigma_t (direct) %.5g Pa, ratio %.4g\n", u.young_modulus,
+                u.poisson_ratio, u.peak_stress, t.peak_stress, u.peak_stress / t.peak_stress);
+
+    const std::string start = micro_text(1.3 * emod, 0.8 * kratio, 1.2 * tensile, 1.2 * 0.7 * cohesion);
+    write_lab(dir / "ucs.toml", "ucs", start);
+    write_lab(dir / "tension.toml", "tension", start);
+    std::ofstream(dir / "calibrate.toml") << "[run]\nname = \"recovery_tension\"\n[calibration]\nucs_case = \"ucs.toml\"\n"
+                                             "tension_case = \"tension.toml\"\n"
+                                          << "young_modulus = " << u.young_modulus << "\npoisson_ratio = "
+                                          << u.poisson_ratio << "\nucs = " << u.peak_stress
+                                          << "\ntensile_strength = " << t.peak_stress
+                                          << "\ntolerance = 0.03\nmax_iterations = 10\nucs_specimens = "
+                                          << kUcsSpecimens << "\ntension_specimens = " << kTensionSpecimens << "\n";
+    RunOptions o;
+    o.out_dir = (dir / "run").string();
+    o.force = true;
+    o.quiet = true;
+    ASSERT_EQ(calibrate_case(load_case((dir / "calibrate.toml").string()), o), 0) << "not calibrated: see "
+                                                                                   << o.out_dir << "/log.txt";
+    std::ofstream(dir / "found.toml") << "include = [\"" << kCases << "ucs.toml\", \"" << (dir / "run/calibrated.toml").string()
+                                      << "\"]\n";
+    const Case found = load_case((dir / "found.toml").string());
+    const double ratio_found = found.bonds.cohesion / found.bonds.tensile_strength, ratio_known = cohesion / tensile;
+    std::printf("found / known: E* %.4f, kappa %.4f, tensile %.4f, cohesion / tensile %.4f\n", found.bonds.emod / emod,
+                found.bonds.kratio / kratio, found.bonds.tensile_strength / tensile, ratio_found / ratio_known);
+    // Each within about the tolerance over its slope (E ~ E*, sigma_t ~ sigma-bar_c, UCS/sigma_t ~ ratio^0.67).
+    EXPECT_NEAR(found.bonds.emod / emod, 1.0, 0.06);
+    EXPECT_NEAR(found.bonds.kratio / kratio, 1.0, 0.10);
+    EXPECT_NEAR(found.bonds.tensile_strength / tensile, 1.0, 0.06);
+    EXPECT_NEAR(ratio_found / ratio_known, 1.0, 0.10);
 }
 
 }  // namespace

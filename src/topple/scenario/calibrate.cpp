@@ -21,7 +21,7 @@ namespace topple::scenario {
 namespace fs = std::filesystem;
 namespace {
 
-constexpr std::size_t kPairs = 3;  // E, nu, the strength level sqrt(UCS sigma_t)
+constexpr std::size_t kPairs = 4;  // E, nu, the strength level sqrt(UCS sigma_t), the ratio UCS / sigma_t
 constexpr double kDegrees = 180.0 / std::numbers::pi;  // degrees per radian
 
 /// The micro parameters a round runs with.
@@ -35,9 +35,9 @@ Micro micro_of(const Case& c) {
 }
 
 Micro scaled(const Micro& m0, const std::array<double, kPairs>& logf) {
-    const double fe = std::exp(logf[0]), fk = std::exp(logf[1]), fs = std::exp(logf[2]);
+    const double fe = std::exp(logf[0]), fk = std::exp(logf[1]), fs = std::exp(logf[2]), fc = std::exp(logf[3]);
     return {m0.contact_emod * fe, m0.contact_kratio * fk, m0.bond_emod * fe, m0.bond_kratio * fk,
-            m0.tensile_strength * fs, m0.cohesion * fs};
+            m0.tensile_strength * fs, m0.cohesion * fs * fc};
 }
 
 void apply(Case& c, const Micro& m) {
@@ -50,10 +50,11 @@ struct Macro {
     double young_modulus = 0, poisson_ratio = 0, ucs = 0, tensile_strength = 0;
 };
 
-/// The macro values as the quantities the three factors drive: E, nu, and the strength level
-/// sqrt(UCS sigma_t) (both strengths scale with the bond strengths; their ratio is the model's own).
+/// The macro values as the quantities the four factors drive: E, nu, the strength level sqrt(UCS sigma_t) (both
+/// strengths scale with the bond strengths together) and the ratio UCS / sigma_t (the bond cohesion over its
+/// tensile strength: the prism's failure is partly in shear, the direct pull's almost only in tension).
 std::array<double, kPairs> driven(const Macro& m) {
-    return {m.young_modulus, m.poisson_ratio, std::sqrt(m.ucs * m.tensile_strength)};
+    return {m.young_modulus, m.poisson_ratio, std::sqrt(m.ucs * m.tensile_strength), m.ucs / m.tensile_strength};
 }
 
 nlohmann::json read_summary(const std::string& dir) {
@@ -69,19 +70,48 @@ struct Specimens {
     std::vector<Case> cases;
     std::vector<uint64_t> seeds;
     std::vector<std::shared_ptr<const dem::DemSystem>> packings;
+    std::vector<double> porosities;
     std::size_t mean_balls = 0;
     double mean_porosity = 0;
 };
 
-Specimens pack_specimens(const Case& lab, int count) {
+/// Whether pack_lab_box gives the same balls for two lab cases: the same seed, particles and box (the direct
+/// tension prism of the shipped calibrations is packed as the UCS prism is).
+bool same_packing(const Case& a, const Case& b) {
+    const ParticlesSection &p = a.particles, &q = b.particles;
+    auto density = [](const Case& c) {
+        for (const Material& m : c.materials)
+            if (m.name == c.particles.material) return m.density;
+        return 0.0;
+    };
+    auto same = [](Vec3 u, Vec3 v) { return u.x == v.x && u.y == v.y && u.z == v.z; };
+    return a.run.seed == b.run.seed && p.source == q.source && p.method == q.method && p.count == q.count &&
+           p.porosity == q.porosity && p.radius_min == q.radius_min && p.radius_max == q.radius_max &&
+           same(p.region_min, q.region_min) && same(p.region_max, q.region_max) && density(a) == density(b) &&
+           a.dem.skin == b.dem.skin && a.dem.max_overlap == b.dem.max_overlap;
+}
+
+/// Packs `count` specimens of a lab case, or takes a packing of `reuse` where it is the same (same_packing).
+Specimens pack_specimens(const Case& lab, int count, const Specimens* reuse = nullptr) {
     Specimens s;
     for (int k = 0; k < count; ++k) {
         s.cases.push_back(specimen_case(lab, k));
-        PackingReport r;
-        s.packings.push_back(std::make_shared<const dem::DemSystem>(pack_lab_box(s.cases.back(), r)));
+        double porosity = -1;
+        if (reuse)
+            for (std::size_t j = 0; j < reuse->cases.size() && porosity < 0; ++j)
+                if (same_packing(reuse->cases[j], s.cases.back())) {
+                    s.packings.push_back(reuse->packings[j]);
+                    porosity = reuse->porosities[j];
+                }
+        if (porosity < 0) {
+            PackingReport r;
+            s.packings.push_back(std::make_shared<const dem::DemSystem>(pack_lab_box(s.cases.back(), r)));
+            porosity = r.porosity;
+        }
+        s.porosities.push_back(porosity);
         s.seeds.push_back(s.cases.back().run.seed);
         s.mean_balls += s.packings.back()->balls.size();
-        s.mean_porosity += r.porosity;
+        s.mean_porosity += porosity;
     }
     s.mean_balls /= s.seeds.size();
     s.mean_porosity /= static_cast<double>(s.seeds.size());
@@ -212,7 +242,7 @@ int calibrate_rock(const Case& c, const RunOptions& options, const std::string& 
         start_calibration(c, options, dir, fmt::format("UCS case {}, {} case {}", cal.ucs_case, tensile_name, tensile_case), log);
     // The specimens' packings, once: geometric and deterministic (pack_lab_box), one per seed.
     const Specimens ucs_set = pack_specimens(ucs, cal.ucs_specimens);
-    const Specimens tensile_set = pack_specimens(tensile, tensile_specimens);
+    const Specimens tensile_set = pack_specimens(tensile, tensile_specimens, &ucs_set);
     log.info("packed: {} UCS boxes of {} balls (porosity {:.4f}; seeds {} to {}), {} {} boxes of {} balls "
              "(porosity {:.4f}; seeds {} to {})",
              ucs_set.seeds.size(), ucs_set.mean_balls, ucs_set.mean_porosity, ucs_set.seeds.front(),
@@ -222,16 +252,21 @@ int calibrate_rock(const Case& c, const RunOptions& options, const std::string& 
     const Macro target{cal.young_modulus, cal.poisson_ratio, cal.ucs, cal.tensile_strength};
     const std::array<double, kPairs> goal = driven(target);
     // d log(measured) / d log(factor): exactly 1 for E (E ~ E*) and for the strength level (strengths ~ bond
-    // strengths), so their range is [1, 1]; for nu a secant in [0.1, 3], 1 until two rounds tell (calibrate.h).
-    const std::array<double, kPairs> default_slope{1.0, 1.0, 1.0};
-    const std::array<double, kPairs> slope_lo{1.0, 0.1, 1.0}, slope_hi{1.0, 3.0, 1.0};
+    // strengths), so their range is [1, 1]; for nu a secant in [0.1, 3], 1 until two rounds tell; for the ratio
+    // the slope measured on the dry rock, 0.67 against the direct pull (calibrate.h), fixed: a secant between
+    // rounds close to the targets is mostly the specimens' noise. Against the Brazilian disc the cohesion is a
+    // weak lever on the ratio (0.14: the disc's split follows it too) that turns over where the cohesion rules
+    // both tests, so the ratio is not driven there (the factor stays 1).
+    const std::array<double, kPairs> default_slope{1.0, 1.0, 1.0, 0.67};
+    const std::array<double, kPairs> slope_lo{1.0, 0.1, 1.0, 0.67}, slope_hi{1.0, 3.0, 1.0, 0.67};
+    const std::size_t driven_pairs = direct ? 4 : 3;
     std::array<double, kPairs> logf{}, prev_logf{}, prev_logm{};
     struct Round {
         Micro micro;
         Macro macro;          ///< the means over the specimens
         Macro scatter;        ///< their sample standard deviations over the means (0 with one specimen)
         double worst;         ///< the largest difference of the four macro values
-        double driven_worst;  ///< the largest difference of E, nu and sqrt(UCS sigma_t)
+        double driven_worst;  ///< the largest difference of E, nu, sqrt(UCS sigma_t) and UCS / sigma_t
     };
     std::vector<Round> rounds;
     std::string history =
@@ -262,10 +297,10 @@ int calibrate_rock(const Case& c, const RunOptions& options, const std::string& 
                                        std::fabs(relative(got.poisson_ratio, target.poisson_ratio)),
                                        std::fabs(relative(got.ucs, target.ucs)),
                                        std::fabs(relative(got.tensile_strength, target.tensile_strength))});
-        // How close the three driven quantities are: the round to keep, and when to stop trying.
+        // How close the four driven quantities are: the round to keep, and when to stop trying.
         const std::array<double, kPairs> now = driven(got);
         double driven_worst = 0;
-        for (std::size_t i = 0; i < kPairs; ++i)
+        for (std::size_t i = 0; i < driven_pairs; ++i)
             driven_worst = std::max(driven_worst, std::fabs(relative(now[i], goal[i])));
         rounds.push_back({m, got, scatter, worst, driven_worst});
         history += fmt::format(
@@ -280,13 +315,13 @@ int calibrate_rock(const Case& c, const RunOptions& options, const std::string& 
                  k, su.size(), sb.size(), tensile_name, got.young_modulus * 1e-9, got.poisson_ratio, got.ucs * 1e-6,
                  100 * scatter.ucs, got.tensile_strength * 1e-6, 100 * scatter.tensile_strength, 100 * worst);
         met = worst <= cal.tolerance;
-        // Done when every target is met, or when the three driven quantities are within a third of the
-        // tolerance: what is left then is the model's own UCS/sigma_t, which no factor here moves.
+        // Done when every target is met, or when the driven quantities (four; three against the Brazilian disc,
+        // whose ratio UCS / sigma_t is left to the model) are within a third of the tolerance.
         if (met || driven_worst <= cal.tolerance / 3) break;
         // One secant step per pair, in log-log space.
         const std::array<double, kPairs> measured = driven(got);
         std::array<double, kPairs> next = logf;
-        for (std::size_t i = 0; i < kPairs; ++i) {
+        for (std::size_t i = 0; i < driven_pairs; ++i) {
             if (!(measured[i] > 0)) {  // e.g. a negative nu: move the parameter up by the largest step
                 next[i] += std::log(2.0);
                 continue;

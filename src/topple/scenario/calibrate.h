@@ -5,11 +5,17 @@
 // calibrations use the direct pull, docs/VALIDATION.md "Calibration"); or those of a joint (its macro friction angle and cohesion,
 // from a direct shear case; below) (PHYSICS.md 10e; the seed's section 3.1.2, Tables 3-4).
 //
-// The algorithm (docs/VALIDATION.md "Calibration"): three multiplicative factors, each paired with the
+// The algorithm (docs/VALIDATION.md "Calibration"): four multiplicative factors, each paired with the
 // macro quantity it dominates (Potyondy & Cundall 2004 section 3; the PHYSICS.md 10e order):
 //   f_E  scales the contact and bond moduli E*, E-bar*        -> Young's modulus E
 //   f_k  scales the contact and bond stiffness ratios kappa    -> Poisson's ratio nu
 //   f_s  scales both bond strengths sigma-bar_c and c-bar      -> the strength level sqrt(UCS sigma_t)
+//   f_c  scales the bond cohesion c-bar alone                  -> the ratio UCS / sigma_t (direct tension only)
+// (the prism fails partly in shear, so its UCS follows c-bar; the direct pull breaks its bonds in tension, so
+// its sigma_t does not: on the dry rock's 50 mm prisms c-bar x 1.5 gave UCS x 1.31, the pull x 1.000 and the
+// Brazilian disc x 1.24, ratio slopes 0.67 and 0.14. Against the Brazilian disc f_c stays 1: a lever that weak
+// turns over where c-bar rules both tests, and a calibration of known parameters drove c-bar to half and the
+// strengths off by 50 % with it.)
 // Each round runs both tests on every specimen with the current parameters and compares the MEANS with the
 // targets, as a laboratory does (ISRM suggested methods: at least five UCS and ten Brazilian specimens;
 // calibration.ucs_specimens / brazilian_specimens; tension_specimens, 3 by default, with a direct tension case).
@@ -26,9 +32,11 @@
 // A secant on E or on the strength level would also take in the effect of the kappa step made in the
 // same round (a higher kappa lowers E and changes the strengths): one such estimate gave a slope of -0.2,
 // clamped to 0.1, and a step that cut the strengths by 40 %. With the exact slope the coupling is
-// corrected in the next round instead. It stops when all four targets are met, or when E, nu and the
-// strength level are within a third of the tolerance. The ratio UCS/sigma_t is the model's own: no
-// factor here moves it (docs/VALIDATION.md "What sets UCS/sigma_t" and "Specimen size").
+// corrected in the next round instead. For the ratio the slope is fixed at the measured 0.67 (a secant between
+// rounds near the targets is mostly the specimens' noise). It stops when all four targets are met, or when the
+// driven quantities are within a third of the tolerance. Until 2026-12-21 there was no f_c, and UCS/sigma_t was
+// left to the model (docs/VALIDATION.md "What sets UCS/sigma_t": against the Brazilian disc no micro parameter
+// moved it much).
 // The specimens are packed once (pack_lab_box is geometric and deterministic), so each round differs
 // only by the micro parameters, and a run of the lab case with run.seed = s repeats specimen s exactly.
 //
