@@ -24,8 +24,8 @@ const std::string kCases = std::string(TOPPLE_SOURCE_DIR) + "/cases/";
 
 // A 30 x 30 x 60 mm prism (about 650 balls) of cases/ucs.toml, and a 40 x 20 mm disc of
 // cases/brazilian.toml: small enough for the default tests, large enough for a crack pattern. The platens
-// move at the strain rate of the full-size cases (0.04 m/s on the 200 mm prism, 0.02 m/s on the 50 mm
-// disc: 0.4 /s and 0.8 /s).
+// move at the strain rate of the full-size cases (0.04 m/s on the 200 mm prism and on the 100 mm disc: 0.4 /s
+// and 0.8 /s).
 Case small_ucs(std::vector<std::string> more = {}) {
     more.insert(more.begin(), {"lab.width=0.03", "lab.height=0.06", "lab.platen_velocity=0.012"});
     return load_case(kCases + "ucs.toml", more);
