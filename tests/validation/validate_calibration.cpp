@@ -52,6 +52,34 @@ std::string micro_text(double emod, double kratio, double tensile, double cohesi
 /// Means over `count` specimens (seeds run.seed, +1, ...), as the calibration takes them.
 LabResult mean_of(const fs::path& file, int count) { return mean_lab_result(load_case(file.string()), count); }
 
+/// Writes DIR/calibrate.toml (the UCS case DIR/ucs.toml and the tensile case DIR/TEST.toml, TEST "brazilian" or
+/// "tension", against the targets u and sigma_t) and runs it into DIR/run; returns its exit code.
+int calibrate_to(const fs::path& dir, const char* name, const char* test, const LabResult& u, double sigma_t,
+                 int tensile_specimens) {
+    const std::string t = test, kind = t == "tension" ? "tension" : "brazilian";
+    std::ofstream(dir / "calibrate.toml") << "[run]\nname = \"" << name << "\"\n[calibration]\nucs_case = \"ucs.toml\"\n"
+                                          << kind << "_case = \"" << t << ".toml\"\n"
+                                          << "young_modulus = " << u.young_modulus << "\npoisson_ratio = "
+                                          << u.poisson_ratio << "\nucs = " << u.peak_stress
+                                          << "\ntensile_strength = " << sigma_t
+                                          << "\ntolerance = 0.03\nmax_iterations = 10\nucs_specimens = "
+                                          << kUcsSpecimens << "\n" << kind << "_specimens = " << tensile_specimens
+                                          << "\n";
+    RunOptions o;
+    o.out_dir = (dir / "run").string();
+    o.force = true;
+    o.quiet = true;
+    return calibrate_case(load_case((dir / "calibrate.toml").string()), o);
+}
+
+/// The lab case with the fragment the calibration in DIR/run wrote (calibrated.toml is a fragment: a lab case
+/// that includes it after the committed case reads it back).
+Case found_rock(const fs::path& dir) {
+    std::ofstream(dir / "found.toml") << "include = [\"" << kCases << "ucs.toml\", \"" << (dir / "run/calibrated.toml").string()
+                                      << "\"]\n";
+    return load_case((dir / "found.toml").string());
+}
+
 TEST(Calibration, RecoversKnownMicroParametersFromTheirMacroValues) {
     const fs::path dir = fs::temp_directory_path() / "topple_calibration_recovery";
     fs::remove_all(dir);
@@ -72,20 +100,8 @@ TEST(Calibration, RecoversKnownMicroParametersFromTheirMacroValues) {
     const std::string start = micro_text(1.6 * emod, 0.7 * kratio, 1.4 * tensile, 1.4 * cohesion);
     write_lab(dir / "ucs.toml", "ucs", start);
     write_lab(dir / "brazilian.toml", "brazilian", start);
-    std::ofstream(dir / "calibrate.toml") << "[run]\nname = \"recovery\"\n[calibration]\nucs_case = \"ucs.toml\"\n"
-                                             "brazilian_case = \"brazilian.toml\"\n"
-                                          << "young_modulus = " << u.young_modulus << "\npoisson_ratio = "
-                                          << u.poisson_ratio << "\nucs = " << u.peak_stress
-                                          << "\ntensile_strength = " << b.peak_stress
-                                          << "\ntolerance = 0.03\nmax_iterations = 10\nucs_specimens = "
-                                          << kUcsSpecimens << "\nbrazilian_specimens = " << kBrazilianSpecimens
-                                          << "\n";
-    RunOptions o;
-    o.out_dir = (dir / "run").string();
-    o.force = true;
-    o.quiet = true;
-    ASSERT_EQ(calibrate_case(load_case((dir / "calibrate.toml").string()), o), 0) << "not calibrated: see "
-                                                                                   << o.out_dir << "/log.txt";
+    ASSERT_EQ(calibrate_to(dir, "recovery", "brazilian", u, b.peak_stress, kBrazilianSpecimens), 0)
+        << "not calibrated: see " << (dir / "run/log.txt").string();
 
     // calibration.csv: four rows in the Table 3 form, each within the tolerance, over the specimens asked.
     std::ifstream table(dir / "run/calibration.csv");
@@ -113,10 +129,7 @@ TEST(Calibration, RecoversKnownMicroParametersFromTheirMacroValues) {
     // The parameters found, against the known ones. The macro targets are met within 3 %, and E ~ E*,
     // nu ~ kappa^0.6 and the strengths ~ the bond strengths (measured slopes), so each parameter is
     // recovered to about the tolerance over its slope.
-    // (calibrated.toml is a fragment: a lab case that includes it after the committed case reads it back.)
-    std::ofstream(dir / "found.toml") << "include = [\"" << kCases << "ucs.toml\", \"" << (dir / "run/calibrated.toml").string()
-                                      << "\"]\n";
-    const Case found = load_case((dir / "found.toml").string());
+    const Case found = found_rock(dir);
     std::printf("found / known: E* %.4f, kappa %.4f, tensile %.4f, cohesion %.4f\n", found.bonds.emod / emod,
                 found.bonds.kratio / kratio, found.bonds.tensile_strength / tensile, found.bonds.cohesion / cohesion);
     EXPECT_NEAR(found.bonds.emod / emod, 1.0, 0.06);
@@ -150,22 +163,9 @@ TEST(Calibration, RecoversTheBondStrengthsRatioAgainstTheDirectPull) {
     const std::string start = micro_text(1.3 * emod, 0.8 * kratio, 1.2 * tensile, 1.2 * 0.7 * cohesion);
     write_lab(dir / "ucs.toml", "ucs", start);
     write_lab(dir / "tension.toml", "tension", start);
-    std::ofstream(dir / "calibrate.toml") << "[run]\nname = \"recovery_tension\"\n[calibration]\nucs_case = \"ucs.toml\"\n"
-                                             "tension_case = \"tension.toml\"\n"
-                                          << "young_modulus = " << u.young_modulus << "\npoisson_ratio = "
-                                          << u.poisson_ratio << "\nucs = " << u.peak_stress
-                                          << "\ntensile_strength = " << t.peak_stress
-                                          << "\ntolerance = 0.03\nmax_iterations = 10\nucs_specimens = "
-                                          << kUcsSpecimens << "\ntension_specimens = " << kTensionSpecimens << "\n";
-    RunOptions o;
-    o.out_dir = (dir / "run").string();
-    o.force = true;
-    o.quiet = true;
-    ASSERT_EQ(calibrate_case(load_case((dir / "calibrate.toml").string()), o), 0) << "not calibrated: see "
-                                                                                   << o.out_dir << "/log.txt";
-    std::ofstream(dir / "found.toml") << "include = [\"" << kCases << "ucs.toml\", \"" << (dir / "run/calibrated.toml").string()
-                                      << "\"]\n";
-    const Case found = load_case((dir / "found.toml").string());
+    ASSERT_EQ(calibrate_to(dir, "recovery_tension", "tension", u, t.peak_stress, kTensionSpecimens), 0)
+        << "not calibrated: see " << (dir / "run/log.txt").string();
+    const Case found = found_rock(dir);
     const double ratio_found = found.bonds.cohesion / found.bonds.tensile_strength, ratio_known = cohesion / tensile;
     std::printf("found / known: E* %.4f, kappa %.4f, tensile %.4f, cohesion / tensile %.4f\n", found.bonds.emod / emod,
                 found.bonds.kratio / kratio, found.bonds.tensile_strength / tensile, ratio_found / ratio_known);
