@@ -1018,6 +1018,34 @@ friction_angle = 25
         << "angles written in short degrees";
 }
 
+// A slab (issue 10): lab.depth makes a UCS or tension prism thinner in y than it is wide, as the slope's block is
+// between its side walls, and round-trips; the default is the square section; a cylinder and a disc refuse it.
+TEST(ConfigLoad, PrismDepthMakesASlabAndRoundTrips) {
+    const fs::path dir = fresh_dir("slab");
+    write_text(dir / "ucs.toml", minimal_lab_case);
+    const Case square = load_case((dir / "ucs.toml").string());
+    EXPECT_EQ(square.lab.depth, square.lab.width);
+    EXPECT_EQ(square.particles.region_max.y, square.lab.width);
+    for (const char* test : {"\"ucs\"", "\"tension\""}) {
+        const Case slab = load_case((dir / "ucs.toml").string(),
+                                    {std::string("lab.test=") + test, "lab.depth=" + std::to_string(0.3 * square.lab.width)});
+        EXPECT_EQ(slab.particles.region_max.y, slab.lab.depth) << test;
+        EXPECT_EQ(slab.particles.region_max.x, slab.lab.width) << test;
+        write_text(dir / "slab.resolved.toml", resolved_toml(slab));
+        const Case back = load_case((dir / "slab.resolved.toml").string());
+        expect_same_case(slab, back);
+        EXPECT_EQ(back.lab.depth, slab.lab.depth) << test;
+    }
+    for (const char* round : {"lab.shape=\"cylinder\"", "lab.test=\"brazilian\""}) {
+        try {
+            load_case((dir / "ucs.toml").string(), {round, "lab.depth=0.001"});
+            ADD_FAILURE() << round << " accepted a depth";
+        } catch (const InputError& e) {
+            EXPECT_NE(std::string(e.what()).find("applies only to a prism"), std::string::npos) << e.what();
+        }
+    }
+}
+
 // A direct shear case (issue 10): its keys resolve and load back bitwise, its defaults are filled, and the keys of
 // the other tests are refused in it (and its own in them).
 TEST(ConfigLoad, DirectShearCaseResolvesAndRoundTrips) {

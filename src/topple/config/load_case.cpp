@@ -741,7 +741,7 @@ LabSection read_lab(const TableReader& t) {
         read_direct_shear(t, l);
         return l;
     }
-    for (const char* k : {"normal_stresses", "shear_travel", "depth"}) {
+    for (const char* k : {"normal_stresses", "shear_travel"}) {
         if (t.has(k)) t.fail(k, "applies only to test = \"direct_shear\"");
     }
     if (prism_like) {
@@ -754,6 +754,18 @@ LabSection read_lab(const TableReader& t) {
     }
     l.width = t.real("width", positive("m", prism_like ? "prism side or cylinder diameter" : "disc diameter"));
     l.height = t.real("height", positive("m", prism_like ? "specimen height" : "disc thickness"));
+    // A prism's size across x (y): the width by default (a square section). A slab as thin as the slope's block (its
+    // wall gap, 2-3 balls) is packed as that block is, between walls, so that it measures the rock the slope is made
+    // of (docs/VALIDATION.md "The slope's rock in the lab").
+    if (prism_like && l.shape == SpecimenShape::prism) {
+        l.depth = t.real("depth", Range{0.0, l.width, true, false, "m", "the prism's size in y, at most its width"},
+                         l.width);
+    } else if (t.has("depth")) {
+        t.fail("depth", "applies only to a prism (test = \"ucs\", \"tension\" or \"direct_shear\", shape = "
+                        "\"prism\"): a cylinder and a disc are round");
+    } else {
+        l.depth = l.width;
+    }
     if (l.test == LabTest::tension) {
         // Each grip at most a third of the height, so that the free length between them is at least a third.
         l.grip_length = t.real("grip_length", Range{0.0, l.height / 3, true, false, "m", "each end layer held"},
@@ -1313,8 +1325,7 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
         const double w = c.lab.width, h = c.lab.height, room = std::max(w, h);
         const Vec3 region_min{0, 0, 0};
         const Vec3 region_max = c.lab.test == LabTest::brazilian      ? Vec3{w, h, w}
-                                : c.lab.test == LabTest::direct_shear ? Vec3{w, c.lab.depth, h}
-                                                                      : Vec3{w, w, h};
+                                                                      : Vec3{w, c.lab.depth, h};
         c.domain.min = region_min - Vec3{room, room, room};
         c.domain.max = region_max + Vec3{room, room, room};
         lab_box.emplace(LabBox{*lab_table, &c.lab, region_min, region_max, set_by_lab, "a lab case"});

@@ -127,10 +127,10 @@ std::string resolved_toml(const Case& c) {
         if (l.test == LabTest::tension || shear) w.real("grip_length", l.grip_length);
         w.real("platen_velocity", l.platen_velocity);
         if (l.test == LabTest::ucs || l.test == LabTest::brazilian) w.real("platen_friction", l.platen_friction);
+        if (shear || (l.test != LabTest::brazilian && l.shape == SpecimenShape::prism)) w.real("depth", l.depth);
         if (shear) {
             w.reals("normal_stresses", l.normal_stresses);
             w.real("shear_travel", l.shear_travel);
-            w.real("depth", l.depth);
         } else {
             w.real("stop_fraction", l.stop_fraction);
             w.real("max_strain", l.max_strain);

@@ -122,7 +122,7 @@ dem::DemSystem build_lab_specimen(const Case& c, const dem::DemSystem& packed, L
     if (lab.test == LabTest::brazilian) {
         g.diameter = lab.width, g.thickness = lab.height;
     } else {
-        g.area = lab.shape == SpecimenShape::cylinder ? std::numbers::pi * radius * radius : lab.width * lab.width;
+        g.area = lab.shape == SpecimenShape::cylinder ? std::numbers::pi * radius * radius : lab.width * lab.depth;
         g.axis_x = mid.x, g.axis_y = mid.y;
     }
     return s;
