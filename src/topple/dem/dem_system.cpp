@@ -791,18 +791,9 @@ void DemSystem::gather_and_kick(bool kick) {
             for (double w : partial_fluid) energy_ledger.fluid_work += w;
     }
 
-    // Force of the balls on each wall, and the work the wall's motion does on the balls. The rows are summed in
-    // row order, each into its wall's sum. A row apart from its wall holds +0 (the walls' pass zeroes it), and
-    // w - (+-0) = w for every sum w that is not -0 (a sum that starts at +0 never is, in round-to-nearest), so the
-    // rows whose force is zero are skipped: the same bits as summing every row, without a load-add-store chain
-    // through the sums for the many rows of balls near a wall that do not touch it (the slope's side walls).
+    // Force of the balls on each wall, and the work the wall's motion does on the balls.
     for (Wall& w : walls) w.force = {};
-    for (std::size_t k = 0; k < wrows; ++k) {
-        const double fx = wc.fx[k], fy = wc.fy[k], fz = wc.fz[k];
-        if (fx == 0 && fy == 0 && fz == 0) continue;
-        Vec3& sum = walls[wc.wall[k]].force;
-        sum.x -= fx, sum.y -= fy, sum.z -= fz;
-    }
+    for (std::size_t k = 0; k < wrows; ++k) walls[wc.wall[k]].force -= Vec3{wc.fx[k], wc.fy[k], wc.fz[k]};
     if (kick) {
         for (Wall& w : walls) {
             const double work = -dot(w.force, w.velocity) * step_dt;
