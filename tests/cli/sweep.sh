@@ -51,9 +51,32 @@ grep -q "(7 to run now)" "$W/r2.txt" || fail "--results: R's point was rerun: $(
 [[ ! -e "$W/r2/point_002" ]] || fail "--results: point 2 ran again"
 [[ $(grep -c ",done," "$W/R/sweep.csv") -eq 8 ]] || fail "--results: R's sweep.csv: $(cat "$W/R/sweep.csv")"
 cmp -s "$W/R/point_005/summary.json" "$W/r2/point_005/summary.json" || fail "--results: point 5 not kept in R"
+# SIGTERM: the running point checkpoints and stops, the sweep writes its tables and exits 130, and the points it
+# had not started stay pending (it once waited forever for them).
+cat > "$W/long_sweep.toml" <<EOF
+[sweep]
+case = "$SRC/tests/cli/data/sweep_small.toml"
+seeds = 2
+threads = 1
+[sweep.vary]
+"run.steps" = [200000000]
+EOF
+"$TOPPLE" sweep "$W/long_sweep.toml" --out "$W/long" --jobs 1 > "$W/long.txt" 2>&1 &
+pid=$!
+for _ in $(seq 1 300); do grep -q "walls, timestep" "$W/long/point_000/log.txt" 2> /dev/null && break; sleep 0.1; done
+sleep 1
+kill -TERM "$pid"
+for _ in $(seq 1 300); do kill -0 "$pid" 2> /dev/null || break; sleep 0.1; done
+if kill -0 "$pid" 2> /dev/null; then kill -9 "$pid"; fail "the sweep did not stop within 30 s of SIGTERM"; fi
+set +e; wait "$pid"; rc=$?; set -e
+[[ $rc -eq 130 ]] || fail "an interrupted sweep exited $rc: $(cat "$W/long.txt")"
+grep -q "^0,200000000,7,interrupted," "$W/long/sweep.csv" || fail "point 0 not interrupted: $(cat "$W/long/sweep.csv")"
+grep -q "^1,200000000,8,pending," "$W/long/sweep.csv" || fail "point 1 not pending: $(cat "$W/long/sweep.csv")"
+[[ -f "$W/long/point_000/checkpoint/checkpoint.bin" && ! -e "$W/long/point_001" ]] \
+  || fail "the interrupted point has no checkpoint, or the next one started"
 # A bad value: refused (exit 2), naming the key, before any folder is made.
 set +e; "$TOPPLE" sweep "$SRC/tests/cli/data/sweep_bad_value.toml" --out "$W/bad" > "$W/bad.txt" 2>&1; rc=$?; set -e
 [[ $rc -eq 2 ]] || fail "a bad sweep exited $rc"
 grep -q "local_damping" "$W/bad.txt" || fail "the refusal does not name the key: $(cat "$W/bad.txt")"
 [[ ! -e "$W/bad" ]] || fail "a refused sweep made its folder"
-echo "sweep: 8 points, continue, rerun of a lost point (bitwise), --point, --results, refusal: passed"
+echo "sweep: 8 points, continue, rerun of a lost point (bitwise), --point, --results, SIGTERM, refusal: passed"

@@ -251,7 +251,8 @@ int run_sweep(const SweepSpec& spec, const SweepOptions& o) {
     std::map<int, std::chrono::steady_clock::time_point> started;
     std::size_t next = 0;
     bool stopping = false;
-    while (next < todo.size() || !running.empty()) {
+    // Stopping, the points not started stay undone: wait only for the running ones (they checkpoint and stop).
+    while ((!stopping && next < todo.size()) || !running.empty()) {
         if (!stopping && stop_requested() != 0) {
             // Each running point checkpoints and stops (the signal may have reached them already).
             stopping = true;
