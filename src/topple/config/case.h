@@ -162,8 +162,9 @@ struct LabSection {
     /// the shear travel of each test [m].
     std::vector<double> normal_stresses;
     double shear_travel = 0;
-    /// Direct shear: the prism's size across the shear (y) [m]; the width by default (a square joint). A slab as thin as the
-    /// slope's (its wall gap, 2-3 balls) is packed as the slope's block is, between walls that close (the mould).
+    /// A prism's size in y (UCS, tension; direct shear: across the shear) [m]; the width by default (a square
+    /// section). A slab as thin as the slope's (its wall gap, 2-3 balls) is packed as the slope's block is, between
+    /// walls that close (the mould). A cylinder or a disc has none (it equals the width there).
     double depth = 0;
     /// UCS and Brazilian: the platens' Coulomb friction coefficient with the balls. Frictionless platens let the
     /// layer of balls on them spread freely: the layer above wedges it apart and its bonds break in tension long
@@ -171,6 +172,9 @@ struct LabSection {
     double platen_friction = 0.2;
     double stop_fraction = 0.7;       ///< stop after the peak once the stress is below this fraction of it
     double max_strain = 0.05;         ///< stop at this axial (platen) strain at the latest [-]
+
+    /// A prism (UCS, tension or direct shear with shape prism): the specimen that has a depth.
+    bool is_prism() const { return test != LabTest::none && test != LabTest::brazilian && shape == SpecimenShape::prism; }
 };
 
 /// `topple calibrate`: macro targets, the lab cases that measure them, and the search settings.

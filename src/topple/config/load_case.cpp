@@ -757,7 +757,7 @@ LabSection read_lab(const TableReader& t) {
     // A prism's size across x (y): the width by default (a square section). A slab as thin as the slope's block (its
     // wall gap, 2-3 balls) is packed as that block is, between walls, so that it measures the rock the slope is made
     // of (docs/VALIDATION.md "The slope's rock in the lab").
-    if (prism_like && l.shape == SpecimenShape::prism) {
+    if (l.is_prism()) {
         l.depth = t.real("depth", Range{0.0, l.width, true, false, "m", "the prism's size in y, at most its width"},
                          l.width);
     } else if (t.has("depth")) {

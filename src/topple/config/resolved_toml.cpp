@@ -127,7 +127,7 @@ std::string resolved_toml(const Case& c) {
         if (l.test == LabTest::tension || shear) w.real("grip_length", l.grip_length);
         w.real("platen_velocity", l.platen_velocity);
         if (l.test == LabTest::ucs || l.test == LabTest::brazilian) w.real("platen_friction", l.platen_friction);
-        if (shear || (l.test != LabTest::brazilian && l.shape == SpecimenShape::prism)) w.real("depth", l.depth);
+        if (l.is_prism()) w.real("depth", l.depth);
         if (shear) {
             w.reals("normal_stresses", l.normal_stresses);
             w.real("shear_travel", l.shear_travel);

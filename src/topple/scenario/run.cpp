@@ -368,7 +368,7 @@ void write_summary(RunContext& r, double wall_seconds, long long steps_run, doub
                          {"height", lab.height},
                          {"platen_gap", r.counters.lab_platen_gap},
                          {"platen_velocity", lab.platen_velocity}};
-        if (lab.test != LabTest::brazilian && lab.shape == SpecimenShape::prism) j["specimen"]["depth"] = lab.depth;
+        if (lab.is_prism()) j["specimen"]["depth"] = lab.depth;
     }
     if (r.shear && r.shear_tests.size() >= 2) {
         // The joint's Mohr-Coulomb envelopes (issue 10): the peaks against the normal stress at the peak, and the
