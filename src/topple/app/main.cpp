@@ -24,6 +24,9 @@ int main(int argc, char** argv) {
     int threads = 0;
     long long steps = -1, checkpoint_every = -1;
     bool force = false, quiet = false;
+    std::string packing_cache;
+    const char* packing_cache_help =
+        "a folder of packed boxes: a lab test or slope packs once, later runs of the same packing read it";
 
     CLI::App* run = app.add_subcommand("run", "run a case from step 0 into its run directory");
     run->add_option("case", case_file, "case file (TOML)")->required();
@@ -36,6 +39,7 @@ int main(int argc, char** argv) {
     run->add_option("--set", sets, "override a case value: key.path=value (repeatable)");
     run->add_flag("--force", force, "overwrite a non-empty run directory");
     run->add_flag("--quiet", quiet, "no progress line");
+    run->add_option("--packing-cache", packing_cache, packing_cache_help);
 
     CLI::App* calibrate = app.add_subcommand(
         "calibrate", "find the bonded rock's micro parameters that give a calibration case's macro targets");
@@ -45,6 +49,9 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(1, 4096));
     calibrate->add_option("--set", sets, "override a case value: key.path=value (repeatable)");
     calibrate->add_flag("--force", force, "overwrite a non-empty run directory");
+    int calibrate_jobs = 1;
+    calibrate->add_option("--jobs", calibrate_jobs, "a rock's specimens run at once (default 1)")->check(CLI::Range(1, 4096));
+    calibrate->add_option("--packing-cache", packing_cache, std::string(packing_cache_help) + " (default RUN_DIR/packings)");
 
     CLI::App* check = app.add_subcommand("check", "validate a case and print it with every default filled");
     check->add_option("case", case_file, "case file (TOML)")->required();
@@ -61,6 +68,7 @@ int main(int argc, char** argv) {
     std::string results_dir;
     sweep->add_option("--results", results_dir,
                       "a results folder: points whose summary.json is there are done; finished points add theirs");
+    sweep->add_option("--packing-cache", packing_cache, packing_cache_help);
 
     CLI::App* report = app.add_subcommand(
         "report", "an HTML page and its Markdown twin per run or sweep folder, beside the paper's results");
@@ -100,7 +108,8 @@ int main(int argc, char** argv) {
             o.out_dir = out_dir;
             o.threads = threads > 0 ? threads : c.run.threads;
             o.force = force;
-            return scenario::calibrate_case(c, o);
+            o.packing_cache = packing_cache;
+            return scenario::calibrate_case(c, o, calibrate_jobs);
         }
         if (*run) {
             Case c = load_case(case_file, sets);
@@ -116,6 +125,7 @@ int main(int argc, char** argv) {
             if (checkpoint_every >= 0) o.checkpoint_every = checkpoint_every;
             o.force = force;
             o.quiet = quiet;
+            o.packing_cache = packing_cache;
             return scenario::run_case(std::move(c), o);
         }
         if (*resume) return scenario::resume_run(run_dir, threads, quiet);
@@ -127,6 +137,7 @@ int main(int argc, char** argv) {
             o.jobs = jobs;
             o.point = point;
             o.results_dir = results_dir;
+            o.packing_cache = packing_cache;
             return scenario::run_sweep(spec, o);
         }
     } catch (const InputError& e) {

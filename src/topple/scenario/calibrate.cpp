@@ -10,11 +10,14 @@
 #include <fstream>
 #include <memory>
 #include <numbers>
+#include <thread>
 
 #include "topple/config/load_case.h"
 #include "topple/core/error.h"
 #include "topple/core/log.h"
 #include "topple/io/atomic_file.h"
+#include "topple/config/toml_reader.h"
+#include "topple/scenario/batch.h"
 #include "topple/scenario/lab_test.h"
 
 namespace topple::scenario {
@@ -38,12 +41,6 @@ Micro scaled(const Micro& m0, const std::array<double, kPairs>& logf) {
     const double fe = std::exp(logf[0]), fk = std::exp(logf[1]), fs = std::exp(logf[2]), fc = std::exp(logf[3]);
     return {m0.contact_emod * fe, m0.contact_kratio * fk, m0.bond_emod * fe, m0.bond_kratio * fk,
             m0.tensile_strength * fs, m0.cohesion * fs * fc};
-}
-
-void apply(Case& c, const Micro& m) {
-    c.contact.emod = m.contact_emod, c.contact.kratio = m.contact_kratio;
-    c.bonds.emod = m.bond_emod, c.bonds.kratio = m.bond_kratio;
-    c.bonds.tensile_strength = m.tensile_strength, c.bonds.cohesion = m.cohesion;
 }
 
 struct Macro {
@@ -75,37 +72,23 @@ struct Specimens {
     double mean_porosity = 0;
 };
 
-/// Whether pack_lab_box gives the same balls for two lab cases: the same seed, particles and box (the direct
-/// tension prism of the shipped calibrations is packed as the UCS prism is).
-bool same_packing(const Case& a, const Case& b) {
-    const ParticlesSection &p = a.particles, &q = b.particles;
-    auto density = [](const Case& c) {
-        for (const Material& m : c.materials)
-            if (m.name == c.particles.material) return m.density;
-        return 0.0;
-    };
-    auto same = [](Vec3 u, Vec3 v) { return u.x == v.x && u.y == v.y && u.z == v.z; };
-    return a.run.seed == b.run.seed && p.source == q.source && p.method == q.method && p.count == q.count &&
-           p.porosity == q.porosity && p.radius_min == q.radius_min && p.radius_max == q.radius_max &&
-           same(p.region_min, q.region_min) && same(p.region_max, q.region_max) && density(a) == density(b) &&
-           a.dem.skin == b.dem.skin && a.dem.max_overlap == b.dem.max_overlap;
-}
-
-/// Packs `count` specimens of a lab case, or takes a packing of `reuse` where it is the same (same_packing).
-Specimens pack_specimens(const Case& lab, int count, const Specimens* reuse = nullptr) {
+/// Packs `count` specimens of a lab case through the packing cache (pack_lab_box), or takes a packing of `reuse`
+/// where it is the same (packing_identity: the direct tension prism of the shipped calibrations is packed as the
+/// UCS prism is).
+Specimens pack_specimens(const Case& lab, int count, const std::string& cache, const Specimens* reuse = nullptr) {
     Specimens s;
     for (int k = 0; k < count; ++k) {
         s.cases.push_back(specimen_case(lab, k));
         double porosity = -1;
         if (reuse)
             for (std::size_t j = 0; j < reuse->cases.size() && porosity < 0; ++j)
-                if (same_packing(reuse->cases[j], s.cases.back())) {
+                if (packing_identity(reuse->cases[j]) == packing_identity(s.cases.back())) {
                     s.packings.push_back(reuse->packings[j]);
                     porosity = reuse->porosities[j];
                 }
         if (porosity < 0) {
             PackingReport r;
-            s.packings.push_back(std::make_shared<const dem::DemSystem>(pack_lab_box(s.cases.back(), r)));
+            s.packings.push_back(std::make_shared<const dem::DemSystem>(pack_lab_box(s.cases.back(), r, cache)));
             porosity = r.porosity;
         }
         s.porosities.push_back(porosity);
@@ -118,30 +101,71 @@ Specimens pack_specimens(const Case& lab, int count, const Specimens* reuse = nu
     return s;
 }
 
-/// Runs every specimen of `set` with the micro parameters `m` into PREFIX_seedNN; appends a line per
-/// specimen to `csv`. Returns their summaries; `rc` is the exit code of the first failed run (and the
-/// summaries stop there), else kExitOk.
-std::vector<nlohmann::json> run_specimens(const Specimens& set, const Micro& m, const std::string& prefix,
-                                          RunOptions options, std::string& csv, int& rc, Log& log) {
-    std::vector<nlohmann::json> out;
-    const bool ucs = set.cases.front().lab.test == LabTest::ucs;
-    const char* test = lab_test_name(set.cases.front().lab.test);
-    for (std::size_t k = 0; k < set.seeds.size(); ++k) {
-        Case c = set.cases[k];
-        apply(c, m);
-        options.out_dir = fmt::format("{}_seed{:02}", prefix, set.seeds[k]);
-        options.lab_packing = set.packings[k];
-        rc = run_case(c, options);
-        if (rc != kExitOk) return out;
-        out.push_back(read_summary(options.out_dir));
-        const nlohmann::json& j = out.back();
-        csv += ucs ? fmt::format("ucs,{},{:.17g},{:.17g},{:.17g},\n", set.seeds[k], j.at("young_modulus").get<double>(),
+/// The specimens of one round: every specimen of each set, with the micro parameters `m`, as runs of the lab case
+/// file with --set overrides (the seed and the micro values, written so that they read back to the same bits) into
+/// ROUND_DIR/<test>_seedNN, through the batch runner (scenario/batch.h), `jobs` at a time. The packings come from
+/// the cache pack_specimens filled. Appends a line per specimen to `csv`, in set order. Returns each set's
+/// summaries; `rc` is the exit code of the first failed run (the summaries are then incomplete), else kExitOk.
+std::vector<std::vector<nlohmann::json>> run_round(const std::vector<const Specimens*>& sets, const Micro& m,
+                                                   const std::string& round_dir, const BatchOptions& batch_options,
+                                                   std::string& csv, int& rc, Log& log) {
+    using config_detail::toml_float;
+    std::vector<BatchRun> runs;
+    std::vector<std::pair<std::size_t, std::size_t>> which;  // run -> (set, specimen)
+    for (std::size_t i = 0; i < sets.size(); ++i) {
+        const Specimens& set = *sets[i];
+        const char* test = lab_test_name(set.cases.front().lab.test);
+        for (std::size_t k = 0; k < set.seeds.size(); ++k) {
+            const std::string dir = fmt::format("{}/{}_seed{:02}", round_dir, test, set.seeds[k]);
+            runs.push_back({set.cases[k].file,
+                            {fmt::format("run.seed={}", set.seeds[k]), "contact.emod=" + toml_float(m.contact_emod),
+                             "contact.kratio=" + toml_float(m.contact_kratio), "bonds.emod=" + toml_float(m.bond_emod),
+                             "bonds.kratio=" + toml_float(m.bond_kratio),
+                             "bonds.tensile_strength=" + toml_float(m.tensile_strength),
+                             "bonds.cohesion=" + toml_float(m.cohesion)},
+                            dir, dir + ".log.txt"});
+            which.emplace_back(i, k);
+        }
+    }
+    std::vector<std::vector<nlohmann::json>> out(sets.size());
+    for (std::size_t i = 0; i < sets.size(); ++i) out[i].resize(sets[i]->seeds.size());
+    BatchOptions o = batch_options;
+    std::size_t ended = 0;
+    o.on_end = [&](std::size_t r, int code, double seconds) {
+        ++ended;
+        const auto [i, k] = which[r];
+        const Specimens& set = *sets[i];
+        const bool ucs = set.cases.front().lab.test == LabTest::ucs;
+        if (code != kExitOk) {
+            log.info("  {} specimen (seed {}) failed: exit code {} after {:.1f} s ({}.log.txt)",
+                     lab_test_name(set.cases.front().lab.test), set.seeds[k], code, seconds, runs[r].dir);
+            return;
+        }
+        out[i][k] = read_summary(runs[r].dir);
+        const nlohmann::json& j = out[i][k];
+        // Progress: a round is 13 lab runs by default, minutes on the full-size specimens.
+        log.info("  {} specimen {}/{} (seed {}): {} {:.4g} MPa in {:.1f} s ({}/{} of the round)",
+                 ucs ? "UCS" : lab_test_name(set.cases.front().lab.test), k + 1, set.seeds.size(), set.seeds[k],
+                 ucs ? "UCS" : "sigma_t", 1e-6 * j.at(ucs ? "ucs" : "tensile_strength").get<double>(),
+                 j.at("wall_seconds").get<double>(), ended, runs.size());
+    };
+    const BatchResult result = run_batch(runs, o);
+    rc = result.interrupted ? kExitInterrupted : kExitOk;
+    for (std::size_t r = 0; r < runs.size() && rc == kExitOk; ++r) {
+        const auto it = result.exit_codes.find(r);
+        if (it == result.exit_codes.end()) rc = kExitInterrupted;
+        else if (it->second != kExitOk) rc = it->second;
+    }
+    if (rc != kExitOk) return out;
+    for (std::size_t r = 0; r < runs.size(); ++r) {
+        const auto [i, k] = which[r];
+        const Specimens& set = *sets[i];
+        const nlohmann::json& j = out[i][k];
+        csv += set.cases.front().lab.test == LabTest::ucs
+                   ? fmt::format("ucs,{},{:.17g},{:.17g},{:.17g},\n", set.seeds[k], j.at("young_modulus").get<double>(),
                                  j.at("poisson_ratio").get<double>(), j.at("ucs").get<double>())
-                   : fmt::format("{},{},,,,{:.17g}\n", test, set.seeds[k], j.at("tensile_strength").get<double>());
-        // Progress: a round is 15 lab runs by default, minutes on the full-size specimens.
-        log.info("  {} specimen {}/{} (seed {}): {} {:.4g} MPa in {:.1f} s", ucs ? "UCS" : test, k + 1,
-                 set.seeds.size(), set.seeds[k], ucs ? "UCS" : "sigma_t",
-                 1e-6 * j.at(ucs ? "ucs" : "tensile_strength").get<double>(), j.at("wall_seconds").get<double>());
+                   : fmt::format("{},{},,,,{:.17g}\n", lab_test_name(set.cases.front().lab.test), set.seeds[k],
+                                 j.at("tensile_strength").get<double>());
     }
     return out;
 }
@@ -204,6 +228,17 @@ RunOptions start_calibration(const Case& c, const RunOptions& options, const std
     return run_options;
 }
 
+/// How the specimens of a round are run (run_round): `jobs` at a time, the cores shared among them unless the
+/// threads are given, the packings from options.packing_cache or else DIR/packings.
+BatchOptions batch_options(const RunOptions& options, const std::string& dir, int jobs) {
+    BatchOptions b;
+    b.jobs = std::max(1, jobs);
+    b.threads = options.threads > 0 ? options.threads
+                                    : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / b.jobs);
+    b.packing_cache = options.packing_cache.empty() ? dir + "/packings" : options.packing_cache;
+    return b;
+}
+
 /// The last log line of a calibration, and its exit code.
 int calibration_end(Log& log, bool met, std::size_t rounds, double worst, double tolerance) {
     if (!met) {
@@ -218,7 +253,7 @@ int calibration_end(Log& log, bool met, std::size_t rounds, double worst, double
 
 /// The rock's calibration (calibrate.h): E, nu and the strength level from a UCS case and a Brazilian or direct
 /// tension case.
-int calibrate_rock(const Case& c, const RunOptions& options, const std::string& dir) {
+int calibrate_rock(const Case& c, const RunOptions& options, const std::string& dir, int jobs) {
     const CalibrationSection& cal = c.calibration;
     Case ucs = load_case(cal.ucs_case_resolved);
     const bool direct = cal.direct_tension();
@@ -238,11 +273,12 @@ int calibrate_rock(const Case& c, const RunOptions& options, const std::string& 
         throw InputError(cal.ucs_case_resolved, 0, "contact.emod",
                          "calibration scales the deformability moduli: give [contact] as emod and kratio");
     Log log;
-    const RunOptions run_options =
-        start_calibration(c, options, dir, fmt::format("UCS case {}, {} case {}", cal.ucs_case, tensile_name, tensile_case), log);
-    // The specimens' packings, once: geometric and deterministic (pack_lab_box), one per seed.
-    const Specimens ucs_set = pack_specimens(ucs, cal.ucs_specimens);
-    const Specimens tensile_set = pack_specimens(tensile, tensile_specimens, &ucs_set);
+    start_calibration(c, options, dir, fmt::format("UCS case {}, {} case {}", cal.ucs_case, tensile_name, tensile_case), log);
+    // The specimens' packings, once: geometric and deterministic (pack_lab_box), one per seed, into the packing
+    // cache, where every round's runs find them.
+    const BatchOptions batch = batch_options(options, dir, jobs);
+    const Specimens ucs_set = pack_specimens(ucs, cal.ucs_specimens, batch.packing_cache);
+    const Specimens tensile_set = pack_specimens(tensile, tensile_specimens, batch.packing_cache, &ucs_set);
     log.info("packed: {} UCS boxes of {} balls (porosity {:.4f}; seeds {} to {}), {} {} boxes of {} balls "
              "(porosity {:.4f}; seeds {} to {})",
              ucs_set.seeds.size(), ucs_set.mean_balls, ucs_set.mean_porosity, ucs_set.seeds.front(),
@@ -278,17 +314,17 @@ int calibrate_rock(const Case& c, const RunOptions& options, const std::string& 
         const Micro m = scaled(start, logf);
         const std::string round_dir = fmt::format("{}/round_{:02}", dir, k);
         std::string specimens_csv = "test,seed,young_modulus,poisson_ratio,ucs,tensile_strength\n";
-        int ru = kExitOk, rb = kExitOk;
-        const std::vector<nlohmann::json> su =
-            run_specimens(ucs_set, m, round_dir + "/ucs", run_options, specimens_csv, ru, log);
-        std::vector<nlohmann::json> sb;
-        if (ru == kExitOk)
-            sb = run_specimens(tensile_set, m, round_dir + "/" + lab_test_name(tensile_test), run_options, specimens_csv, rb, log);
-        io::write_file_atomic(round_dir + "/specimens.csv", specimens_csv);
-        if (ru != kExitOk || rb != kExitOk) {
-            log.info("round {}: a lab run failed (exit codes UCS {}, {} {}); see {}", k, ru, tensile_name, rb, round_dir);
-            return ru != kExitOk ? ru : rb;
+        int rc = kExitOk;
+        const std::vector<std::vector<nlohmann::json>> summaries =
+            run_round({&ucs_set, &tensile_set}, m, round_dir, batch, specimens_csv, rc, log);
+        if (rc != kExitOk) {
+            log.info("round {}: {} (exit code {}); see {}", k,
+                     rc == kExitInterrupted ? "interrupted" : "a lab run failed", rc, round_dir);
+            return rc;
         }
+        io::write_file_atomic(round_dir + "/specimens.csv", specimens_csv);
+        const std::vector<nlohmann::json>& su = summaries[0];
+        const std::vector<nlohmann::json>& sb = summaries[1];
         const Statistic e = statistic(su, "young_modulus"), nu = statistic(su, "poisson_ratio"),
                         q = statistic(su, "ucs"), t = statistic(sb, "tensile_strength");
         const Macro got{e.mean, nu.mean, q.mean, t.mean};
@@ -424,7 +460,7 @@ int calibrate_joint(const Case& c, const RunOptions& options, const std::string&
         c, options, dir,
         fmt::format("the joint set '{}' of the direct shear case {}", shear.joints.front().name, cal.direct_shear_case),
         log);
-    const Specimens set = pack_specimens(shear, cal.direct_shear_specimens);
+    const Specimens set = pack_specimens(shear, cal.direct_shear_specimens, options.packing_cache);
     log.info("packed: {} direct shear boxes of {} balls (porosity {:.4f}; seeds {} to {})", set.seeds.size(),
              set.mean_balls, set.mean_porosity, set.seeds.front(), set.seeds.back());
 
@@ -568,7 +604,7 @@ int calibrate_joint(const Case& c, const RunOptions& options, const std::string&
 
 }  // namespace
 
-int calibrate_case(const Case& c, const RunOptions& options) {
+int calibrate_case(const Case& c, const RunOptions& options, int jobs) {
     const std::string dir = options.out_dir.empty() ? "runs/" + c.run.name : options.out_dir;
     if (fs::exists(dir) && !fs::is_empty(dir)) {
         if (!options.force) {
@@ -581,7 +617,7 @@ int calibrate_case(const Case& c, const RunOptions& options) {
         for (const auto& entry : fs::directory_iterator(dir)) fs::remove_all(entry.path());
     }
     return c.calibration.target == CalibrationSection::Target::joint ? calibrate_joint(c, options, dir)
-                                                                     : calibrate_rock(c, options, dir);
+                                                                     : calibrate_rock(c, options, dir, jobs);
 }
 
 }  // namespace topple::scenario

@@ -62,7 +62,9 @@ namespace topple::scenario {
 inline constexpr int kExitNotCalibrated = 4;
 
 /// Runs the calibration of `c` (a case with [calibration]); writes RUN_DIR/calibration.csv, rounds.csv,
-/// calibrated.toml and one folder per round with the two lab runs. Returns an exit code.
-int calibrate_case(const Case& c, const RunOptions& options);
+/// calibrated.toml and one folder per round with the two lab runs. A rock's specimens run as child processes
+/// through the batch runner (scenario/batch.h), `jobs` at a time, their packings in options.packing_cache or else
+/// RUN_DIR/packings; a joint's run in this process, one after the other. Returns an exit code.
+int calibrate_case(const Case& c, const RunOptions& options, int jobs = 1);
 
 }  // namespace topple::scenario

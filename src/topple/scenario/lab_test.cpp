@@ -2,15 +2,20 @@
 
 #include "topple/scenario/packing.h"
 
+#include <xxhash.h>
+
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <numbers>
 #include <sstream>
 
+#include "topple/config/load_case.h"
+#include "topple/io/packing_file.h"
 
 namespace topple::scenario {
 
@@ -27,7 +32,9 @@ std::vector<dem::Wall> lab_platens(const Case& c, Vec3 bottom_point, Vec3 top_po
     return make_walls(platens);
 }
 
-dem::DemSystem pack_lab_box(const Case& c, PackingReport& packing) {
+namespace {
+
+dem::DemSystem pack_lab_box_afresh(const Case& c, PackingReport& packing) {
     // The packing is a geometric stage: frictionless balls of the case's size distribution grown to its
     // porosity in the specimen's box, with a reference contact law (deformability E* = 100 MPa,
     // kratio 1, no dashpot) instead of the case's, so that the geometry depends only on the seed, the
@@ -54,6 +61,43 @@ dem::DemSystem pack_lab_box(const Case& c, PackingReport& packing) {
     packing.porosity = r.porosity;
     packing.steps += 500LL * r.rounds;
     return packed;
+}
+
+// Bump when pack_lab_box (or the packing stages it calls) would give other balls for the same inputs: the
+// files of a packing cache made before then are not used.
+constexpr int kPackingAlgorithm = 1;
+
+}  // namespace
+
+std::string packing_identity(const Case& c) {
+    Case k;  // the defaults everywhere except the inputs the packing reads
+    k.run.seed = c.run.seed;
+    k.particles = c.particles;
+    k.materials = c.materials;
+    k.dem = c.dem;
+    k.fixed = c.fixed;
+    std::string text = resolved_toml(k);
+    text.erase(0, text.find('\n') + 1);  // the first line names the case's file, which does not pack
+    return fmt::format("pack_lab_box {}\n{}", kPackingAlgorithm, text);
+}
+
+dem::DemSystem pack_lab_box(const Case& c, PackingReport& packing, const std::string& cache_dir) {
+    if (cache_dir.empty() || c.particles.source != ParticleSource::generate) return pack_lab_box_afresh(c, packing);
+    const std::string identity = packing_identity(c);
+    const std::string path = fmt::format("{}/{:016x}.packing", cache_dir, XXH64(identity.data(), identity.size(), 0));
+    if (std::filesystem::exists(path)) {
+        io::PackingFile f = io::read_packing_file(path);
+        if (f.identity == identity) {
+            dem::DemSystem s;
+            s.balls = std::move(f.balls);
+            packing.porosity = f.porosity, packing.coordination = f.coordination, packing.steps = f.steps;
+            return s;
+        }
+    }
+    dem::DemSystem s = pack_lab_box_afresh(c, packing);
+    std::filesystem::create_directories(cache_dir);
+    io::write_packing_file(path, identity, s.balls, packing.porosity, packing.coordination, packing.steps);
+    return s;
 }
 
 dem::DemSystem build_lab_specimen(const Case& c, const dem::DemSystem& packed, LabGeometry& g, std::size_t& bonds) {

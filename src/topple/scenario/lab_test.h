@@ -31,11 +31,19 @@ struct LabGeometry {
 /// given points.
 std::vector<dem::Wall> lab_platens(const Case& c, Vec3 bottom_point, Vec3 top_point);
 
-/// The geometric stage of a lab test: the specimen's box packed by radius expansion (frictionless, with
-/// a reference contact law, overlaps reduced), independent of the micro parameters. Deterministic: the
-/// same case gives the same packing, so a calibration packs once and every round (and every later run
-/// of the lab case) starts from the same balls.
-dem::DemSystem pack_lab_box(const Case& c, PackingReport& packing);
+/// The geometric stage of a lab test (and of a slope's block): the specimen's box packed by radius expansion
+/// (frictionless, with a reference contact law, overlaps reduced), independent of the micro parameters.
+/// Deterministic: the same case gives the same packing, so a calibration packs once and every round (and every
+/// later run of the lab case) starts from the same balls. With a `cache_dir` (`--packing-cache DIR`) the balls
+/// are read from DIR/<hash of packing_identity>.packing when it holds them, else packed and written there
+/// (io/packing_file.h); only their centres, radii and densities are kept, which is all a specimen or a slope
+/// takes from them, so a run gives the same bits with or without the cache.
+dem::DemSystem pack_lab_box(const Case& c, PackingReport& packing, const std::string& cache_dir = {});
+
+/// The text of every input that decides pack_lab_box's balls: run.seed, [particles] (the box included),
+/// [[materials]], [dem] and [[fixed]] as resolved TOML, with the algorithm's version. Two cases of the same
+/// identity pack the same balls (a UCS prism and a direct tension prism of one seed and box do).
+std::string packing_identity(const Case& c);
 
 /// Makes the specimen of a lab case from its packed box: cuts the shape, replaces the mould by the two
 /// platens (walls "platen.bottom" and "platen.top", normal along z), installs the bonds with the case's

@@ -1167,7 +1167,7 @@ int run_case(Case c, const RunOptions& options) {
     try {
         if (r.c.slope.enabled) {
             SlopeReport report;
-            r.sys = build_slope(r.c, report);
+            r.sys = build_slope(r.c, report, options.packing_cache);
             packing = report.packing;
             bonds = report.bonds;
             r.slope.emplace(r.c, r.sys.balls);
@@ -1177,7 +1177,7 @@ int run_case(Case c, const RunOptions& options) {
             if (options.lab_packing) {
                 r.shear = build_direct_shear_specimen(r.c, *options.lab_packing);
             } else {
-                r.shear = build_direct_shear_specimen(r.c, pack_lab_box(r.c, packing));
+                r.shear = build_direct_shear_specimen(r.c, pack_lab_box(r.c, packing, options.packing_cache));
             }
             r.sys = r.shear->sys;
             bonds = r.shear->bonds;
@@ -1185,7 +1185,7 @@ int run_case(Case c, const RunOptions& options) {
             if (options.lab_packing) {
                 r.sys = build_lab_specimen(r.c, *options.lab_packing, geometry, bonds);
             } else {
-                const dem::DemSystem packed = pack_lab_box(r.c, packing);
+                const dem::DemSystem packed = pack_lab_box(r.c, packing, options.packing_cache);
                 r.sys = build_lab_specimen(r.c, packed, geometry, bonds);
             }
         } else {

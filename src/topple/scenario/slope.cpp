@@ -88,7 +88,7 @@ std::vector<dem::Wall> slope_walls(const Case& c) {
     return make_walls(walls);
 }
 
-dem::DemSystem build_slope(const Case& c, SlopeReport& report) {
+dem::DemSystem build_slope(const Case& c, SlopeReport& report, const std::string& packing_cache) {
     const SlopeSection& sl = c.slope;
     const SlopeGeometry g = slope_geometry(c);
 
@@ -96,7 +96,7 @@ dem::DemSystem build_slope(const Case& c, SlopeReport& report) {
     //    the box decide it), without gravity.
     Case block = c;
     block.dem.gravity = {};
-    const dem::DemSystem packed = pack_lab_box(block, report.packing);
+    const dem::DemSystem packed = pack_lab_box(block, report.packing, packing_cache);
 
     // 2. The outline: every ball whose centre lies under the free surface. The density is the
     //    material's, or scaled so that the assembly's mass over the outline's volume is the rock's bulk

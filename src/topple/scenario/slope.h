@@ -86,7 +86,7 @@ struct SlopeReport {
 /// g_start under local damping, and restarts it at rest: step 0 of the loading, x0 = the 1 g state.
 /// Submerged ([fluid]), the equilibrium is in still water: each ball carries its buoyancy -rho_f V g, the
 /// only fluid force on a ball at rest in still water (DESIGN.md).
-dem::DemSystem build_slope(const Case& c, SlopeReport& report);
+dem::DemSystem build_slope(const Case& c, SlopeReport& report, const std::string& packing_cache = {});
 
 /// The slope's walls: "floor" (z = 0, the case's friction), "back" (x = 0), "side.near" (y = 0) and
 /// "side.far" (y = thickness), the last three frictionless.

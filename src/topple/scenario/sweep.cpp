@@ -1,13 +1,6 @@
 #include "topple/scenario/sweep.h"
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <chrono>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -18,21 +11,13 @@
 #include <nlohmann/json.hpp>
 
 #include "topple/config/load_case.h"
-#include "topple/core/signals.h"
 #include "topple/io/atomic_file.h"
+#include "topple/scenario/batch.h"
 #include "topple/scenario/run.h"
-
-extern char** environ;
 
 namespace topple::scenario {
 namespace fs = std::filesystem;
 namespace {
-
-std::string self_executable() {
-    std::error_code ec;
-    const fs::path p = fs::read_symlink("/proc/self/exe", ec);
-    return ec ? std::string("topple") : p.string();
-}
 
 std::string point_dir(const std::string& out, int k) { return fmt::format("{}/point_{:03}", out, k); }
 
@@ -57,23 +42,6 @@ void keep_point_results(const std::string& out, const std::string& results, int 
         io::write_file_atomic((fs::path(to) / name).string(), bytes);
     }
 }
-bool point_resumable(const std::string& dir) { return fs::exists(dir + "/checkpoint/checkpoint.bin"); }
-
-/// Starts `args` (args[0] the program) with stdout and stderr into `log`; returns the pid (-1 on failure).
-pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-    posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-    std::vector<char*> argv;
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    pid_t pid = -1;
-    const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    return rc == 0 ? pid : -1;
-}
-
 /// A CSV cell: quoted (quotes doubled) when it holds a comma or a quote.
 std::string csv_cell(const std::string& text) {
     if (text.find_first_of(",\"") == std::string::npos) return text;
@@ -147,7 +115,7 @@ void write_tables(const std::string& out, const std::string& results, const Swee
                      : it->second == kExitInterrupted ? "interrupted"
                      : it->second == kExitInputError  ? "input_error"
                                                       : "failed";
-        } else if (point_resumable(dir)) {
+        } else if (run_resumable(dir)) {
             status = "resumable";
         }
         csv += fmt::format("{}", p.index);
@@ -230,7 +198,6 @@ int run_sweep(const SweepSpec& spec, const SweepOptions& o) {
     }
     const std::string out = o.out_dir.empty() ? "runs/" + spec.stem : o.out_dir;
     fs::create_directories(out + "/logs");
-    const std::string exe = self_executable();
     const int jobs = std::max(1, o.jobs);
     const int threads = spec.threads > 0 ? spec.threads
                                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / jobs);
@@ -245,56 +212,23 @@ int run_sweep(const SweepSpec& spec, const SweepOptions& o) {
                 points.size(), todo.size(), jobs, threads, out.c_str());
     std::fflush(stdout);
 
-    install_stop_handlers();
-    std::map<pid_t, int> running;  // pid -> point
-    std::map<int, int> exit_codes;
-    std::map<int, std::chrono::steady_clock::time_point> started;
-    std::size_t next = 0;
-    bool stopping = false;
-    // Stopping, the points not started stay undone: wait only for the running ones (they checkpoint and stop).
-    while ((!stopping && next < todo.size()) || !running.empty()) {
-        if (!stopping && stop_requested() != 0) {
-            // Each running point checkpoints and stops (the signal may have reached them already).
-            stopping = true;
-            for (const auto& [pid, k] : running) kill(pid, SIGTERM);
-        }
-        while (!stopping && static_cast<int>(running.size()) < jobs && next < todo.size()) {
-            const SweepPoint& p = points[todo[next++]];
-            const std::string dir = point_dir(out, p.index);
-            std::vector<std::string> args;
-            if (point_resumable(dir)) {
-                args = {exe, "resume", dir, "--quiet", "--threads", std::to_string(threads)};
-            } else {
-                args = {exe, "run", spec.case_resolved, "--out", dir, "--force", "--quiet", "--threads",
-                        std::to_string(threads)};
-                for (const std::string& s : p.overrides) args.insert(args.end(), {"--set", s});
-            }
-            const pid_t pid = spawn(args, fmt::format("{}/logs/point_{:03}.txt", out, p.index));
-            if (pid < 0) {
-                std::fprintf(stderr, "error: cannot start %s\n", exe.c_str());
-                exit_codes[p.index] = 1;
-                continue;
-            }
-            running[pid] = p.index;
-            started[p.index] = std::chrono::steady_clock::now();
-            std::printf("point %d/%zu: %s %s\n", p.index, points.size(), args[1].c_str(),
-                        fmt::format("{}", fmt::join(p.overrides, " ")).c_str());
-            std::fflush(stdout);
-        }
-        int status = 0;
-        const pid_t pid = waitpid(-1, &status, WNOHANG);
-        if (pid <= 0) {
-            std::this_thread::sleep_for(std::chrono::milliseconds(200));
-            continue;
-        }
-        const auto it = running.find(pid);
-        if (it == running.end()) continue;
-        const int k = it->second;
-        running.erase(it);
-        const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-        exit_codes[k] = code;
-        const double seconds =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - started[k]).count();
+    std::vector<BatchRun> runs;
+    for (int k : todo) {
+        const SweepPoint& p = points[k];
+        runs.push_back({spec.case_resolved, p.overrides, point_dir(out, k), fmt::format("{}/logs/point_{:03}.txt", out, k)});
+    }
+    BatchOptions batch;
+    batch.jobs = jobs;
+    batch.threads = threads;
+    batch.packing_cache = o.packing_cache;
+    batch.on_start = [&](std::size_t i, const std::vector<std::string>& args) {
+        const SweepPoint& p = points[todo[i]];
+        std::printf("point %d/%zu: %s %s\n", p.index, points.size(), args[1].c_str(),
+                    fmt::format("{}", fmt::join(p.overrides, " ")).c_str());
+        std::fflush(stdout);
+    };
+    batch.on_end = [&](std::size_t i, int code, double seconds) {
+        const int k = todo[i];
         const nlohmann::json j = read_json(point_dir(out, k) + "/summary.json");
         if (!o.results_dir.empty() && j.is_object()) keep_point_results(out, o.results_dir, k);
         std::printf("point %d/%zu: exit %d after %.0f s%s\n", k, points.size(), code, seconds,
@@ -305,7 +239,10 @@ int run_sweep(const SweepSpec& spec, const SweepOptions& o) {
                               .c_str()
                         : "");
         std::fflush(stdout);
-    }
+    };
+    const BatchResult done = run_batch(runs, batch);
+    std::map<int, int> exit_codes;
+    for (const auto& [i, code] : done.exit_codes) exit_codes[todo[i]] = code;
     // Points done in DIR before (by another command, or by hand) join the results folder too.
     if (!o.results_dir.empty())
         for (const SweepPoint& p : points)
@@ -314,7 +251,7 @@ int run_sweep(const SweepSpec& spec, const SweepOptions& o) {
     write_tables(out, o.results_dir, spec, points, exit_codes);
     std::printf("sweep: %s/sweep.csv and %s/summary.json written%s\n", out.c_str(), out.c_str(),
                 o.results_dir.empty() ? "" : fmt::format(" (and in {})", o.results_dir).c_str());
-    if (stopping) return kExitInterrupted;
+    if (done.interrupted) return kExitInterrupted;
     for (const auto& [k, code] : exit_codes)
         if (code != 0) return 1;
     return kExitOk;

@@ -3,8 +3,8 @@
 // some keys varied (crossed or zipped) and several packing seeds (docs/CASES.md "Sweeps").
 //
 // Each point is a run directory DIR/point_KKK made by `topple run CASE --set ... --out DIR/point_KKK` in a
-// child process (the same binary), so a point is exactly what a user would get by hand, and a point that
-// crashes or diverges does not take the sweep with it. Running the same command again continues: a point
+// child process (the same binary; scenario/batch.h runs them), so a point is exactly what a user would get by
+// hand, and a point that crashes or diverges does not take the sweep with it. Running the same command again continues: a point
 // with a summary.json is done and is not rerun; a point with a checkpoint but no summary (killed midway)
 // is resumed from it (`topple resume`); any other is started afresh. `--point K` runs one point only, so a
 // scheduler's job array or GNU parallel can spread the points over machines. `--results RDIR` lets a study
@@ -29,6 +29,7 @@ struct SweepOptions {
     /// is there counts as done and is not run; each point finished here leaves its small files there
     /// (kSweepResultFiles), and the tables are written there too. Empty: none.
     std::string results_dir;
+    std::string packing_cache;  ///< passed to every point (`--packing-cache DIR`); empty: none
 };
 
 /// The small files of a finished point that a results folder keeps (no snapshots, no checkpoint).

@@ -1,0 +1,29 @@
+#pragma once
+// A packed box kept on disk (`--packing-cache DIR`, scenario/lab_test.h pack_lab_box): the balls a packing
+// left (id, centre, radius, density, in their order) with the text of the inputs that made them, so that a
+// later run of the same inputs (another round of a calibration, a slope of another rock) starts from the
+// same balls without packing again. Layout as the checkpoint's: magic "TOPPLEPK", format version (uint32),
+// payload size (uint64), XXH64 of the payload (uint64), payload. A damaged or foreign file is refused.
+#include <string>
+
+#include "topple/dem/particles.h"
+
+namespace topple::io {
+
+inline constexpr uint32_t kPackingFileVersion = 1;
+
+struct PackingFile {
+    std::string identity;     ///< the inputs' text (scenario/lab_test.cpp packing_identity)
+    double porosity = -1, coordination = -1;
+    long long steps = 0;      ///< DEM steps the packing took
+    dem::Particles balls;     ///< at rest, free (consumers take the centres, radii and densities)
+};
+
+/// Writes the balls' id, centre, radius and density, with the identity and the packing's report, atomically.
+void write_packing_file(const std::string& path, const std::string& identity, const dem::Particles& balls,
+                        double porosity, double coordination, long long steps);
+
+/// Reads and verifies a packing file. Throws std::runtime_error with the reason (not one, version, size, checksum).
+PackingFile read_packing_file(const std::string& path);
+
+}  // namespace topple::io
