@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
     std::string results_dir;
     sweep->add_option("--results", results_dir,
                       "a results folder: points whose summary.json is there are done; finished points add theirs");
-    sweep->add_option("--packing-cache", packing_cache, packing_cache_help);
+    sweep->add_option("--packing-cache", packing_cache, std::string(packing_cache_help) + " (default OUT/packings)");
 
     CLI::App* report = app.add_subcommand(
         "report", "an HTML page and its Markdown twin per run or sweep folder, beside the paper's results");

@@ -220,7 +220,9 @@ int run_sweep(const SweepSpec& spec, const SweepOptions& o) {
     BatchOptions batch;
     batch.jobs = jobs;
     batch.threads = threads;
-    batch.packing_cache = o.packing_cache;
+    // The points of a sweep over keys that do not change the packing (a dip, a spacing, a flow speed) share one
+    // packing per seed: each is packed once, by the first point that needs it.
+    batch.packing_cache = o.packing_cache.empty() ? out + "/packings" : o.packing_cache;
     batch.on_start = [&](std::size_t i, const std::vector<std::string>& args) {
         const SweepPoint& p = points[todo[i]];
         std::printf("point %d/%zu: %s %s\n", p.index, points.size(), args[1].c_str(),

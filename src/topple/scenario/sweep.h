@@ -29,7 +29,7 @@ struct SweepOptions {
     /// is there counts as done and is not run; each point finished here leaves its small files there
     /// (kSweepResultFiles), and the tables are written there too. Empty: none.
     std::string results_dir;
-    std::string packing_cache;  ///< passed to every point (`--packing-cache DIR`); empty: none
+    std::string packing_cache;  ///< passed to every point (`--packing-cache DIR`); empty: OUT/packings
 };
 
 /// The small files of a finished point that a results folder keeps (no snapshots, no checkpoint).
