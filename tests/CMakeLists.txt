@@ -20,6 +20,8 @@ function(topple_gtest file label)
   endif()
   target_compile_definitions(${name} PRIVATE TOPPLE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              TOPPLE_BINARY="$<TARGET_FILE:topple>")
+  # Some run topple itself (a calibration's specimens are child processes of it).
+  add_dependencies(${name} topple)
   # One label per test: a list would have to survive gtest_discover_tests' generated script, where its
   # ';' splits it into a property name (and a _long test would then run in `make test`).
   set(labels ${label})

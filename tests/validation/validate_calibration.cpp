@@ -66,6 +66,7 @@ int calibrate_to(const fs::path& dir, const char* name, const char* test, const 
                                           << kUcsSpecimens << "\n" << kind << "_specimens = " << tensile_specimens
                                           << "\n";
     RunOptions o;
+    o.executable = TOPPLE_BINARY;  // the specimens run as child processes of topple, not of this test
     o.out_dir = (dir / "run").string();
     o.force = true;
     o.quiet = true;

@@ -77,6 +77,7 @@ TEST(CalibratedRock, CalibrationFromTheSeedsTableFourConverges) {
                                              "max_iterations = 20\n";
     const Case c = load_case((dir / "calibrate.toml").string());
     RunOptions o;
+    o.executable = TOPPLE_BINARY;  // the specimens run as child processes of topple, not of this test
     o.out_dir = (dir / "run").string();
     o.force = true;
     // Exit 0: all four met within the calibration's tolerance (3 %).

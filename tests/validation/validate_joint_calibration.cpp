@@ -70,6 +70,7 @@ TEST(JointCalibration, RecoversTheMacroValuesOfKnownMicroParameters) {
                                           << "\njoint_cohesion = " << known.cohesion
                                           << "\ntolerance = 0.03\nmax_iterations = 10\n";
     RunOptions o;
+    o.executable = TOPPLE_BINARY;  // the specimens run as child processes of topple, not of this test
     o.out_dir = (dir / "run").string();
     o.force = true;
     o.quiet = true;

@@ -45,7 +45,7 @@ pid_t spawn(const std::vector<std::string>& args, const std::string& log) {
 bool run_resumable(const std::string& dir) { return fs::exists(dir + "/checkpoint/checkpoint.bin"); }
 
 BatchResult run_batch(const std::vector<BatchRun>& runs, const BatchOptions& o) {
-    const std::string exe = self_executable();
+    const std::string exe = o.executable.empty() ? self_executable() : o.executable;
     const int jobs = std::max(1, o.jobs);
     install_stop_handlers();
     BatchResult result;
@@ -64,13 +64,13 @@ BatchResult run_batch(const std::vector<BatchRun>& runs, const BatchOptions& o) 
             const BatchRun& r = runs[k];
             std::vector<std::string> args;
             if (run_resumable(r.dir)) {
-                args = {exe, "resume", r.dir, "--quiet", "--threads", std::to_string(o.threads)};
+                args = {exe, "resume", r.dir, "--quiet"};
             } else {
-                args = {exe, "run", r.case_file, "--out", r.dir, "--force", "--quiet", "--threads",
-                        std::to_string(o.threads)};
+                args = {exe, "run", r.case_file, "--out", r.dir, "--force", "--quiet"};
                 if (!o.packing_cache.empty()) args.insert(args.end(), {"--packing-cache", o.packing_cache});
                 for (const std::string& s : r.sets) args.insert(args.end(), {"--set", s});
             }
+            if (o.threads > 0) args.insert(args.end(), {"--threads", std::to_string(o.threads)});
             fs::create_directories(fs::path(r.log).parent_path());
             const pid_t pid = spawn(args, r.log);
             if (pid < 0) {

@@ -23,7 +23,8 @@ struct BatchRun {
 
 struct BatchOptions {
     int jobs = 1;                    ///< runs at once
-    int threads = 1;                 ///< OpenMP threads of each run
+    int threads = 0;                 ///< OpenMP threads of each run; 0: not given (the run's own default)
+    std::string executable;          ///< the topple binary to run; empty: this process's own
     std::string packing_cache;       ///< passed on as --packing-cache (empty: none)
     /// Called when run k starts, with its command line (for a progress line).
     std::function<void(std::size_t k, const std::vector<std::string>& args)> on_start;

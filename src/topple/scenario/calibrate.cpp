@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <memory>
 #include <numbers>
@@ -62,12 +63,13 @@ nlohmann::json read_summary(const std::string& dir) {
 
 double relative(double obtained, double target) { return (obtained - target) / target; }
 
-/// One test's specimens (specimen_case 0, 1, ...): the cases, their seeds and their packings.
+/// One test's specimens (specimen_case 0, 1, ...): the cases, their seeds and their packings' porosities (the
+/// packings themselves are in the packing cache).
 struct Specimens {
     std::vector<Case> cases;
     std::vector<uint64_t> seeds;
-    std::vector<std::shared_ptr<const dem::DemSystem>> packings;
     std::vector<double> porosities;
+    std::vector<std::size_t> balls;
     std::size_t mean_balls = 0;
     double mean_porosity = 0;
 };
@@ -83,17 +85,17 @@ Specimens pack_specimens(const Case& lab, int count, const std::string& cache, c
         if (reuse)
             for (std::size_t j = 0; j < reuse->cases.size() && porosity < 0; ++j)
                 if (packing_identity(reuse->cases[j]) == packing_identity(s.cases.back())) {
-                    s.packings.push_back(reuse->packings[j]);
+                    s.balls.push_back(reuse->balls[j]);
                     porosity = reuse->porosities[j];
                 }
         if (porosity < 0) {
             PackingReport r;
-            s.packings.push_back(std::make_shared<const dem::DemSystem>(pack_lab_box(s.cases.back(), r, cache)));
+            s.balls.push_back(pack_lab_box(s.cases.back(), r, cache).balls.size());
             porosity = r.porosity;
         }
         s.porosities.push_back(porosity);
         s.seeds.push_back(s.cases.back().run.seed);
-        s.mean_balls += s.packings.back()->balls.size();
+        s.mean_balls += s.balls.back();
         s.mean_porosity += porosity;
     }
     s.mean_balls /= s.seeds.size();
@@ -101,72 +103,91 @@ Specimens pack_specimens(const Case& lab, int count, const std::string& cache, c
     return s;
 }
 
-/// The specimens of one round: every specimen of each set, with the micro parameters `m`, as runs of the lab case
-/// file with --set overrides (the seed and the micro values, written so that they read back to the same bits) into
-/// ROUND_DIR/<test>_seedNN, through the batch runner (scenario/batch.h), `jobs` at a time. The packings come from
-/// the cache pack_specimens filled. Appends a line per specimen to `csv`, in set order. Returns each set's
-/// summaries; `rc` is the exit code of the first failed run (the summaries are then incomplete), else kExitOk.
+/// One lab run of a round: its specimen set, the specimen's index in it, and the run.
+struct SpecimenRun {
+    const Specimens* set;
+    std::size_t k;
+    BatchRun run;
+};
+
+/// The specimen `k` of `set` as a run of its lab case file into ROUND_DIR/<test>_seedNN, with its seed and the
+/// given overrides (written so that they read back to the same bits).
+SpecimenRun specimen_run(const Specimens& set, std::size_t k, const std::string& round_dir,
+                         std::vector<std::string> sets) {
+    const std::string dir =
+        fmt::format("{}/{}_seed{:02}", round_dir, lab_test_name(set.cases.front().lab.test), set.seeds[k]);
+    sets.insert(sets.begin(), fmt::format("run.seed={}", set.seeds[k]));
+    return {&set, k, {set.cases[k].file, std::move(sets), dir, dir + ".log.txt"}};
+}
+
+/// Runs a round's specimens through the batch runner (scenario/batch.h), `batch_options.jobs` at a time, logging
+/// each as it ends (`line`: what it measured). Returns their summaries in the order of `runs`; `rc` is the exit code
+/// of the first failed run (kExitInterrupted when stopped), else kExitOk.
+std::vector<nlohmann::json> run_specimens(const std::vector<SpecimenRun>& runs, const BatchOptions& batch_options,
+                                          const std::function<std::string(const nlohmann::json&)>& line, int& rc,
+                                          Log& log) {
+    std::vector<BatchRun> batch;
+    for (const SpecimenRun& r : runs) batch.push_back(r.run);
+    std::vector<nlohmann::json> out(runs.size());
+    BatchOptions o = batch_options;
+    std::size_t ended = 0;
+    o.on_end = [&](std::size_t i, int code, double seconds) {
+        ++ended;
+        const SpecimenRun& r = runs[i];
+        const char* test = lab_test_name(r.set->cases.front().lab.test);
+        if (code != kExitOk) {
+            log.info("  {} specimen (seed {}) failed: exit code {} after {:.1f} s ({}.log.txt)", test, r.set->seeds[r.k],
+                     code, seconds, r.run.dir);
+            return;
+        }
+        out[i] = read_summary(r.run.dir);
+        // Progress: a round is 13 lab runs by default, minutes on the full-size specimens.
+        log.info("  {} specimen {}/{} (seed {}): {} in {:.1f} s ({}/{} of the round)", test, r.k + 1, r.set->seeds.size(),
+                 r.set->seeds[r.k], line(out[i]), out[i].at("wall_seconds").get<double>(), ended, runs.size());
+    };
+    const BatchResult result = run_batch(batch, o);
+    rc = result.interrupted ? kExitInterrupted : kExitOk;
+    for (std::size_t i = 0; i < runs.size() && rc == kExitOk; ++i) {
+        const auto it = result.exit_codes.find(i);
+        rc = it == result.exit_codes.end() ? kExitInterrupted : it->second;
+    }
+    return out;
+}
+
+/// The rock's round: every specimen of each set with the micro parameters `m` (--set of the six values); appends a
+/// line per specimen to `csv`, in set order. Returns each set's summaries (complete only when `rc` is kExitOk).
 std::vector<std::vector<nlohmann::json>> run_round(const std::vector<const Specimens*>& sets, const Micro& m,
                                                    const std::string& round_dir, const BatchOptions& batch_options,
                                                    std::string& csv, int& rc, Log& log) {
     using config_detail::toml_float;
-    std::vector<BatchRun> runs;
-    std::vector<std::pair<std::size_t, std::size_t>> which;  // run -> (set, specimen)
-    for (std::size_t i = 0; i < sets.size(); ++i) {
-        const Specimens& set = *sets[i];
-        const char* test = lab_test_name(set.cases.front().lab.test);
-        for (std::size_t k = 0; k < set.seeds.size(); ++k) {
-            const std::string dir = fmt::format("{}/{}_seed{:02}", round_dir, test, set.seeds[k]);
-            runs.push_back({set.cases[k].file,
-                            {fmt::format("run.seed={}", set.seeds[k]), "contact.emod=" + toml_float(m.contact_emod),
-                             "contact.kratio=" + toml_float(m.contact_kratio), "bonds.emod=" + toml_float(m.bond_emod),
-                             "bonds.kratio=" + toml_float(m.bond_kratio),
-                             "bonds.tensile_strength=" + toml_float(m.tensile_strength),
-                             "bonds.cohesion=" + toml_float(m.cohesion)},
-                            dir, dir + ".log.txt"});
-            which.emplace_back(i, k);
-        }
-    }
+    std::vector<SpecimenRun> runs;
+    for (const Specimens* set : sets)
+        for (std::size_t k = 0; k < set->seeds.size(); ++k)
+            runs.push_back(specimen_run(
+                *set, k, round_dir,
+                {"contact.emod=" + toml_float(m.contact_emod), "contact.kratio=" + toml_float(m.contact_kratio),
+                 "bonds.emod=" + toml_float(m.bond_emod), "bonds.kratio=" + toml_float(m.bond_kratio),
+                 "bonds.tensile_strength=" + toml_float(m.tensile_strength), "bonds.cohesion=" + toml_float(m.cohesion)}));
+    const std::vector<nlohmann::json> summaries = run_specimens(
+        runs, batch_options,
+        [](const nlohmann::json& j) {
+            return j.contains("ucs") ? fmt::format("UCS {:.4g} MPa", 1e-6 * j.at("ucs").get<double>())
+                                     : fmt::format("sigma_t {:.4g} MPa", 1e-6 * j.at("tensile_strength").get<double>());
+        },
+        rc, log);
     std::vector<std::vector<nlohmann::json>> out(sets.size());
-    for (std::size_t i = 0; i < sets.size(); ++i) out[i].resize(sets[i]->seeds.size());
-    BatchOptions o = batch_options;
-    std::size_t ended = 0;
-    o.on_end = [&](std::size_t r, int code, double seconds) {
-        ++ended;
-        const auto [i, k] = which[r];
-        const Specimens& set = *sets[i];
-        const bool ucs = set.cases.front().lab.test == LabTest::ucs;
-        if (code != kExitOk) {
-            log.info("  {} specimen (seed {}) failed: exit code {} after {:.1f} s ({}.log.txt)",
-                     lab_test_name(set.cases.front().lab.test), set.seeds[k], code, seconds, runs[r].dir);
-            return;
-        }
-        out[i][k] = read_summary(runs[r].dir);
-        const nlohmann::json& j = out[i][k];
-        // Progress: a round is 13 lab runs by default, minutes on the full-size specimens.
-        log.info("  {} specimen {}/{} (seed {}): {} {:.4g} MPa in {:.1f} s ({}/{} of the round)",
-                 ucs ? "UCS" : lab_test_name(set.cases.front().lab.test), k + 1, set.seeds.size(), set.seeds[k],
-                 ucs ? "UCS" : "sigma_t", 1e-6 * j.at(ucs ? "ucs" : "tensile_strength").get<double>(),
-                 j.at("wall_seconds").get<double>(), ended, runs.size());
-    };
-    const BatchResult result = run_batch(runs, o);
-    rc = result.interrupted ? kExitInterrupted : kExitOk;
-    for (std::size_t r = 0; r < runs.size() && rc == kExitOk; ++r) {
-        const auto it = result.exit_codes.find(r);
-        if (it == result.exit_codes.end()) rc = kExitInterrupted;
-        else if (it->second != kExitOk) rc = it->second;
-    }
     if (rc != kExitOk) return out;
-    for (std::size_t r = 0; r < runs.size(); ++r) {
-        const auto [i, k] = which[r];
-        const Specimens& set = *sets[i];
-        const nlohmann::json& j = out[i][k];
-        csv += set.cases.front().lab.test == LabTest::ucs
-                   ? fmt::format("ucs,{},{:.17g},{:.17g},{:.17g},\n", set.seeds[k], j.at("young_modulus").get<double>(),
-                                 j.at("poisson_ratio").get<double>(), j.at("ucs").get<double>())
-                   : fmt::format("{},{},,,,{:.17g}\n", lab_test_name(set.cases.front().lab.test), set.seeds[k],
-                                 j.at("tensile_strength").get<double>());
-    }
+    for (std::size_t i = 0, r = 0; i < sets.size(); ++i)
+        for (std::size_t k = 0; k < sets[i]->seeds.size(); ++k, ++r) {
+            const nlohmann::json& j = summaries[r];
+            out[i].push_back(j);
+            csv += sets[i]->cases.front().lab.test == LabTest::ucs
+                       ? fmt::format("ucs,{},{:.17g},{:.17g},{:.17g},\n", sets[i]->seeds[k],
+                                     j.at("young_modulus").get<double>(), j.at("poisson_ratio").get<double>(),
+                                     j.at("ucs").get<double>())
+                       : fmt::format("{},{},,,,{:.17g}\n", lab_test_name(sets[i]->cases.front().lab.test),
+                                     sets[i]->seeds[k], j.at("tensile_strength").get<double>());
+        }
     return out;
 }
 
@@ -214,27 +235,24 @@ std::string fragment_text(const Case& ucs, const Micro& m, const Macro& target, 
 }
 
 /// The run directory's log (its first line names the calibration's cases) and case.resolved.toml, once the
-/// cases are checked; returns the options of the lab runs (quiet, each into its own folder).
-RunOptions start_calibration(const Case& c, const RunOptions& options, const std::string& dir, const std::string& cases,
-                             Log& log) {
+/// cases are checked.
+void start_calibration(const Case& c, const std::string& dir, const std::string& cases, Log& log) {
     fs::create_directories(dir);
     log.open(dir + "/log.txt");
     log.info("topple calibrate {} -> {}: {}", c.file, dir, cases);
     io::write_file_atomic(dir + "/case.resolved.toml", resolved_toml(c));
-    RunOptions run_options;
-    run_options.threads = options.threads;
-    run_options.quiet = true;
-    run_options.force = true;
-    return run_options;
 }
 
-/// How the specimens of a round are run (run_round): `jobs` at a time, the cores shared among them unless the
-/// threads are given, the packings from options.packing_cache or else DIR/packings.
+/// How the specimens of a round are run (run_round): `jobs` at a time by options.executable, the cores shared
+/// among them unless the threads are given (one job: the run's own default), the packings from
+/// options.packing_cache or else DIR/packings.
 BatchOptions batch_options(const RunOptions& options, const std::string& dir, int jobs) {
     BatchOptions b;
     b.jobs = std::max(1, jobs);
+    b.executable = options.executable;
     b.threads = options.threads > 0 ? options.threads
-                                    : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / b.jobs);
+                : b.jobs > 1        ? std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / b.jobs)
+                                    : 0;
     b.packing_cache = options.packing_cache.empty() ? dir + "/packings" : options.packing_cache;
     return b;
 }
@@ -273,7 +291,7 @@ int calibrate_rock(const Case& c, const RunOptions& options, const std::string& 
         throw InputError(cal.ucs_case_resolved, 0, "contact.emod",
                          "calibration scales the deformability moduli: give [contact] as emod and kratio");
     Log log;
-    start_calibration(c, options, dir, fmt::format("UCS case {}, {} case {}", cal.ucs_case, tensile_name, tensile_case), log);
+    start_calibration(c, dir, fmt::format("UCS case {}, {} case {}", cal.ucs_case, tensile_name, tensile_case), log);
     // The specimens' packings, once: geometric and deterministic (pack_lab_box), one per seed, into the packing
     // cache, where every round's runs find them.
     const BatchOptions batch = batch_options(options, dir, jobs);
@@ -443,7 +461,7 @@ std::string joint_fragment_text(const JointSetSpec& j, const JointMicro& m, cons
 }
 
 /// The joint's calibration (calibrate.h): its micro cohesion and bonded friction angle from a direct shear case.
-int calibrate_joint(const Case& c, const RunOptions& options, const std::string& dir) {
+int calibrate_joint(const Case& c, const RunOptions& options, const std::string& dir, int jobs) {
     const CalibrationSection& cal = c.calibration;
     const Case shear = load_case(cal.direct_shear_case_resolved);
     if (shear.lab.test != LabTest::direct_shear)
@@ -456,11 +474,12 @@ int calibrate_joint(const Case& c, const RunOptions& options, const std::string&
         throw InputError(cal.direct_shear_case_resolved, 0, "joints[0].cohesion",
                          "the calibration scales the joint's micro cohesion: start from a value > 0");
     Log log;
-    const RunOptions run_options = start_calibration(
-        c, options, dir,
+    start_calibration(
+        c, dir,
         fmt::format("the joint set '{}' of the direct shear case {}", shear.joints.front().name, cal.direct_shear_case),
         log);
-    const Specimens set = pack_specimens(shear, cal.direct_shear_specimens, options.packing_cache);
+    const BatchOptions batch = batch_options(options, dir, jobs);
+    const Specimens set = pack_specimens(shear, cal.direct_shear_specimens, batch.packing_cache);
     log.info("packed: {} direct shear boxes of {} balls (porosity {:.4f}; seeds {} to {})", set.seeds.size(),
              set.mean_balls, set.mean_porosity, set.seeds.front(), set.seeds.back());
 
@@ -497,30 +516,36 @@ int calibrate_joint(const Case& c, const RunOptions& options, const std::string&
         const double cohesion = u[0] * target.cohesion;
         const JointMicro m{cohesion, cohesion * tension_over_cohesion, std::atan(u[1])};
         const std::string round_dir = fmt::format("{}/round_{:02}", dir, k);
-        std::vector<nlohmann::json> summaries;
         std::string specimens_csv = "seed,joint_friction_angle_deg,joint_cohesion,joint_residual_friction_angle_deg,"
                                     "joint_bonded_area_fraction\n";
+        // The joint's micro values as --set of the first joint set (its bonded friction angle in degrees, as a case
+        // gives it).
+        using config_detail::toml_float;
+        std::vector<SpecimenRun> runs;
+        for (std::size_t s = 0; s < set.seeds.size(); ++s)
+            runs.push_back(specimen_run(set, s, round_dir,
+                                        {"joints[0].cohesion=" + toml_float(m.cohesion),
+                                         "joints[0].tensile_strength=" + toml_float(m.tensile_strength),
+                                         "joints[0].bonded_friction_angle=" + toml_float(m.bonded_friction_angle * kDegrees)}));
+        int rc = kExitOk;
+        const std::vector<nlohmann::json> summaries = run_specimens(
+            runs, batch,
+            [](const nlohmann::json& j) {
+                return fmt::format("{:.3f} degrees, {:.4g} kPa", j.at("joint_friction_angle").get<double>(),
+                                   1e-3 * j.at("joint_cohesion").get<double>());
+            },
+            rc, log);
+        if (rc != kExitOk) {
+            log.info("round {}: {} (exit code {}); see {}", k, rc == kExitInterrupted ? "interrupted" : "the direct shear run failed",
+                     rc, round_dir);
+            return rc;
+        }
         for (std::size_t s = 0; s < set.seeds.size(); ++s) {
-            Case one = set.cases[s];
-            JointSetSpec& j = one.joints.front();
-            j.cohesion = m.cohesion, j.tensile_strength = m.tensile_strength, j.bonded_friction_angle = m.bonded_friction_angle;
-            RunOptions o = run_options;
-            o.out_dir = fmt::format("{}/direct_shear_seed{:02}", round_dir, set.seeds[s]);
-            o.lab_packing = set.packings[s];
-            const int rc = run_case(one, o);
-            if (rc != kExitOk) {
-                log.info("round {}: the direct shear run failed (exit code {}); see {}", k, rc, o.out_dir);
-                return rc;
-            }
-            summaries.push_back(read_summary(o.out_dir));
-            const nlohmann::json& js = summaries.back();
+            const nlohmann::json& js = summaries[s];
             specimens_csv += fmt::format("{},{:.17g},{:.17g},{:.17g},{:.17g}\n", set.seeds[s],
                                          js.at("joint_friction_angle").get<double>(), js.at("joint_cohesion").get<double>(),
                                          js.at("joint_residual_friction_angle").get<double>(),
                                          js.at("joint_bonded_area_fraction").get<double>());
-            log.info("  specimen {}/{} (seed {}): {:.3f} degrees, {:.4g} kPa in {:.1f} s", s + 1, set.seeds.size(),
-                     set.seeds[s], js.at("joint_friction_angle").get<double>(),
-                     1e-3 * js.at("joint_cohesion").get<double>(), js.at("wall_seconds").get<double>());
         }
         io::write_file_atomic(round_dir + "/specimens.csv", specimens_csv);
         const Statistic phi = statistic(summaries, "joint_friction_angle"), coh = statistic(summaries, "joint_cohesion"),
@@ -616,7 +641,7 @@ int calibrate_case(const Case& c, const RunOptions& options, int jobs) {
         }
         for (const auto& entry : fs::directory_iterator(dir)) fs::remove_all(entry.path());
     }
-    return c.calibration.target == CalibrationSection::Target::joint ? calibrate_joint(c, options, dir)
+    return c.calibration.target == CalibrationSection::Target::joint ? calibrate_joint(c, options, dir, jobs)
                                                                      : calibrate_rock(c, options, dir, jobs);
 }
 

@@ -62,9 +62,9 @@ namespace topple::scenario {
 inline constexpr int kExitNotCalibrated = 4;
 
 /// Runs the calibration of `c` (a case with [calibration]); writes RUN_DIR/calibration.csv, rounds.csv,
-/// calibrated.toml and one folder per round with the two lab runs. A rock's specimens run as child processes
-/// through the batch runner (scenario/batch.h), `jobs` at a time, their packings in options.packing_cache or else
-/// RUN_DIR/packings; a joint's run in this process, one after the other. Returns an exit code.
+/// calibrated.toml and one folder per round with the two lab runs. The specimens run as child processes (of
+/// options.executable, else this binary) through the batch runner (scenario/batch.h), `jobs` at a time, their
+/// packings in options.packing_cache or else RUN_DIR/packings. Returns an exit code.
 int calibrate_case(const Case& c, const RunOptions& options, int jobs = 1);
 
 }  // namespace topple::scenario

@@ -1174,20 +1174,11 @@ int run_case(Case c, const RunOptions& options) {
             r.slope->report = report;
         } else if (r.c.lab.test == LabTest::direct_shear) {
             // One specimen, copied for each normal stress (scenario/direct_shear.h).
-            if (options.lab_packing) {
-                r.shear = build_direct_shear_specimen(r.c, *options.lab_packing);
-            } else {
-                r.shear = build_direct_shear_specimen(r.c, pack_lab_box(r.c, packing, options.packing_cache));
-            }
+            r.shear = build_direct_shear_specimen(r.c, pack_lab_box(r.c, packing, options.packing_cache));
             r.sys = r.shear->sys;
             bonds = r.shear->bonds;
         } else if (r.c.lab.test != LabTest::none) {
-            if (options.lab_packing) {
-                r.sys = build_lab_specimen(r.c, *options.lab_packing, geometry, bonds);
-            } else {
-                const dem::DemSystem packed = pack_lab_box(r.c, packing, options.packing_cache);
-                r.sys = build_lab_specimen(r.c, packed, geometry, bonds);
-            }
+            r.sys = build_lab_specimen(r.c, pack_lab_box(r.c, packing, options.packing_cache), geometry, bonds);
         } else {
             r.sys = build_system(r.c, packing);
             bonds = install_bonds(r.c, r.sys);

@@ -18,12 +18,12 @@ struct RunOptions {
     std::optional<long long> checkpoint_every; ///< overrides output.checkpoint_every
     bool force = false;                        ///< allow writing into a non-empty directory
     bool quiet = false;                        ///< no progress line
-    /// A lab test's packed box (pack_lab_box of this case) made beforehand, e.g. once for all the rounds
-    /// of a calibration; null: the run packs it (the same balls, the packing being deterministic).
-    std::shared_ptr<const dem::DemSystem> lab_packing;
     /// A folder of packed boxes (`--packing-cache DIR`, pack_lab_box): a lab test or a slope whose packing is
     /// there reads it instead of packing; one that is not packs and leaves it there. Empty: no cache.
     std::string packing_cache;
+    /// The topple binary that runs the child processes of a batch (`topple calibrate`'s specimens); empty: this
+    /// process's own (tests, which are not topple, name it).
+    std::string executable;
 };
 
 /// Exit codes of `topple run` / `topple resume`.
