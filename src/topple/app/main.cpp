@@ -65,6 +65,8 @@ int main(int argc, char** argv) {
     sweep->add_option("--out", out_dir, "output folder (default runs/<sweep file stem>)");
     sweep->add_option("--jobs", jobs, "points run at once (default 1)")->check(CLI::Range(1, 4096));
     sweep->add_option("--point", point, "run only point K (0-based; for job arrays)")->check(CLI::NonNegativeNumber);
+    sweep->add_option("--threads", threads, "threads per point (default: the sweep's threads, else the cores shared among the jobs)")
+        ->check(CLI::Range(1, 4096));
     std::string results_dir;
     sweep->add_option("--results", results_dir,
                       "a results folder: points whose summary.json is there are done; finished points add theirs");
@@ -135,6 +137,7 @@ int main(int argc, char** argv) {
             scenario::SweepOptions o;
             o.out_dir = out_dir;
             o.jobs = jobs;
+            o.threads = threads;
             o.point = point;
             o.results_dir = results_dir;
             o.packing_cache = packing_cache;

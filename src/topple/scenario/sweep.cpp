@@ -199,8 +199,9 @@ int run_sweep(const SweepSpec& spec, const SweepOptions& o) {
     const std::string out = o.out_dir.empty() ? "runs/" + spec.stem : o.out_dir;
     fs::create_directories(out + "/logs");
     const int jobs = std::max(1, o.jobs);
-    const int threads = spec.threads > 0 ? spec.threads
-                                         : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / jobs);
+    const int threads = o.threads > 0       ? o.threads
+                        : spec.threads > 0 ? spec.threads
+                                           : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / jobs);
 
     std::vector<int> todo;
     for (const SweepPoint& p : points) {

@@ -24,6 +24,7 @@ namespace topple::scenario {
 struct SweepOptions {
     std::string out_dir;     ///< default runs/<sweep file stem>
     int jobs = 1;            ///< points run at once
+    int threads = 0;         ///< threads per point; 0: the sweep file's `threads`, else the cores shared among the jobs
     int point = -1;          ///< >= 0: run only this point
     /// A results folder kept with the project (e.g. results/<study>): a point whose RESULTS/point_KKK/summary.json
     /// is there counts as done and is not run; each point finished here leaves its small files there
