@@ -141,7 +141,7 @@ std::vector<nlohmann::json> run_specimens(const std::vector<SpecimenRun>& runs, 
             return;
         }
         out[i] = read_summary(r.run.dir);
-        // Progress: a round is 13 lab runs by default, minutes on the full-size specimens.
+        // Progress: a round is 8 lab runs by default (15 against the Brazilian disc), minutes on full-size specimens.
         log.info("  {} specimen {}/{} (seed {}): {} in {:.1f} s ({}/{} of the round)", test, r.k + 1, r.set->seeds.size(),
                  r.set->seeds[r.k], line(out[i]), out[i].at("wall_seconds").get<double>(), ended, runs.size());
     };
