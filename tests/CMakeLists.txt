@@ -32,9 +32,20 @@ function(topple_gtest file label)
   endif()
   # One thread each: ctest runs tests side by side on the two cores (thread independence is tested by
   # tests/determinism).
+  # COST (seconds, measured): ctest -j starts the longest tests first, so that no long one is left alone at the
+  # end with the other core idle. A fresh clone has no timing history; these are what it goes by.
+  set(cost 0)
+  if(DEFINED topple_test_cost_${name})
+    set(cost ${topple_test_cost_${name}})
+  endif()
   gtest_discover_tests(${name} PROPERTIES LABELS ${labels} TIMEOUT ${timeout} ENVIRONMENT "OMP_NUM_THREADS=1"
-                       DISCOVERY_TIMEOUT 60)
+                       COST ${cost} DISCOVERY_TIMEOUT 60)
 endfunction()
+
+# The longest gtest executables' tests (seconds each, 2026-12-21, `ctest -j2 -LE long` alone on 2 cores).
+set(topple_test_cost_validate_joint_calibration 130)
+set(topple_test_cost_validate_calibration 80)
+set(topple_test_cost_validate_direct_shear 18)
 
 file(GLOB unit_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp)
 foreach(t ${unit_tests})
@@ -61,7 +72,8 @@ foreach(t ${determinism_tests})
   get_filename_component(name ${t} NAME_WE)
   add_test(NAME determinism.${name}
            COMMAND bash ${t} $<TARGET_FILE:topple> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(determinism.${name} PROPERTIES LABELS determinism TIMEOUT 600)
+  # 15-70 s each (2026-12-21): after the quick slopes and the calibrations, before the short tests.
+  set_tests_properties(determinism.${name} PROPERTIES LABELS determinism TIMEOUT 600 COST 50)
 endforeach()
 
 # Command-line behaviour (run directory, diverging runs, help).
@@ -72,8 +84,13 @@ foreach(t ${cli_tests})
   set_tests_properties(cli.${name} PROPERTIES LABELS unit TIMEOUT 300)
 endforeach()
 # The quick dry slope runs to collapse (a few minutes on 2 cores): its own label and limit.
-# COST: start it first; PROCESSORS 2: it runs with 2 threads, so ctest runs nothing beside it (an OpenMP run
-# sharing its cores with another test slows down more than its share: 16 min instead of 6 on 2026-12-17).
-set_tests_properties(cli.slope_quick PROPERTIES LABELS validation TIMEOUT 1800 COST 10000 PROCESSORS 2)
-# The quick submerged slope under a flow to collapse (issue 14), likewise alone on both cores.
-set_tests_properties(cli.slope_flow_quick PROPERTIES LABELS validation TIMEOUT 1800 COST 9000 PROCESSORS 2)
+# COST: the two quick slopes start first, side by side, one thread each (tests/cli/slope_quick.sh,
+# slope_flow_quick.sh). On these two cores that took 131 s where the two at 2 threads one after the other took
+# 185 s (their first 30 g, 2026-12-21): the 4,500-ball slopes gain only 1.42 (dry) and 1.17 (flow) from a
+# second thread. (A 2-thread run beside another test slows down more than its share: 16 min instead of 6 on
+# 2026-12-17; so neither uses two.)
+set_tests_properties(cli.slope_quick PROPERTIES LABELS validation TIMEOUT 1800 COST 10000)
+# The quick submerged slope under a flow to collapse (issue 14).
+set_tests_properties(cli.slope_flow_quick PROPERTIES LABELS validation TIMEOUT 1800 COST 9000)
+# The fluidized bed (90 s) after them.
+set_tests_properties(cli.fluidized_bed PROPERTIES COST 90)

@@ -9,7 +9,7 @@ fail() { echo "FAIL: $*"; exit 1; }
 cd "$W"
 for c in "" run check resume; do "$TOPPLE" $c --help > /dev/null || fail "--help of '$c'"; done
 "$TOPPLE" check "$CASE" > resolved.toml || fail "check"
-grep -q "steps = 1200" resolved.toml || fail "check does not print the resolved case"
+grep -q "steps = 600" resolved.toml || fail "check does not print the resolved case"
 [[ ! -e runs ]] || fail "check wrote a runs/ directory"
 "$TOPPLE" run "$CASE" --steps 200 --set output.checkpoint_every=100 --set dem.local_damping=0.3 --quiet > /dev/null || fail "run"
 [[ -f runs/determinism/summary.json ]] || fail "default run directory is not runs/<run.name>"

@@ -12,7 +12,7 @@ set -euo pipefail
 TOPPLE=$(realpath "$1"); SRC=$(realpath "$2")
 W=$(mktemp -d "${TMPDIR:-/tmp}/topple_flow.XXXXXX"); trap 'rm -rf "$W"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
-"$TOPPLE" run "$SRC/cases/slope_flow_quick.toml" --out "$W/q" --threads 2 --quiet > "$W/log.txt" || fail "the run failed: $(tail -5 "$W/log.txt")"
+"$TOPPLE" run "$SRC/cases/slope_flow_quick.toml" --out "$W/q" --threads 1 --quiet > "$W/log.txt" || fail "the run failed: $(tail -5 "$W/log.txt")"
 for f in stages.csv failure_columns.csv summary.json plots/slope.png plots/flow.png plots/fluid.png; do
   [[ -s "$W/q/$f" ]] || fail "no $f"
 done

@@ -9,7 +9,7 @@ set -euo pipefail
 TOPPLE=$(realpath "$1"); SRC=$(realpath "$2")
 W=$(mktemp -d "${TMPDIR:-/tmp}/topple_slope.XXXXXX"); trap 'rm -rf "$W"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
-"$TOPPLE" run "$SRC/cases/slope_dry_quick.toml" --out "$W/q" --threads 2 --quiet > "$W/log.txt" || fail "the run failed: $(tail -5 "$W/log.txt")"
+"$TOPPLE" run "$SRC/cases/slope_dry_quick.toml" --out "$W/q" --threads 1 --quiet > "$W/log.txt" || fail "the run failed: $(tail -5 "$W/log.txt")"
 for f in stages.csv stage_last.csv failure_columns.csv cracks.csv summary.json plots/slope.png plots/slope_gauges.png \
          plots/slope_stages.png; do
   [[ -s "$W/q/$f" ]] || fail "no $f"
