@@ -581,6 +581,15 @@ int calibrate_joint(const Case& c, const RunOptions& options, const std::string&
                 jac[r][1] = (ys[2][r] - ys[0][r]) / probe[1];
             }
             base_u = us[0], base_y = ys[0];
+            // Where the cross effects outweigh the direct ones (|J00 J11| < |J01 J10|), the finite differences
+            // cannot be trusted to steer both unknowns together: with weak bonds the rows break before the peak,
+            // phi_b barely moves the macro friction (J11 ~ 0: 0.0025 against J01 J10 = 0.093 in
+            // results/calibrate_joint), and the full Newton step then halved the cohesion that had to rise. Each
+            // unknown then moves on its own measure for the first step (c on the macro cohesion, phi_b on the
+            // macro friction, each slope at least 0.1, as for a singular Jacobian below); Broyden's updates bring the
+            // cross terms back from the steps taken.
+            if (std::fabs(jac[0][0] * jac[1][1]) < std::fabs(jac[0][1] * jac[1][0]))
+                jac = {{{std::max(jac[0][0], 0.1), 0.0}, {0.0, std::max(jac[1][1], 0.1)}}};
         } else {  // Broyden: the Jacobian made to map the last step onto the change it caused
             const V2 du{us[k - 1][0] - us[k - 2][0], us[k - 1][1] - us[k - 2][1]};
             const double dd = du[0] * du[0] + du[1] * du[1];
