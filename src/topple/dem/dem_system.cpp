@@ -593,6 +593,11 @@ struct WallStaging {
 
 }  // namespace
 
+/// The wall rows are worth threads from two reduction blocks on: a row costs about 30 ns (the gather computes its
+/// stiffness and dashpot before the touching test), against a few us to start a parallel region. The quick slope's
+/// 4,557 balls have about 3,000 wall rows, which kParallelMin kept on one thread (docs/BENCHMARKS.md).
+constexpr std::size_t kWallParallelMin = 2 * kReductionBlock;
+
 DemSystem::Dissipation DemSystem::wall_contact_forces() {
     const BallKinematics* kin = kinematics_.data();
     double step_dt = dt;
@@ -604,7 +609,7 @@ DemSystem::Dissipation DemSystem::wall_contact_forces() {
     std::vector<Dissipation> partial(nblocks);
     // Ball-wall contacts: the wall is body 1 (velocity v_wall, no rotation), the ball body 2. Gather, law and
     // scatter per piece, as the ball rows (ball_contact_forces).
-#pragma omp parallel if (wrows > kParallelMin)
+#pragma omp parallel if (wrows > kWallParallelMin)
     {
         WallStaging st;  // per thread
 #pragma omp for schedule(static)
