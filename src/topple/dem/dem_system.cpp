@@ -593,9 +593,10 @@ struct WallStaging {
 
 }  // namespace
 
-/// The wall rows are worth threads from two reduction blocks on: a row costs about 30 ns (the gather computes its
+/// The wall rows are worth threads from two reduction blocks on: a row costs tens of ns (the gather computes its
 /// stiffness and dashpot before the touching test), against a few us to start a parallel region. The quick slope's
-/// 4,557 balls have about 3,000 wall rows, which kParallelMin kept on one thread (docs/BENCHMARKS.md).
+/// 4,557 balls (826 rows touching) have more than 2,048 wall rows and fewer than kParallelMin's 4,096: the pass
+/// gained 20-30 % on 2 threads from the change (docs/BENCHMARKS.md).
 constexpr std::size_t kWallParallelMin = 2 * kReductionBlock;
 
 DemSystem::Dissipation DemSystem::wall_contact_forces() {
