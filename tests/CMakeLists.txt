@@ -43,7 +43,7 @@ function(topple_gtest file label)
 endfunction()
 
 # The longest gtest executables' tests (seconds each, 2026-12-21, `ctest -j2 -LE long` alone on 2 cores).
-set(topple_test_cost_validate_joint_calibration 130)
+set(topple_test_cost_validate_joint_calibration 110)
 set(topple_test_cost_validate_calibration 80)
 set(topple_test_cost_validate_direct_shear 18)
 

@@ -499,6 +499,8 @@ int calibrate_joint(const Case& c, const RunOptions& options, const std::string&
     const V2 goal{1.0, std::tan(target.friction_angle_deg / kDegrees)};
     const V2 probe{0.5 * u0[0], 0.1};  // the finite differences of rounds 2 and 3
     std::array<V2, 2> jac{};           // jac[r][q] = d y_r / d u_q
+    // Each unknown on its own measure (c on the macro cohesion, phi_b on the macro friction), each slope at least 0.1.
+    auto own_measures = [&jac] { jac = {{{std::max(jac[0][0], 0.1), 0.0}, {0.0, std::max(jac[1][1], 0.1)}}}; };
     std::vector<V2> us, ys;
     V2 u = u0;
     struct Round {
@@ -585,11 +587,9 @@ int calibrate_joint(const Case& c, const RunOptions& options, const std::string&
             // cannot be trusted to steer both unknowns together: with weak bonds the rows break before the peak,
             // phi_b barely moves the macro friction (J11 ~ 0: 0.0025 against J01 J10 = 0.093 in
             // results/calibrate_joint), and the full Newton step then halved the cohesion that had to rise. Each
-            // unknown then moves on its own measure for the first step (c on the macro cohesion, phi_b on the
-            // macro friction, each slope at least 0.1, as for a singular Jacobian below); Broyden's updates bring the
-            // cross terms back from the steps taken.
-            if (std::fabs(jac[0][0] * jac[1][1]) < std::fabs(jac[0][1] * jac[1][0]))
-                jac = {{{std::max(jac[0][0], 0.1), 0.0}, {0.0, std::max(jac[1][1], 0.1)}}};
+            // unknown then moves on its own measure for the first step, as for a singular Jacobian below;
+            // Broyden's updates bring the cross terms back from the steps taken.
+            if (std::fabs(jac[0][0] * jac[1][1]) < std::fabs(jac[0][1] * jac[1][0])) own_measures();
         } else {  // Broyden: the Jacobian made to map the last step onto the change it caused
             const V2 du{us[k - 1][0] - us[k - 2][0], us[k - 1][1] - us[k - 2][1]};
             const double dd = du[0] * du[0] + du[1] * du[1];
@@ -601,8 +601,8 @@ int calibrate_joint(const Case& c, const RunOptions& options, const std::string&
             }
         }
         double det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
-        if (!(std::fabs(det) > 1e-6)) {  // a singular Jacobian: each unknown on its own measure
-            jac = {{{std::max(jac[0][0], 0.1), 0.0}, {0.0, std::max(jac[1][1], 0.1)}}};
+        if (!(std::fabs(det) > 1e-6)) {  // a singular Jacobian
+            own_measures();
             det = jac[0][0] * jac[1][1];
         }
         const V2 miss{goal[0] - base_y[0], goal[1] - base_y[1]};
