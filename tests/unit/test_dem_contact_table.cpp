@@ -22,8 +22,8 @@ TEST(ContactTable, MergeKeepsHistoryOfPairsThatStay) {
 TEST(ContactTable, GatherIndex) {
     ContactTable t;
     merge_pairs(t, {0, 0, 1, 2}, {1, 3, 3, 3}, 4);
-    EXPECT_EQ(t.first, (std::vector<uint32_t>{0, 2, 3, 4, 4}));
-    EXPECT_EQ(t.second_offset, (std::vector<uint32_t>{0, 0, 1, 1, 4}));
+    EXPECT_EQ(t.first, (topple::SoaVector<uint32_t>{0, 2, 3, 4, 4}));
+    EXPECT_EQ(t.second_offset, (topple::SoaVector<uint32_t>{0, 0, 1, 1, 4}));
     // rows where ball 3 is j: 1, 2, 3 in row order
     EXPECT_EQ(std::vector<uint32_t>(t.second_row.begin() + 1, t.second_row.end()),
               (std::vector<uint32_t>{1, 2, 3}));
@@ -35,5 +35,5 @@ TEST(WallContactTable, MergeAndIndex) {
     t.sz[2] = 5.0;
     merge_wall_pairs(t, {1, 2}, {0, 3}, 3);
     EXPECT_DOUBLE_EQ(t.sz[1], 5.0);
-    EXPECT_EQ(t.first, (std::vector<uint32_t>{0, 0, 1, 2}));
+    EXPECT_EQ(t.first, (topple::SoaVector<uint32_t>{0, 0, 1, 2}));
 }

@@ -17,9 +17,9 @@ TEST(NeighborGrid, SameAsBruteForce) {
     const double skin = 3e-4;
     NeighborGrid g;
     g.configure({0, 0, 0}, {0.1, 0.05, 0.08}, 2e-3, skin, p.size());
-    std::vector<uint32_t> pi, pj;
+    topple::SoaVector<uint32_t> pi, pj;
     g.find_pairs(p, skin, pi, pj);
-    std::vector<uint32_t> bi, bj;
+    topple::SoaVector<uint32_t> bi, bj;
     for (int a = 0; a < n; ++a)
         for (int b = a + 1; b < n; ++b) {
             const Vec3 d = p.position(b) - p.position(a);

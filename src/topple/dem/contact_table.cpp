@@ -17,8 +17,8 @@ inline bool pair_less(uint32_t a1, uint32_t b1, uint32_t a2, uint32_t b2) {
 
 // Walks the old and new sorted pair lists together; for a pair in both, `carry(old_row, new_row)`.
 template <typename Carry>
-void merge_sorted(const std::vector<uint32_t>& old_a, const std::vector<uint32_t>& old_b,
-                  const std::vector<uint32_t>& new_a, const std::vector<uint32_t>& new_b, Carry&& carry) {
+void merge_sorted(const SoaVector<uint32_t>& old_a, const SoaVector<uint32_t>& old_b,
+                  const SoaVector<uint32_t>& new_a, const SoaVector<uint32_t>& new_b, Carry&& carry) {
     std::size_t o = 0;
     for (std::size_t k = 0; k < new_a.size(); ++k) {
         while (o < old_a.size() && pair_less(old_a[o], old_b[o], new_a[k], new_b[k])) ++o;
@@ -34,9 +34,9 @@ void ContactTable::resize(std::size_t n) {
     second_force.assign(n, SideForce{});
 }
 
-void build_pair_gather_index(const std::vector<uint32_t>& i, const std::vector<uint32_t>& j, std::size_t balls,
-                             std::vector<uint32_t>& first, std::vector<uint32_t>& second_offset,
-                             std::vector<uint32_t>& second_row, std::vector<uint32_t>& second_slot) {
+void build_pair_gather_index(const SoaVector<uint32_t>& i, const SoaVector<uint32_t>& j, std::size_t balls,
+                             SoaVector<uint32_t>& first, SoaVector<uint32_t>& second_offset,
+                             SoaVector<uint32_t>& second_row, SoaVector<uint32_t>& second_slot) {
     const std::size_t rows = i.size();
     first.assign(balls + 1, 0);
     second_offset.assign(balls + 1, 0);
@@ -50,7 +50,7 @@ void build_pair_gather_index(const std::vector<uint32_t>& i, const std::vector<u
     }
     second_row.resize(rows);
     second_slot.resize(rows);
-    std::vector<uint32_t> fill(second_offset.begin(), second_offset.end() - 1);
+    SoaVector<uint32_t> fill(second_offset.begin(), second_offset.end() - 1);
     for (std::size_t k = 0; k < rows; ++k) {
         second_slot[k] = fill[j[k]]++;
         second_row[second_slot[k]] = static_cast<uint32_t>(k);
@@ -70,20 +70,20 @@ namespace {
 // the others), the last evaluation's outputs zeroed, then the gather index. A and B name the table's two
 // pair columns. Column by column, so that the rebuild never holds a second table beside the first: at
 // most one old and one new column at a time (docs/BENCHMARKS.md "Memory").
-template <typename Table, std::vector<uint32_t> Table::*A, std::vector<uint32_t> Table::*B>
-void merge_table(Table& table, std::vector<uint32_t>&& new_a, std::vector<uint32_t>&& new_b, std::size_t balls) {
+template <typename Table, SoaVector<uint32_t> Table::*A, SoaVector<uint32_t> Table::*B>
+void merge_table(Table& table, SoaVector<uint32_t>&& new_a, SoaVector<uint32_t>&& new_b, std::size_t balls) {
     constexpr uint32_t kNone = ~uint32_t{0};
-    std::vector<uint32_t> from(new_a.size(), kNone);  // the old row of each new pair, if it had one
+    SoaVector<uint32_t> from(new_a.size(), kNone);  // the old row of each new pair, if it had one
     merge_sorted(table.*A, table.*B, new_a, new_b, [&](std::size_t o, std::size_t k) { from[k] = static_cast<uint32_t>(o); });
-    const auto carry = [&from](std::vector<double>& column) {
-        std::vector<double> next(from.size(), 0.0);
+    const auto carry = [&from](SoaVector<double>& column) {
+        SoaVector<double> next(from.size(), 0.0);
         for (std::size_t k = 0; k < from.size(); ++k)
             if (from[k] != kNone) next[k] = column[from[k]];
         column.swap(next);
     };
     // The last normal force too: the force pass knows by it that the pair touched, and clears its history
     // if it has come apart (tests/unit/test_dem_contact_opening.cpp).
-    for (std::vector<double>* column : table.history_columns()) carry(*column);
+    for (SoaVector<double>* column : table.history_columns()) carry(*column);
     table.*A = std::move(new_a);
     table.*B = std::move(new_b);
     table.clear_outputs();
@@ -92,31 +92,31 @@ void merge_table(Table& table, std::vector<uint32_t>&& new_a, std::vector<uint32
 
 }  // namespace
 
-void merge_pairs(ContactTable& table, std::vector<uint32_t> new_i, std::vector<uint32_t> new_j, std::size_t balls) {
+void merge_pairs(ContactTable& table, SoaVector<uint32_t> new_i, SoaVector<uint32_t> new_j, std::size_t balls) {
     merge_table<ContactTable, &ContactTable::i, &ContactTable::j>(table, std::move(new_i), std::move(new_j), balls);
 }
 
-std::vector<std::vector<double>*> ContactTable::history_columns() {
-    std::vector<std::vector<double>*> c{&normal_force, &sx, &sy, &sz};
+std::vector<SoaVector<double>*> ContactTable::history_columns() {
+    std::vector<SoaVector<double>*> c{&normal_force, &sx, &sy, &sz};
     if (rolling) c.insert(c.end(), {&mrx, &mry, &mrz});
     return c;
 }
 
 void ContactTable::clear_outputs() {
     // Freed before the new one is made: the two are never held together.
-    std::vector<SideForce>().swap(second_force);
+    SoaVector<SideForce>().swap(second_force);
     second_force.assign(size(), SideForce{});
 }
 
-std::vector<std::vector<double>*> WallContactTable::history_columns() {
-    std::vector<std::vector<double>*> c{&normal_force, &sx, &sy, &sz};
+std::vector<SoaVector<double>*> WallContactTable::history_columns() {
+    std::vector<SoaVector<double>*> c{&normal_force, &sx, &sy, &sz};
     if (rolling) c.insert(c.end(), {&mrx, &mry, &mrz});
     return c;
 }
 
 void WallContactTable::clear_outputs() {
-    for (std::vector<double>* column : {&fx, &fy, &fz, &mx, &my, &mz}) {
-        std::vector<double>().swap(*column);
+    for (SoaVector<double>* column : {&fx, &fy, &fz, &mx, &my, &mz}) {
+        SoaVector<double>().swap(*column);
         column->assign(size(), 0.0);
     }
 }
@@ -126,7 +126,7 @@ void WallContactTable::resize(std::size_t n) {
     if (rolling) resize_all(n, mrx, mry, mrz);
 }
 
-void merge_wall_pairs(WallContactTable& table, std::vector<uint32_t> new_ball, std::vector<uint32_t> new_wall,
+void merge_wall_pairs(WallContactTable& table, SoaVector<uint32_t> new_ball, SoaVector<uint32_t> new_wall,
                       std::size_t balls) {
     merge_table<WallContactTable, &WallContactTable::ball, &WallContactTable::wall>(table, std::move(new_ball),
                                                                                      std::move(new_wall), balls);
@@ -140,7 +140,7 @@ void WallContactTable::build_gather_index(std::size_t balls) {
 
 void BondTable::resize(std::size_t n) {
     resize_all(n, i, j, tensile_strength, cohesion);
-    for (std::vector<double>* column : load_columns()) column->resize(n, 0.0);
+    for (SoaVector<double>* column : load_columns()) column->resize(n, 0.0);
     second_force.assign(n, SideForce{});
 }
 
@@ -152,7 +152,7 @@ void BondTable::build_gather_index(std::size_t balls) {
 void BondTable::remove_rows(const std::vector<uint8_t>& keep, std::size_t balls) {
     // The j-side forces move with their rows to the new slots, so that the table still holds the last
     // evaluation of the bonds that remain (the gather of this step reads them).
-    std::vector<SideForce> kept_force;
+    SoaVector<SideForce> kept_force;
     std::size_t m = 0;
     for (std::size_t k = 0; k < size(); ++k) {
         if (!keep[k]) continue;
@@ -163,7 +163,7 @@ void BondTable::remove_rows(const std::vector<uint8_t>& keep, std::size_t balls)
         ++m;
     }
     resize_all(m, i, j, tensile_strength, cohesion);
-    for (std::vector<double>* column : load_columns()) column->resize(m);
+    for (SoaVector<double>* column : load_columns()) column->resize(m);
     build_pair_gather_index(i, j, balls, first, second_offset, second_row, second_slot);
     second_force.assign(m, SideForce{});
     for (std::size_t k = 0; k < m; ++k) second_force[second_slot[k]] = kept_force[k];
@@ -179,12 +179,12 @@ void JointTable::build_gather_index(std::size_t balls) {
     if (second_force.size() != size()) second_force.assign(size(), SideForce{});
 }
 
-void merge_joint_pairs(JointTable& table, const std::vector<uint32_t>& new_i, const std::vector<uint32_t>& new_j,
-                       const std::vector<uint16_t>& new_set, std::size_t balls) {
+void merge_joint_pairs(JointTable& table, const SoaVector<uint32_t>& new_i, const SoaVector<uint32_t>& new_j,
+                       const SoaVector<uint16_t>& new_set, std::size_t balls) {
     // The new rows: every new pair, plus the active rows of the old table that the new list lacks (a joint
     // contact lives until it breaks or ends by its own criterion, dem_bonds.cpp), in (i, j) order.
-    std::vector<uint32_t> ai, aj;
-    std::vector<uint16_t> aset;
+    SoaVector<uint32_t> ai, aj;
+    SoaVector<uint16_t> aset;
     std::vector<long> from;  // old row carried into each new row, -1 if none
     std::size_t o = 0;
     auto take_old = [&](std::size_t k) {

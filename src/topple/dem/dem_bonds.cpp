@@ -305,7 +305,7 @@ int DemSystem::joint_set_between(uint32_t a, uint32_t b) const {
     return -1;
 }
 
-void DemSystem::merge_with_joints(const std::vector<uint32_t>& pi, const std::vector<uint32_t>& pj) {
+void DemSystem::merge_with_joints(const SoaVector<uint32_t>& pi, const SoaVector<uint32_t>& pj) {
     // A pair keeps the table it is in; a pair new to both goes to the joint table when its balls lie in
     // different slabs of a set (the first such set, in the case's order), else to the linear table. The slabs
     // are the balls' own (assigned at installation), so the classification follows the rock as it moves.
@@ -316,8 +316,8 @@ void DemSystem::merge_with_joints(const std::vector<uint32_t>& pi, const std::ve
                        "the balls have joint slab indices for " +
                            std::to_string(balls.size() ? balls.joint_slab.size() / balls.size() : 0) +
                            " joint sets, the settings have " + std::to_string(settings.joints.size()));
-    std::vector<uint32_t> ci, cj, ji, jj;
-    std::vector<uint16_t> jset;
+    SoaVector<uint32_t> ci, cj, ji, jj;
+    SoaVector<uint16_t> jset;
     ci.reserve(pi.size()), cj.reserve(pi.size());
     const ContactTable& c = contacts;
     const JointTable& t = joints;
@@ -349,7 +349,7 @@ std::size_t DemSystem::install_bonds(const BondInstallation& spec) {
     const double search_skin = std::max(settings.skin, spec.gap_ratio * max_radius_);
     NeighborGrid search;
     search.configure(settings.domain_min, settings.domain_max, max_radius_, search_skin, balls.size());
-    std::vector<uint32_t> pi, pj;
+    SoaVector<uint32_t> pi, pj;
     search.find_pairs(balls, search_skin, pi, pj);
     // The joints are installed now: each ball's slab of each set is fixed from its present centre.
     assign_joint_slabs();
@@ -403,7 +403,7 @@ std::size_t DemSystem::install_bonds(const BondInstallation& spec) {
     // Linear rows across a joint leave the linear table (the others keep their history); the rebuild then
     // puts every pair across a joint that is not yet a joint row in the joint table, inactive.
     if (!settings.joints.empty()) {
-        std::vector<uint32_t> ki, kj;
+        SoaVector<uint32_t> ki, kj;
         for (std::size_t k = 0; k < contacts.size(); ++k)
             if (joint_set_between(contacts.i[k], contacts.j[k]) < 0)
                 ki.push_back(contacts.i[k]), kj.push_back(contacts.j[k]);

@@ -103,21 +103,21 @@ void DemSystem::sort_spatially() {
     std::stable_sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return key[a] < key[b]; });
     balls.permute(order);
     if (external.active())
-        for (std::vector<double>* column : external.columns()) {
-            std::vector<double> sorted(n);
+        for (SoaVector<double>* column : external.columns()) {
+            SoaVector<double> sorted(n);
             for (std::size_t k = 0; k < n; ++k) sorted[k] = (*column)[order[k]];
             *column = std::move(sorted);
         }
 }
 
 void DemSystem::rebuild_neighbors() {
-    std::vector<uint32_t> pi, pj;
+    SoaVector<uint32_t> pi, pj;
     grid_.find_pairs(balls, settings.skin, pi, pj);
     if (settings.joints.empty() && joints.size() == 0)
         merge_pairs(contacts, std::move(pi), std::move(pj), balls.size());
     else
         merge_with_joints(pi, pj);
-    std::vector<uint32_t> wb, ww;
+    SoaVector<uint32_t> wb, ww;
     for (std::size_t b = 0; b < balls.size(); ++b) {
         for (std::size_t w = 0; w < walls.size(); ++w) {
             const Wall& wall = walls[w];
@@ -972,17 +972,17 @@ void DemSystem::set_gravity(Vec3 g) {
 }
 
 void ExternalLoads::reset(std::size_t n) {
-    for (std::vector<double>* column : columns()) column->assign(n, 0.0);
+    for (SoaVector<double>* column : columns()) column->assign(n, 0.0);
 }
 
 void DemSystem::set_external_loads(ExternalLoads loads) {
     const std::size_t n = balls.size();
-    for (const std::vector<double>* column : loads.columns())
+    for (const SoaVector<double>* column : loads.columns())
         if (!column->empty() && column->size() != n)
             throw std::invalid_argument("external loads for " + std::to_string(column->size()) + " balls, the system has " +
                                         std::to_string(n));
     if (loads.active())
-        for (const std::vector<double>* column : loads.columns())
+        for (const SoaVector<double>* column : loads.columns())
             if (column->size() != n) throw std::invalid_argument("external loads with an empty column");
     external = std::move(loads);
     // As set_gravity: only the sums per ball depend on the explicit load.
@@ -1114,7 +1114,7 @@ double DemSystem::unbalanced_force_ratio() const {
             const Vec3 drag = external.drag(b, p.velocity(b));
             fx += external.fx[b] + drag.x, fy += external.fy[b] + drag.y, fz += external.fz[b] + drag.z;
         }
-        auto add_j_sides = [&](const std::vector<uint32_t>& offset, const std::vector<SideForce>& side) {
+        auto add_j_sides = [&](const SoaVector<uint32_t>& offset, const SoaVector<SideForce>& side) {
             if (offset.empty()) return;
             for (uint32_t q = offset[b]; q < offset[b + 1]; ++q) fx += side[q].fx, fy += side[q].fy, fz += side[q].fz;
         };
@@ -1149,7 +1149,7 @@ std::size_t DemSystem::memory_bytes() const {
     const ContactTable& c = contacts;
     const WallContactTable& w = wall_contacts;
     std::size_t bond_loads = 0;
-    for (const std::vector<double>* column : bonds.load_columns()) bond_loads += bytes_of(*column);
+    for (const SoaVector<double>* column : bonds.load_columns()) bond_loads += bytes_of(*column);
     return bond_loads + bytes_of(p.id, p.x, p.y, p.z, p.vx, p.vy, p.vz, p.wx, p.wy, p.wz, p.fx, p.fy, p.fz, p.tx, p.ty, p.tz,
                     p.radius, p.density, p.mass, p.inv_mass, p.inv_inertia, p.x0, p.y0, p.z0, p.joint_slab) +
            bytes_of(c.i, c.j, c.sx, c.sy, c.sz, c.mrx, c.mry, c.mrz, c.normal_force, c.second_force, c.first,

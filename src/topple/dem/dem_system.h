@@ -104,10 +104,10 @@ struct BondInstallation {
 /// explicit force as on gravity, not on the drag (a dissipation already). Indexed by ball, like
 /// Particles; every array empty when there is no fluid (nothing to pay then).
 struct ExternalLoads {
-    std::vector<double> fx, fy, fz;     ///< explicit force [N]
-    std::vector<double> tx, ty, tz;     ///< explicit moment [N m]
-    std::vector<double> beta;           ///< drag coefficient [kg/s] (>= 0)
-    std::vector<double> ux, uy, uz;     ///< fluid velocity at the ball [m/s]
+    SoaVector<double> fx, fy, fz;       ///< explicit force [N]
+    SoaVector<double> tx, ty, tz;       ///< explicit moment [N m]
+    SoaVector<double> beta;             ///< drag coefficient [kg/s] (>= 0)
+    SoaVector<double> ux, uy, uz;       ///< fluid velocity at the ball [m/s]
 
     bool active() const { return !beta.empty(); }
     /// n balls, every load zero.
@@ -115,8 +115,8 @@ struct ExternalLoads {
     /// The drag on ball b at velocity v (PHYSICS.md 7): beta (u - v).
     Vec3 drag(std::size_t b, Vec3 v) const { return beta[b] * (Vec3{ux[b], uy[b], uz[b]} - v); }
     /// Every column, in one fixed order (checkpoint, permutation).
-    std::vector<std::vector<double>*> columns() { return {&fx, &fy, &fz, &tx, &ty, &tz, &beta, &ux, &uy, &uz}; }
-    std::vector<const std::vector<double>*> columns() const {
+    std::vector<SoaVector<double>*> columns() { return {&fx, &fy, &fz, &tx, &ty, &tz, &beta, &ux, &uy, &uz}; }
+    std::vector<const SoaVector<double>*> columns() const {
         return {&fx, &fy, &fz, &tx, &ty, &tz, &beta, &ux, &uy, &uz};
     }
 };
@@ -141,13 +141,13 @@ struct DemSystem {
     double time = 0;
     double dt = 0;
     // neighbour-list state: positions at the last rebuild, wall travel since then
-    std::vector<double> ref_x, ref_y, ref_z;
+    SoaVector<double> ref_x, ref_y, ref_z;
     std::vector<double> wall_travel;
     long long rebuilds = 0;
     double radius_bound = 0;            ///< the cell grid is sized for radii up to max(this, largest radius)
     /// Per ball: the sum of the force and moment of its rows as i, from the last force evaluation (with
     /// the rows' j sides in contacts.second_force, part of the state a checkpoint keeps).
-    std::vector<SideForce> first_side;
+    SoaVector<SideForce> first_side;
     /// Wall-clock seconds per phase of the step (benchmarks and profiles only; never in compared outputs).
     PhaseTimes phase_times;
 
@@ -229,7 +229,7 @@ private:
     void bond_forces(std::size_t b0, std::size_t b1, Dissipation& sum, std::vector<Crack>& out);
     void joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, std::vector<Crack>& out);
     /// Classifies the Verlet pairs into linear and joint rows and merges both tables.
-    void merge_with_joints(const std::vector<uint32_t>& pi, const std::vector<uint32_t>& pj);
+    void merge_with_joints(const SoaVector<uint32_t>& pi, const SoaVector<uint32_t>& pj);
     /// Stores every ball's slab of every joint set from the present centres (Particles::joint_slab).
     void assign_joint_slabs();
     /// The first joint set (in the case's order) whose slab differs between balls a and b, or -1.
@@ -243,7 +243,7 @@ private:
     bool needs_rebuild(double max_displacement2) const;
     void check_faults();
     NeighborGrid grid_;
-    std::vector<BallKinematics> kinematics_;
+    SoaVector<BallKinematics> kinematics_;
     bool kinematics_packed_ = false;  ///< step() packed kinematics_ for the next force evaluation
     bool outside_domain_ = false;     ///< step()'s first pass found a ball outside the domain
     std::vector<uint8_t> bond_keep_;  ///< per bond: 0 when it broke in this evaluation

@@ -28,8 +28,8 @@ int NeighborGrid::cell_of(double x, double y, double z) const {
     return (cz * ny_ + cy) * nx_ + cx;
 }
 
-void NeighborGrid::find_pairs(const Particles& p, double skin, std::vector<uint32_t>& pi,
-                              std::vector<uint32_t>& pj) {
+void NeighborGrid::find_pairs(const Particles& p, double skin, SoaVector<uint32_t>& pi,
+                              SoaVector<uint32_t>& pj) {
     const std::size_t n = p.size();
     const std::size_t ncells = static_cast<std::size_t>(nx_) * ny_ * nz_;
     // Counting sort of the balls by cell; within a cell, balls stay in index order.

@@ -15,7 +15,7 @@ public:
     /// Sets the grid over [lo, hi] for balls up to r_max with this skin.
     void configure(Vec3 lo, Vec3 hi, double r_max, double skin, std::size_t balls);
     /// All pairs i < j with |x_i - x_j| < R_i + R_j + skin, sorted by (i, j).
-    void find_pairs(const Particles& p, double skin, std::vector<uint32_t>& pi, std::vector<uint32_t>& pj);
+    void find_pairs(const Particles& p, double skin, SoaVector<uint32_t>& pi, SoaVector<uint32_t>& pj);
 
     /// Bytes held by the grid's arrays.
     std::size_t memory_bytes() const {

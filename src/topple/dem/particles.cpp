@@ -32,9 +32,9 @@ void Particles::fix(std::size_t k) {
 }
 
 namespace {
-template <typename T>
-void apply_order(std::vector<T>& v, const std::vector<uint32_t>& order) {
-    std::vector<T> out(order.size());
+template <typename Vector>
+void apply_order(Vector& v, const std::vector<uint32_t>& order) {
+    Vector out(order.size());
     for (std::size_t k = 0; k < order.size(); ++k) out[k] = v[order[k]];
     v = std::move(out);
 }

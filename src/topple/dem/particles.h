@@ -6,26 +6,27 @@
 #include <cstdint>
 #include <vector>
 
+#include "topple/core/soa_vector.h"
 #include "topple/core/vec3.h"
 
 namespace topple::dem {
 
 struct Particles {
-    std::vector<long long> id;
+    SoaVector<long long> id;
     // state at full steps (velocity Verlet, PHYSICS.md 1.2)
-    std::vector<double> x, y, z;        ///< centre [m]
-    std::vector<double> vx, vy, vz;     ///< velocity [m/s]
-    std::vector<double> wx, wy, wz;     ///< angular velocity [rad/s]
+    SoaVector<double> x, y, z;        ///< centre [m]
+    SoaVector<double> vx, vy, vz;     ///< velocity [m/s]
+    SoaVector<double> wx, wy, wz;     ///< angular velocity [rad/s]
     // the total force and moment of the last force evaluation, local damping included: the first
     // half-kick of the next step uses them, so they are part of the state (and of a checkpoint)
-    std::vector<double> fx, fy, fz;     ///< [N]
-    std::vector<double> tx, ty, tz;     ///< [N m]
-    std::vector<double> radius;         ///< [m]
-    std::vector<double> density;        ///< [kg/m3] (kept as given, so that particles.csv reads back exactly)
-    std::vector<double> mass;           ///< [kg]
-    std::vector<double> inv_mass;       ///< 1/m, 0 for a fixed ball [1/kg]
-    std::vector<double> inv_inertia;    ///< 1/I, I = 2/5 m R^2 for a solid sphere [1/(kg m2)]
-    std::vector<double> x0, y0, z0;     ///< position at step 0, for the displacement output [m]
+    SoaVector<double> fx, fy, fz;     ///< [N]
+    SoaVector<double> tx, ty, tz;     ///< [N m]
+    SoaVector<double> radius;         ///< [m]
+    SoaVector<double> density;        ///< [kg/m3] (kept as given, so that particles.csv reads back exactly)
+    SoaVector<double> mass;           ///< [kg]
+    SoaVector<double> inv_mass;       ///< 1/m, 0 for a fixed ball [1/kg]
+    SoaVector<double> inv_inertia;    ///< 1/I, I = 2/5 m R^2 for a solid sphere [1/(kg m2)]
+    SoaVector<double> x0, y0, z0;     ///< position at step 0, for the displacement output [m]
     /// joint_slab[s size() + b]: the slab of joint set s (joint_plane_index) that held ball b's centre when
     /// the joints were installed (PHYSICS.md 4.4). The ball keeps it however far the rock moves, so a new
     /// pair gets the law of the rock it belongs to, not that of the fixed planes. Empty without joint sets.

@@ -35,8 +35,8 @@ public:
         static_assert(std::is_trivially_copyable_v<T>);
         bytes(&v, sizeof(T));
     }
-    template <typename T>
-    void put_vec(const std::vector<T>& v) {
+    template <typename T, typename A>
+    void put_vec(const std::vector<T, A>& v) {
         put<uint64_t>(v.size());
         if (!v.empty()) bytes(v.data(), v.size() * sizeof(T));
     }
@@ -70,8 +70,8 @@ public:
         bytes(&v, sizeof(T));
         return v;
     }
-    template <typename T>
-    void get_vec(std::vector<T>& v) {
+    template <typename T, typename A>
+    void get_vec(std::vector<T, A>& v) {
         const uint64_t n = get<uint64_t>();
         if (n > remaining_ / sizeof(T)) fail("an array is longer than the file");
         v.resize(n);
@@ -255,16 +255,16 @@ Checkpoint read_checkpoint(const std::string& path) {
         if (v->size() != wrows) r.fail("wall contact arrays of different lengths");
     if (s.wall_contacts.wall.size() != wrows) r.fail("wall contact arrays of different lengths");
     const std::size_t bonds = s.bonds.i.size();
-    for (const std::vector<uint32_t>* v : {&s.bonds.i, &s.bonds.j})
+    for (const SoaVector<uint32_t>* v : {&s.bonds.i, &s.bonds.j})
         for (uint32_t k : *v)
             if (k >= n) r.fail("bond index out of range");
     bool columns_ok = true;
-    for (const std::vector<double>* v : s.bonds.load_columns()) columns_ok = columns_ok && v->size() == bonds;
+    for (const SoaVector<double>* v : s.bonds.load_columns()) columns_ok = columns_ok && v->size() == bonds;
     if (s.bonds.j.size() != bonds || !columns_ok || s.bonds.tensile_strength.size() != bonds ||
         s.bonds.cohesion.size() != bonds || s.bonds.second_force.size() != bonds)
         r.fail("bond arrays of different lengths");
     const std::size_t jrows = s.joints.i.size();
-    for (const std::vector<uint32_t>* v : {&s.joints.i, &s.joints.j})
+    for (const SoaVector<uint32_t>* v : {&s.joints.i, &s.joints.j})
         for (uint32_t k : *v)
             if (k >= n) r.fail("joint contact index out of range");
     for (const auto* v : {&s.joints.njx, &s.joints.njy, &s.joints.njz, &s.joints.area, &s.joints.reach2})

@@ -17,8 +17,8 @@ template <typename T>
 void put(std::string& s, const T& v) {
     s.append(reinterpret_cast<const char*>(&v), sizeof(T));
 }
-template <typename T>
-void put_column(std::string& s, const std::vector<T>& v) {
+template <typename T, typename A>
+void put_column(std::string& s, const std::vector<T, A>& v) {
     s.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
 }
 
@@ -55,7 +55,7 @@ void write_packing_file(const std::string& path, const std::string& identity, co
     put(payload, porosity), put(payload, coordination), put(payload, steps);
     put<uint64_t>(payload, balls.size());
     put_column(payload, balls.id);
-    for (const std::vector<double>* v : {&balls.x, &balls.y, &balls.z, &balls.radius, &balls.density})
+    for (const SoaVector<double>* v : {&balls.x, &balls.y, &balls.z, &balls.radius, &balls.density})
         put_column(payload, *v);
     std::string head(kMagic, 8);
     put(head, kPackingFileVersion);

@@ -119,7 +119,7 @@ double expansion_start_scale(double target_porosity) {
 ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start_scale, long long relax_cap) {
     dem::Particles& p = sys.balls;
     const std::size_t n = p.size();
-    const std::vector<double> final_radius = p.radius;
+    const SoaVector<double> final_radius = p.radius;
     double solid = 0;
     for (double r : final_radius) solid += 4.0 / 3.0 * std::numbers::pi * r * r * r;
     const Vec3 size = hi - lo;
