@@ -9,7 +9,7 @@
 // lines evict each other on every ball. Measured on the paper-scale slope after a resume (every array
 // allocated at once, all at page offset 16): the kick-drift pass took 112 ns per ball against 21 ns in a
 // fresh run whose arrays had grown apart, and a stand-alone copy of the loop ran 10x faster with the
-// offsets staggered (docs/BENCHMARKS.md "Staggered arrays"). Offsets change where data lives, never
+// offsets staggered (docs/BENCHMARKS.md "Staggered columns"). Offsets change where data lives, never
 // what is computed: results keep their bits.
 #include <cstddef>
 #include <cstdint>
