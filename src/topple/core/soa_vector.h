@@ -31,20 +31,24 @@ std::size_t next_stagger_offset() noexcept;
 template <class T>
 struct StaggeredAllocator {
     using value_type = T;
+    // Every buffer starts on a cache line: the staggered offsets are multiples of one, and a small buffer is
+    // allocated so. That covers T's own alignment (BallKinematics wants 32 bytes, more than plain new's 16).
+    static_assert(alignof(T) <= detail::kLine, "a column's element must not need more than a cache line's alignment");
+    static constexpr std::align_val_t kSmallAlignment{detail::kLine};
     StaggeredAllocator() noexcept = default;
     template <class U>
     StaggeredAllocator(const StaggeredAllocator<U>&) noexcept {}
 
     T* allocate(std::size_t n) {
         const std::size_t bytes = n * sizeof(T);
-        if (bytes < detail::kStaggerMinBytes) return static_cast<T*>(::operator new(bytes));
+        if (bytes < detail::kStaggerMinBytes) return static_cast<T*>(::operator new(bytes, kSmallAlignment));
         const std::size_t offset = detail::next_stagger_offset();
         char* page = static_cast<char*>(::operator new(bytes + offset, std::align_val_t{detail::kPage}));
         return reinterpret_cast<T*>(page + offset);
     }
     void deallocate(T* p, std::size_t n) noexcept {
         if (n * sizeof(T) < detail::kStaggerMinBytes) {
-            ::operator delete(p);
+            ::operator delete(p, kSmallAlignment);
             return;
         }
         char* bytes = reinterpret_cast<char*>(p);
