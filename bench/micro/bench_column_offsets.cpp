@@ -43,6 +43,15 @@ void fill(double* column, int k) {
     for (std::size_t b = 0; b < kBalls; ++b) column[b] = 1e-3 * static_cast<double>(b % 97) + k;
 }
 
+// Times the pass on these columns; reports seconds per ball (printed in ns).
+void time_pass(benchmark::State& state, std::vector<double*>& columns) {
+    std::vector<Kinematics> kin(kBalls);
+    for (auto _ : state) benchmark::DoNotOptimize(kick_drift(columns.data(), kin.data()));
+    state.counters["ns_per_ball"] =
+        benchmark::Counter(static_cast<double>(kBalls), benchmark::Counter::kIsIterationInvariantRate |
+                                                            benchmark::Counter::kInvert);
+}
+
 void BM_KickDriftSamePageOffset(benchmark::State& state) {
     std::vector<void*> pages;
     std::vector<double*> columns;
@@ -52,11 +61,7 @@ void BM_KickDriftSamePageOffset(benchmark::State& state) {
         columns.push_back(reinterpret_cast<double*>(static_cast<char*>(page) + 16));  // as malloc's mmap path
         fill(columns.back(), k);
     }
-    std::vector<Kinematics> kin(kBalls);
-    for (auto _ : state) benchmark::DoNotOptimize(kick_drift(columns.data(), kin.data()));
-    state.counters["ns_per_ball"] =
-        benchmark::Counter(static_cast<double>(kBalls), benchmark::Counter::kIsIterationInvariantRate |
-                                                            benchmark::Counter::kInvert);
+    time_pass(state, columns);
     for (void* page : pages) std::free(page);
 }
 BENCHMARK(BM_KickDriftSamePageOffset)->Unit(benchmark::kMicrosecond);
@@ -69,11 +74,7 @@ void BM_KickDriftSoaVector(benchmark::State& state) {
         columns.push_back(store[k].data());
         fill(columns.back(), k);
     }
-    std::vector<Kinematics> kin(kBalls);
-    for (auto _ : state) benchmark::DoNotOptimize(kick_drift(columns.data(), kin.data()));
-    state.counters["ns_per_ball"] =
-        benchmark::Counter(static_cast<double>(kBalls), benchmark::Counter::kIsIterationInvariantRate |
-                                                            benchmark::Counter::kInvert);
+    time_pass(state, columns);
 }
 BENCHMARK(BM_KickDriftSoaVector)->Unit(benchmark::kMicrosecond);
 
