@@ -21,7 +21,8 @@ namespace topple {
 namespace detail {
 inline constexpr std::size_t kPage = 4096;
 inline constexpr std::size_t kLine = 64;
-/// Buffers smaller than this come from plain operator new: their lines fit in L1 whatever the offset.
+/// Buffers smaller than this are not staggered (only aligned to a cache line): their lines fit in L1 whatever
+/// the offset.
 inline constexpr std::size_t kStaggerMinBytes = 16 * 1024;
 /// The next buffer's offset in its page: successive buffers step 5 cache lines (5 is coprime with the
 /// page's 64 lines, so 64 successive buffers all start in different sets).

@@ -50,7 +50,7 @@ void build_pair_gather_index(const SoaVector<uint32_t>& i, const SoaVector<uint3
     }
     second_row.resize(rows);
     second_slot.resize(rows);
-    SoaVector<uint32_t> fill(second_offset.begin(), second_offset.end() - 1);
+    std::vector<uint32_t> fill(second_offset.begin(), second_offset.end() - 1);
     for (std::size_t k = 0; k < rows; ++k) {
         second_slot[k] = fill[j[k]]++;
         second_row[second_slot[k]] = static_cast<uint32_t>(k);
@@ -73,7 +73,7 @@ namespace {
 template <typename Table, SoaVector<uint32_t> Table::*A, SoaVector<uint32_t> Table::*B>
 void merge_table(Table& table, SoaVector<uint32_t>&& new_a, SoaVector<uint32_t>&& new_b, std::size_t balls) {
     constexpr uint32_t kNone = ~uint32_t{0};
-    SoaVector<uint32_t> from(new_a.size(), kNone);  // the old row of each new pair, if it had one
+    std::vector<uint32_t> from(new_a.size(), kNone);  // the old row of each new pair, if it had one
     merge_sorted(table.*A, table.*B, new_a, new_b, [&](std::size_t o, std::size_t k) { from[k] = static_cast<uint32_t>(o); });
     const auto carry = [&from](SoaVector<double>& column) {
         SoaVector<double> next(from.size(), 0.0);
@@ -152,7 +152,7 @@ void BondTable::build_gather_index(std::size_t balls) {
 void BondTable::remove_rows(const std::vector<uint8_t>& keep, std::size_t balls) {
     // The j-side forces move with their rows to the new slots, so that the table still holds the last
     // evaluation of the bonds that remain (the gather of this step reads them).
-    SoaVector<SideForce> kept_force;
+    std::vector<SideForce> kept_force;
     std::size_t m = 0;
     for (std::size_t k = 0; k < size(); ++k) {
         if (!keep[k]) continue;
