@@ -80,11 +80,18 @@ TEST(JointMembership, NewPairsFollowTheBallsSlabsNotTheFixedPlanes) {
         p.vx[b] = 1.5 * kR / duration;
         p.vz[b] = col == 'C' ? 2 * kPitch / duration : col == 'B' ? -0.5 * kPitch / duration : 0.0;
     }
-    std::size_t wrong_joint = 0, wrong_linear = 0, joint_rows_seen = 0;
+    std::size_t wrong_joint = 0, wrong_linear = 0, joint_rows_seen = 0, inactive_seen = 0, inactive_loaded = 0;
     for (long long k = 0; k < steps; ++k) {
         s.step();
-        for (std::size_t r = 0; r < s.joints.size(); ++r)
+        for (std::size_t r = 0; r < s.joints.size(); ++r) {
             wrong_joint += left_slab(p.id[s.joints.i[r]]) == left_slab(p.id[s.joints.j[r]]) ? 1 : 0;
+            // A joint row that has ended (C slid past A) or not yet begun loads ball j with nothing: its j side
+            // is zero (dem_bonds.cpp clears it once, when the row ends, and writes nothing while it stays apart).
+            if (s.joints.active[r]) continue;
+            ++inactive_seen;
+            const SideForce& f = s.joints.second_force[s.joints.second_slot[r]];
+            inactive_loaded += f.fx != 0 || f.fy != 0 || f.fz != 0 || f.mx != 0 || f.my != 0 || f.mz != 0 ? 1 : 0;
+        }
         for (std::size_t r = 0; r < s.contacts.size(); ++r)
             wrong_linear += left_slab(p.id[s.contacts.i[r]]) != left_slab(p.id[s.contacts.j[r]]) ? 1 : 0;
         joint_rows_seen += s.joints.size();
@@ -111,6 +118,8 @@ TEST(JointMembership, NewPairsFollowTheBallsSlabsNotTheFixedPlanes) {
                 2 * kPitch / kR, touching_ac, touching_ab, steps, wrong_joint, wrong_linear, joint_rows_seen);
     EXPECT_EQ(wrong_joint, 0u);
     EXPECT_EQ(wrong_linear, 0u);
+    EXPECT_GT(inactive_seen, 0u);
+    EXPECT_EQ(inactive_loaded, 0u);
     EXPECT_EQ(touching_ac, static_cast<std::size_t>(kRows - 2));  // A_k + 2 meets C_k
     EXPECT_EQ(touching_ab, static_cast<std::size_t>(kRows));      // B_k meets A_k
 }
@@ -137,4 +146,57 @@ TEST(JointMembership, JointRowsCountBothSpringsInTheRotationalStiffness) {
     std::printf("joint pair: dt = %.6e s (expected %.6e; with the shear spring's lever arm only %.6e)\n", s.dt,
                 expected, shear_only);
     EXPECT_NEAR(s.dt, expected, 1e-12 * expected);
+}
+
+TEST(JointMembership, AnEndedJointContactLoadsNothing) {
+    // PHYSICS.md 4.3: an unbonded joint contact ends when the balls have slid past each other along the joint
+    // (the discs projected on the plane no longer overlap), and its force goes at once. Ball B (right slab) is
+    // pressed 0.01 R into the plane against a fixed ball A (left slab), slid +z along the joint until the
+    // contact ends, then held still: from the step the contact ends, neither ball feels a force, and the ended
+    // row's j side stays zero while no rebuild (a large skin: none in the slide and the hold) drops the row.
+    DemSystem s;
+    s.settings = validation::fixed_step_settings(1e-6, {0, 0, 0}, {-0.05, -0.05, -0.05}, {0.05, 0.05, 0.05}, 6 * kR);
+    s.settings.contact = validation::linear_model(1e5, 1e5, 0.5);
+    JointSetModel js;
+    js.planes = {0.5 * kPi, 0.5 * kPi, 0.0, 0.0};  // the vertical plane x = 0, normal +x
+    js.law = unbonded_joint();
+    s.settings.joints.push_back(js);
+    s.balls.add(0, {-0.99 * kR, 0, 0}, {}, {}, kR, kRho);
+    s.balls.add(1, {0.99 * kR, 0, 0}, {}, {}, kR, kRho);
+    s.initialize();
+    Particles& p = s.balls;
+    validation::fix_ball(p, 0), validation::fix_ball(p, 1);
+    const std::size_t b = p.id[0] == 1 ? 0 : 1;  // ball B's index
+    auto force_on = [&](std::size_t k) { return std::hypot(p.fx[k], p.fy[k], p.fz[k]); };
+    // Press: 100 steps at -x, 0.01 R in all.
+    p.vx[b] = -0.01 * kR / (100 * s.dt);
+    for (int k = 0; k < 100; ++k) s.step();
+    p.vx[b] = 0;
+    ASSERT_EQ(s.joints.size(), 1u);
+    ASSERT_TRUE(s.joints.active[0]);
+    const double pressed = s.joints.state[0].fn;
+    EXPECT_NEAR(pressed, unbonded_joint().kn * s.joints.area[0] * 0.01 * kR, 1e-6 * pressed);
+    // Slide +z at 0.002 R a step until the contact ends (a tangential offset past 2 R: about 1,000 steps).
+    p.vz[b] = 0.002 * kR / s.dt;
+    const long long rebuilds = s.rebuilds;
+    double loaded_before_end = 0;
+    int slide = 0;
+    for (; slide < 2000 && s.joints.active[0]; ++slide) {
+        loaded_before_end = force_on(b);
+        s.step();
+    }
+    p.vz[b] = 0;
+    ASSERT_FALSE(s.joints.active[0]) << "the joint contact did not end in the slide";
+    EXPECT_GT(loaded_before_end, 0.5 * pressed);  // the contact was carrying its load when it ended
+    for (int k = 0; k < 50; ++k) {
+        EXPECT_EQ(force_on(0), 0.0) << "hold step " << k;
+        EXPECT_EQ(force_on(b), 0.0) << "hold step " << k;
+        s.step();
+    }
+    EXPECT_EQ(s.rebuilds, rebuilds);  // the ended row was never dropped by a rebuild
+    ASSERT_EQ(s.joints.size(), 1u);
+    const SideForce& f = s.joints.second_force[s.joints.second_slot[0]];
+    EXPECT_EQ(std::hypot(f.fx, f.fy, f.fz), 0.0);
+    std::printf("pressed %.4g N, slid %d steps until the joint contact ended (load then %.4g N); after it: no force\n",
+                pressed, slide, loaded_before_end);
 }

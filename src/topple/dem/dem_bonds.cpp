@@ -155,7 +155,7 @@ void DemSystem::bond_forces(std::size_t b0, std::size_t b1, Dissipation& sum, st
     SideForce* first = first_side.data();
     const double step_dt = evaluating_kick_ ? dt : 0.0;
     const ParallelBondModel& model = settings.bond;
-    const double tan_friction = std::tan(model.friction_angle);
+    const double tan_friction = bond_tan_friction_;
     BondStaging st;
     for (std::size_t begin = t.first[b0]; begin < t.first[b1]; begin += kBondChunk) {
         const std::size_t end = std::min<std::size_t>(t.first[b1], begin + kBondChunk), count = end - begin;
@@ -210,14 +210,12 @@ void DemSystem::joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, s
     const BallKinematics* kin = kinematics_.data();
     SideForce* first = first_side.data();
     const double step_dt = evaluating_kick_ ? dt : 0.0;
-    std::size_t tan_set = settings.joints.size();  // the set whose tangents `tan` holds (none yet)
-    SmoothJointTangents tan;
     for (uint32_t k = t.first[b0]; k < t.first[b1]; ++k) {
         const uint32_t a = t.i[k], b = t.j[k];
         const BallKinematics& A = kin[a];
         const BallKinematics& B = kin[b];
         const SmoothJointModel& law = settings.joints[t.set[k]].law;
-        if (t.set[k] != tan_set) tan = smooth_joint_tangents(law), tan_set = t.set[k];
+        const SmoothJointTangents& tan = joint_tangents_[t.set[k]];
         if (t.active[k] && !t.state[k].bonded) {
             // An unbonded joint contact ends (PHYSICS.md 4.3) when the balls have slid past each other along
             // the joint (their discs projected on the plane no longer overlap: tangential offset > R1 + R2;
@@ -234,6 +232,9 @@ void DemSystem::joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, s
                 sum.slip += joint_strain_energy(js, t.area[k], law);
                 t.state[k] = {};
                 t.active[k] = 0;
+                // An inactive row's j side is zero (its slot is cleared here, once: a row is made inactive only
+                // here, and new rows start at zero), so an inactive row that stays apart writes nothing.
+                t.second_force[t.second_slot[k]] = {};
             }
         }
         if (!t.active[k]) {
@@ -241,10 +242,7 @@ void DemSystem::joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, s
             // first touch (PHYSICS.md 4.4): its equilibrium gap is zero.
             const double ex = B.x - A.x, ey = B.y - A.y, ez = B.z - A.z;
             const double rsum = A.r + B.r;
-            if (ex * ex + ey * ey + ez * ez >= rsum * rsum) {
-                t.second_force[t.second_slot[k]] = {};
-                continue;
-            }
+            if (ex * ex + ey * ey + ez * ez >= rsum * rsum) continue;
             SmoothJointState fresh = smooth_joint_state(law);
             fresh.bonded = false;
             t.state[k] = fresh;

@@ -427,6 +427,10 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
     SideForce* first = first_side.data();
     const bool bonded = bonds.size() > 0, jointed = joints.size() > 0;
     bond_keep_.assign(bonds.size(), 1);
+    bond_tan_friction_ = std::tan(settings.bond.friction_angle);
+    joint_tangents_.resize(settings.joints.size());
+    for (std::size_t set = 0; set < settings.joints.size(); ++set)
+        joint_tangents_[set] = smooth_joint_tangents(settings.joints[set].law);
     // Work is split by balls: a chunk owns kBallChunk balls and all their rows as i (contiguous, the
     // rows are sorted by i), so it alone sums their i sides. Fixed chunks: the same sums for any
     // thread count.

@@ -247,6 +247,10 @@ private:
     bool kinematics_packed_ = false;  ///< step() packed kinematics_ for the next force evaluation
     bool outside_domain_ = false;     ///< step()'s first pass found a ball outside the domain
     std::vector<uint8_t> bond_keep_;  ///< per bond: 0 when it broke in this evaluation
+    /// tan(phi_b) of the bond and each joint set's tangents, taken once per force evaluation (not once per
+    /// ball chunk) by ball_contact_forces for bond_forces and joint_forces.
+    double bond_tan_friction_ = 0;
+    std::vector<SmoothJointTangents> joint_tangents_;
     bool evaluating_kick_ = false;    ///< compute_forces of a step (cracks and energies count) or a re-evaluation
 
     double max_radius_ = 0;
