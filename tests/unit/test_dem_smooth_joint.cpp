@@ -4,8 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdint>
-#include <limits>
 #include <numbers>
 
 #include "topple/dem/models/smooth_joint.h"
@@ -335,75 +333,4 @@ TEST(SmoothJointUnbonded, DilationRaisesNormalForceByHandComputedStep) {
     flat.move({10e-6, 0, 0});
     EXPECT_DOUBLE_EQ(flat.s.fn, fn0);
     EXPECT_DOUBLE_EQ(flat.last_dil, 0.0);
-}
-
-// ---------------------------------------------------------------- the bonded joint's strength check
-
-namespace {
-/// The definition (PHYSICS.md 4.3): the stresses, then the two comparisons.
-JointBreak break_by_stresses(double fn, double fs, double area, double sigma_c, double c, double tan_phi) {
-    const double tau = fs / area, sigma = fn / area;
-    if (fn < 0 && -sigma >= sigma_c) return JointBreak::tension;
-    if (tau > 0 && tau >= c + sigma * tan_phi) return JointBreak::shear;
-    return JointBreak::none;
-}
-}  // namespace
-
-TEST(SmoothJointStrength, ForceComparisonDecidesAsTheStressesToTheBit) {
-    // bonded_joint_break compares forces with strength x area and falls back to the stresses only near the
-    // threshold; its decision must be the stresses' for every input, including values one ulp either side of
-    // each threshold (where only the last bit of the quotient decides) and the degenerate ones.
-    uint64_t state = 12345;
-    auto uniform = [&] {  // splitmix64 -> [0, 1)
-        state += 0x9E3779B97F4A7C15ull;
-        uint64_t z = state;
-        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-        return static_cast<double>((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-    };
-    const double inf = std::numeric_limits<double>::infinity();
-    int near_tension = 0, near_shear = 0, broke = 0;
-    for (int trial = 0; trial < 200000; ++trial) {
-        const double rbar = 0.5e-3 + 3e-3 * uniform();
-        const double area = std::numbers::pi * rbar * rbar;
-        const double sigma_c = trial % 97 == 0 ? 0.0 : 1e3 + 1e6 * uniform();
-        const double c = trial % 89 == 0 ? 0.0 : 1e3 + 1e5 * uniform();
-        const double tan_phi = std::tan((60 * uniform()) * deg);
-        double fn = (uniform() - 0.6) * 4 * sigma_c * area + (trial % 101 == 0 ? 0.0 : 1e-9);
-        double fs = trial % 83 == 0 ? 0.0 : uniform() * 3 * (c + std::fabs(fn / area) * tan_phi) * area;
-        switch (trial % 4) {
-            case 1: {  // the pull a few ulps around sigma_c A
-                fn = -sigma_c * area;
-                for (int u = static_cast<int>(uniform() * 8) - 4; u != 0; u += u > 0 ? -1 : 1)
-                    fn = std::nextafter(fn, u > 0 ? -inf : inf);
-                ++near_tension;
-                break;
-            }
-            case 2: {  // |F_s| a few ulps around A (c + sigma tan phi_b)
-                const double target = (c + (fn / area) * tan_phi) * area;
-                if (target <= 0) break;
-                fs = target;
-                for (int u = static_cast<int>(uniform() * 8) - 4; u != 0; u += u > 0 ? -1 : 1)
-                    fs = std::nextafter(fs, u > 0 ? inf : 0.0);
-                ++near_shear;
-                break;
-            }
-            default: break;
-        }
-        const JointBreak want = break_by_stresses(fn, fs, area, sigma_c, c, tan_phi);
-        ASSERT_EQ(bonded_joint_break(fn, fs, area, sigma_c, c, tan_phi), want)
-            << "fn " << fn << " fs " << fs << " area " << area << " sigma_c " << sigma_c << " c " << c;
-        broke += want != JointBreak::none;
-    }
-    EXPECT_GT(near_tension, 40000);
-    EXPECT_GT(near_shear, 20000);
-    EXPECT_GT(broke, 20000);  // both outcomes are exercised
-    // Degenerate inputs: no shear force, infinite strengths, NaN.
-    const double a = 1e-5, nan = std::numeric_limits<double>::quiet_NaN();
-    for (double fn : {-1.0, 0.0, 1.0, -0.0, nan, -inf, inf})
-        for (double fs : {0.0, 1e-300, 1e-3, 1.0, nan, inf})
-            for (double sc : {0.0, 1e5, inf})
-                for (double c : {0.0, 1e4, inf})
-                    EXPECT_EQ(bonded_joint_break(fn, fs, a, sc, c, 0.5), break_by_stresses(fn, fs, a, sc, c, 0.5))
-                        << fn << " " << fs << " " << sc << " " << c;
 }

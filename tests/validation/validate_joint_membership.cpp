@@ -86,7 +86,7 @@ TEST(JointMembership, NewPairsFollowTheBallsSlabsNotTheFixedPlanes) {
         for (std::size_t r = 0; r < s.joints.size(); ++r) {
             wrong_joint += left_slab(p.id[s.joints.i[r]]) == left_slab(p.id[s.joints.j[r]]) ? 1 : 0;
             // A joint row that has ended (C slid past A) or not yet begun loads ball j with nothing: its j side
-            // is zero (dem_bonds.cpp clears it once, when the row ends, and writes nothing while it stays apart).
+            // is zero (dem_bonds.cpp clears it when the row ends and while it stays apart).
             if (s.joints.active[r]) continue;
             ++inactive_seen;
             const SideForce& f = s.joints.second_force[s.joints.second_slot[r]];

@@ -232,9 +232,6 @@ void DemSystem::joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, s
                 sum.slip += joint_strain_energy(js, t.area[k], law);
                 t.state[k] = {};
                 t.active[k] = 0;
-                // An inactive row's j side is zero (its slot is cleared here, once: a row is made inactive only
-                // here, and new rows start at zero), so an inactive row that stays apart writes nothing.
-                t.second_force[t.second_slot[k]] = {};
             }
         }
         if (!t.active[k]) {
@@ -242,7 +239,10 @@ void DemSystem::joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, s
             // first touch (PHYSICS.md 4.4): its equilibrium gap is zero.
             const double ex = B.x - A.x, ey = B.y - A.y, ez = B.z - A.z;
             const double rsum = A.r + B.r;
-            if (ex * ex + ey * ey + ez * ez >= rsum * rsum) continue;
+            if (ex * ex + ey * ey + ez * ez >= rsum * rsum) {
+                t.second_force[t.second_slot[k]] = {};
+                continue;
+            }
             SmoothJointState fresh = smooth_joint_state(law);
             fresh.bonded = false;
             t.state[k] = fresh;

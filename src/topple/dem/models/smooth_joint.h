@@ -121,31 +121,6 @@ inline SmoothJointTangents smooth_joint_tangents(const SmoothJointModel& m) {
     return {std::tan(m.friction_angle_bonded), std::tan(m.dilation_angle)};
 }
 
-/// Whether a bonded joint with normal force fn (compression positive) and shear force magnitude fs breaks
-/// (PHYSICS.md 4.3), by the stresses sigma = F_n/A and tau = |F_s|/A:
-///   tension when F_n < 0 and -sigma >= sigma_c, else shear when tau > 0 and tau >= c + sigma tan(phi_b).
-/// The decision is the quotients' to the bit, without their two divisions on almost every call: the same
-/// comparisons are made on forces (F against strength x A), and where the two sides are closer than 1e-12 of
-/// their magnitudes (far above the few units of 1.1e-16 each form's round-off can move them) the quotients
-/// decide. NaN and infinite terms fail the margin test and go to the quotients too.
-inline JointBreak bonded_joint_break(double fn, double fs, double area, double tensile_strength, double cohesion,
-                                     double tan_friction) {
-    constexpr double clear = 1e-12;
-    if (fn < 0) {
-        const double pull = -fn, strength = tensile_strength * area;
-        if (pull > strength * (1 + clear)) return JointBreak::tension;
-        if (!(pull < strength * (1 - clear)) && pull / area >= tensile_strength) return JointBreak::tension;
-    }
-    // A (c + sigma tan phi_b) against |F_s|; tau > 0 needs |F_s| > 0 (and no underflow of |F_s|/A: the
-    // margin path is taken only for |F_s| far from the denormals).
-    const double cohesion_force = cohesion * area, friction_force = fn * tan_friction;
-    const double excess = fs - (cohesion_force + friction_force);
-    const double scale = fs + std::fabs(cohesion_force) + std::fabs(friction_force);
-    if (fs > 1e-200 && std::fabs(excess) > clear * scale) return excess > 0 ? JointBreak::shear : JointBreak::none;
-    const double tau = fs / area, sigma = fn / area;
-    return tau > 0 && tau >= cohesion + sigma * tan_friction ? JointBreak::shear : JointBreak::none;
-}
-
 namespace detail {
 
 /// The unbonded (or broken) law, PHYSICS.md 4.3, for one step whose normal increment is already in
@@ -227,8 +202,12 @@ inline JointBreak smooth_joint_update(SmoothJointState& s, const SmoothJointMode
 
     const double fn = s.fn - m.kn * area * dun;
     const Vec3 fs = fs_old - m.ks * area * dus;
-    const JointBreak mode =
-        bonded_joint_break(fn, norm(fs), area, m.tensile_strength, m.cohesion, tan.friction_bonded);
+    const double tau = norm(fs) / area, sigma = fn / area;
+    JointBreak mode = JointBreak::none;
+    if (fn < 0 && -sigma >= m.tensile_strength)
+        mode = JointBreak::tension;
+    else if (tau > 0 && tau >= m.cohesion + sigma * tan.friction_bonded)
+        mode = JointBreak::shear;
     if (mode == JointBreak::none) {
         s.fn = fn;
         s.fsx = fs.x, s.fsy = fs.y, s.fsz = fs.z;
