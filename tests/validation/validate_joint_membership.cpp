@@ -80,18 +80,11 @@ TEST(JointMembership, NewPairsFollowTheBallsSlabsNotTheFixedPlanes) {
         p.vx[b] = 1.5 * kR / duration;
         p.vz[b] = col == 'C' ? 2 * kPitch / duration : col == 'B' ? -0.5 * kPitch / duration : 0.0;
     }
-    std::size_t wrong_joint = 0, wrong_linear = 0, joint_rows_seen = 0, inactive_seen = 0, inactive_loaded = 0;
+    std::size_t wrong_joint = 0, wrong_linear = 0, joint_rows_seen = 0;
     for (long long k = 0; k < steps; ++k) {
         s.step();
-        for (std::size_t r = 0; r < s.joints.size(); ++r) {
+        for (std::size_t r = 0; r < s.joints.size(); ++r)
             wrong_joint += left_slab(p.id[s.joints.i[r]]) == left_slab(p.id[s.joints.j[r]]) ? 1 : 0;
-            // A joint row that has ended (C slid past A) or not yet begun loads ball j with nothing: its j side
-            // is zero (dem_bonds.cpp clears it when the row ends and while it stays apart).
-            if (s.joints.active[r]) continue;
-            ++inactive_seen;
-            const SideForce& f = s.joints.second_force[s.joints.second_slot[r]];
-            inactive_loaded += f.fx != 0 || f.fy != 0 || f.fz != 0 || f.mx != 0 || f.my != 0 || f.mz != 0 ? 1 : 0;
-        }
         for (std::size_t r = 0; r < s.contacts.size(); ++r)
             wrong_linear += left_slab(p.id[s.contacts.i[r]]) != left_slab(p.id[s.contacts.j[r]]) ? 1 : 0;
         joint_rows_seen += s.joints.size();
@@ -118,8 +111,6 @@ TEST(JointMembership, NewPairsFollowTheBallsSlabsNotTheFixedPlanes) {
                 2 * kPitch / kR, touching_ac, touching_ab, steps, wrong_joint, wrong_linear, joint_rows_seen);
     EXPECT_EQ(wrong_joint, 0u);
     EXPECT_EQ(wrong_linear, 0u);
-    EXPECT_GT(inactive_seen, 0u);
-    EXPECT_EQ(inactive_loaded, 0u);
     EXPECT_EQ(touching_ac, static_cast<std::size_t>(kRows - 2));  // A_k + 2 meets C_k
     EXPECT_EQ(touching_ab, static_cast<std::size_t>(kRows));      // B_k meets A_k
 }

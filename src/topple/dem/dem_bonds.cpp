@@ -149,13 +149,13 @@ struct BondStaging {
 
 }  // namespace
 
-void DemSystem::bond_forces(std::size_t b0, std::size_t b1, Dissipation& sum, std::vector<Crack>& out) {
+void DemSystem::bond_forces(std::size_t b0, std::size_t b1, double tan_friction, Dissipation& sum,
+                            std::vector<Crack>& out) {
     BondTable& t = bonds;
     const BallKinematics* kin = kinematics_.data();
     SideForce* first = first_side.data();
     const double step_dt = evaluating_kick_ ? dt : 0.0;
     const ParallelBondModel& model = settings.bond;
-    const double tan_friction = bond_tan_friction_;
     BondStaging st;
     for (std::size_t begin = t.first[b0]; begin < t.first[b1]; begin += kBondChunk) {
         const std::size_t end = std::min<std::size_t>(t.first[b1], begin + kBondChunk), count = end - begin;
@@ -205,7 +205,8 @@ void DemSystem::bond_forces(std::size_t b0, std::size_t b1, Dissipation& sum, st
     }
 }
 
-void DemSystem::joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, std::vector<Crack>& out) {
+void DemSystem::joint_forces(std::size_t b0, std::size_t b1, const SmoothJointTangents* tangents, Dissipation& sum,
+                             std::vector<Crack>& out) {
     JointTable& t = joints;
     const BallKinematics* kin = kinematics_.data();
     SideForce* first = first_side.data();
@@ -215,7 +216,7 @@ void DemSystem::joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, s
         const BallKinematics& A = kin[a];
         const BallKinematics& B = kin[b];
         const SmoothJointModel& law = settings.joints[t.set[k]].law;
-        const SmoothJointTangents& tan = joint_tangents_[t.set[k]];
+        const SmoothJointTangents& tan = tangents[t.set[k]];
         if (t.active[k] && !t.state[k].bonded) {
             // An unbonded joint contact ends (PHYSICS.md 4.3) when the balls have slid past each other along
             // the joint (their discs projected on the plane no longer overlap: tangential offset > R1 + R2;

@@ -427,10 +427,10 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
     SideForce* first = first_side.data();
     const bool bonded = bonds.size() > 0, jointed = joints.size() > 0;
     bond_keep_.assign(bonds.size(), 1);
-    bond_tan_friction_ = std::tan(settings.bond.friction_angle);
-    joint_tangents_.resize(settings.joints.size());
+    const double bond_tan_friction = std::tan(settings.bond.friction_angle);
+    std::vector<SmoothJointTangents> joint_tangents(settings.joints.size());
     for (std::size_t set = 0; set < settings.joints.size(); ++set)
-        joint_tangents_[set] = smooth_joint_tangents(settings.joints[set].law);
+        joint_tangents[set] = smooth_joint_tangents(settings.joints[set].law);
     // Work is split by balls: a chunk owns kBallChunk balls and all their rows as i (contiguous, the
     // rows are sorted by i), so it alone sums their i sides. Fixed chunks: the same sums for any
     // thread count.
@@ -522,8 +522,8 @@ DemSystem::Dissipation DemSystem::ball_contact_forces() {
                 }
             }
             // 4. The chunk's bonds and joint rows (dem_bonds.cpp), after its linear rows.
-            if (bonded) bond_forces(b0, b1, sum, chunk_cracks[chunk]);
-            if (jointed) joint_forces(b0, b1, sum, chunk_cracks[chunk]);
+            if (bonded) bond_forces(b0, b1, bond_tan_friction, sum, chunk_cracks[chunk]);
+            if (jointed) joint_forces(b0, b1, joint_tangents.data(), sum, chunk_cracks[chunk]);
             partial[chunk] = sum;
         }
     }

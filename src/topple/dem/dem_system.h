@@ -225,9 +225,11 @@ private:
     Dissipation ball_contact_forces();  ///< per ball-ball row; energies of the step, overlap fault
     Dissipation wall_contact_forces();  ///< per ball-wall row; same
     /// The bonds and joint rows whose ball i is in [b0, b1): adds their i sides to first_side, writes their
-    /// j sides, records breakages in `out` (dem_bonds.cpp).
-    void bond_forces(std::size_t b0, std::size_t b1, Dissipation& sum, std::vector<Crack>& out);
-    void joint_forces(std::size_t b0, std::size_t b1, Dissipation& sum, std::vector<Crack>& out);
+    /// j sides, records breakages in `out` (dem_bonds.cpp). The tangents of the friction angles (the bond's
+    /// tan(phi_b); each joint set's, by set) are taken once per force evaluation, not once per ball chunk.
+    void bond_forces(std::size_t b0, std::size_t b1, double tan_friction, Dissipation& sum, std::vector<Crack>& out);
+    void joint_forces(std::size_t b0, std::size_t b1, const SmoothJointTangents* tangents, Dissipation& sum,
+                      std::vector<Crack>& out);
     /// Classifies the Verlet pairs into linear and joint rows and merges both tables.
     void merge_with_joints(const SoaVector<uint32_t>& pi, const SoaVector<uint32_t>& pj);
     /// Stores every ball's slab of every joint set from the present centres (Particles::joint_slab).
@@ -247,10 +249,6 @@ private:
     bool kinematics_packed_ = false;  ///< step() packed kinematics_ for the next force evaluation
     bool outside_domain_ = false;     ///< step()'s first pass found a ball outside the domain
     std::vector<uint8_t> bond_keep_;  ///< per bond: 0 when it broke in this evaluation
-    /// tan(phi_b) of the bond and each joint set's tangents, taken once per force evaluation (not once per
-    /// ball chunk) by ball_contact_forces for bond_forces and joint_forces.
-    double bond_tan_friction_ = 0;
-    std::vector<SmoothJointTangents> joint_tangents_;
     bool evaluating_kick_ = false;    ///< compute_forces of a step (cracks and energies count) or a re-evaluation
 
     double max_radius_ = 0;
