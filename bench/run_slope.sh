@@ -8,6 +8,7 @@
 # share of each phase (phase_seconds) in A's last run.
 #   bench/run_slope.sh BIN_A BIN_B [PAIRS] [THREADS] [CPU]      (defaults 5 pairs, 1 thread, vCPU 1)
 #   bench/run_slope.sh build/bin/topple build/bin/topple 3 2    one build alone, 2 threads, 3 runs each
+#   BASE=DIR bench/run_slope.sh ...   reuse a slope built before (DIR/checkpoint; DIR is then kept, not rebuilt)
 # Both builds must read the same checkpoint version.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -21,16 +22,23 @@ echo "# A=$a B=$b pairs=$pairs threads=$threads ${pin[*]:-unpinned}; building th
 
 # 1. Build, then stop as the loading begins: the log's line "N balls, M walls, timestep ..." comes just before
 #    the loop, which handles SIGTERM by checkpointing where it is (the 3 s let it start: the first snapshot).
-"$b" run "$root/cases/bench_slope.toml" --out "$work/base" --threads 2 --quiet > "$work/build.log" 2>&1 &
-pid=$!
-until grep -q ' walls, timestep ' "$work/base/log.txt" 2> /dev/null; do
-  kill -0 "$pid" 2> /dev/null || { cat "$work/build.log"; echo "the build ended before its loading" >&2; exit 1; }
-  sleep 1
-done
-sleep 3
-kill -TERM "$pid"
-wait "$pid" || true  # 130: stopped, with its checkpoint
-[[ -f $work/base/checkpoint/checkpoint.bin ]] || { echo "no checkpoint in $work/base" >&2; exit 1; }
+#    With BASE set and its checkpoint there, that slope is used instead (built once by an earlier call).
+if [[ -n ${BASE:-} && -f $BASE/checkpoint/checkpoint.bin ]]; then
+  echo "# the slope of $BASE"
+  cp -r "$BASE" "$work/base"
+else
+  "$b" run "$root/cases/bench_slope.toml" --out "$work/base" --threads 2 --quiet > "$work/build.log" 2>&1 &
+  pid=$!
+  until grep -q ' walls, timestep ' "$work/base/log.txt" 2> /dev/null; do
+    kill -0 "$pid" 2> /dev/null || { cat "$work/build.log"; echo "the build ended before its loading" >&2; exit 1; }
+    sleep 1
+  done
+  sleep 3
+  kill -TERM "$pid"
+  wait "$pid" || true  # 130: stopped, with its checkpoint
+  [[ -f $work/base/checkpoint/checkpoint.bin ]] || { echo "no checkpoint in $work/base" >&2; exit 1; }
+  [[ -n ${BASE:-} ]] && cp -r "$work/base" "$BASE"
+fi
 
 speed() {  # speed BIN NAME -> particle-steps/s of one resumed copy
   rm -rf "$work/$2" && cp -r "$work/base" "$work/$2"

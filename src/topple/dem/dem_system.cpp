@@ -121,9 +121,7 @@ void DemSystem::rebuild_neighbors() {
     for (std::size_t b = 0; b < balls.size(); ++b) {
         for (std::size_t w = 0; w < walls.size(); ++w) {
             const Wall& wall = walls[w];
-            const double d = (balls.x[b] - wall.point.x) * wall.normal.x + (balls.y[b] - wall.point.y) * wall.normal.y +
-                             (balls.z[b] - wall.point.z) * wall.normal.z;
-            if (d < balls.radius[b] + settings.skin) {
+            if (wall_distance(wall, balls.position(b)) < balls.radius[b] + settings.skin) {
                 wb.push_back(static_cast<uint32_t>(b));
                 ww.push_back(static_cast<uint32_t>(w));
             }
@@ -632,9 +630,7 @@ DemSystem::Dissipation DemSystem::wall_contact_forces() {
                     const BallKinematics& B = kin[wc.ball[k]];
                     const Wall& wall = walls[wc.wall[k]];
                     const double nx = wall.normal.x, ny = wall.normal.y, nz = wall.normal.z;
-                    const double dist =
-                        (B.x - wall.point.x) * nx + (B.y - wall.point.y) * ny + (B.z - wall.point.z) * nz;
-                    const double overlap = B.r - dist;
+                    const double overlap = B.r - wall_distance(wall, {B.x, B.y, B.z});
                     const bool touching = overlap > 0;
                     fault |= touching & (overlap > overlap_limit * B.r);
                     const double l = B.r - 0.5 * overlap;
@@ -882,7 +878,7 @@ void DemSystem::check_faults() {
         for (std::size_t k = 0; k < wall_contacts.size(); ++k) {
             const uint32_t b = wall_contacts.ball[k];
             const Wall& w = walls[wall_contacts.wall[k]];
-            const double ov = p.radius[b] - dot(p.position(b) - w.point, w.normal);
+            const double ov = p.radius[b] - wall_distance(w, p.position(b));
             if (ov > settings.max_overlap * p.radius[b])
                 throw RunError(step_index, p.id[b],
                                "overlap of ball " + std::to_string(p.id[b]) + " with wall " + w.name + " is " +

@@ -37,6 +37,10 @@ struct Wall {
     double servo_measured = 0;
 };
 
+/// The signed distance of a point (a ball's centre) from the wall's plane along its normal: positive on the
+/// balls' side; a ball of radius R touches the wall when it is below R.
+inline double wall_distance(const Wall& wall, Vec3 centre) { return dot(centre - wall.point, wall.normal); }
+
 /// Six inward-facing planes of the box [lo, hi], named NAME.xmin, NAME.xmax, ... NAME.zmax.
 std::vector<Wall> box_walls(const std::string& name, Vec3 lo, Vec3 hi, Vec3 velocity, const LinearModel& contact);
 
