@@ -37,7 +37,7 @@ else
   kill -TERM "$pid"
   wait "$pid" || true  # 130: stopped, with its checkpoint
   [[ -f $work/base/checkpoint/checkpoint.bin ]] || { echo "no checkpoint in $work/base" >&2; exit 1; }
-  [[ -n ${BASE:-} ]] && cp -r "$work/base" "$BASE"
+  if [[ -n ${BASE:-} ]]; then mkdir -p "$BASE" && cp -r "$work/base/." "$BASE/"; fi
 fi
 
 speed() {  # speed BIN NAME -> particle-steps/s of one resumed copy
