@@ -5,10 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 
 #include "topple/config/load_case.h"
 #include "topple/dem/models/smooth_joint.h"
+#include "topple/scenario/lab_test.h"
 #include "topple/scenario/slope.h"
 
 using namespace topple;
@@ -116,4 +118,40 @@ TEST(SlopeBuilder, RigidBaseFixesTheWholeBase) {
     }
     EXPECT_EQ(fixed, report.fixed_balls);
     EXPECT_GT(fixed, 50);
+}
+
+TEST(SlopeBuilder, PackingCacheGivesTheFreshBalls) {
+    // A slope built from a cached packing (`--packing-cache`) is the slope built afresh, to the bit: the
+    // packing file keeps the masses and inertias the overlap reduction gave the balls (it recomputes them
+    // with r*r*r grouped otherwise than Particles::add), and the bulk density scale sums those masses.
+    // Format version 1 derived them again, and a quick slope of seed 2 from the cache failed at 91 g against
+    // 86 g fresh. The reference is the fresh build itself: the cache must not change what it caches.
+    const std::string cache = testing::TempDir() + "/slope_packing_cache";
+    std::filesystem::remove_all(cache);
+    Case c = load_case(kCase, {"slope.bulk_density=2430.0", "slope.equilibrium_cycles=200"});
+    Case block = c;
+    block.dem.gravity = {};
+    PackingReport fresh_report, written_report, read_report;
+    const dem::DemSystem fresh = pack_lab_box(block, fresh_report);
+    ASSERT_GT(fresh_report.steps, 1000) << "no overlap reduction rounds: the test would not see the masses";
+    const dem::DemSystem written = pack_lab_box(block, written_report, cache);
+    const dem::DemSystem read = pack_lab_box(block, read_report, cache);
+    ASSERT_EQ(std::distance(std::filesystem::directory_iterator(cache), std::filesystem::directory_iterator()), 1);
+    for (const dem::DemSystem* s : {&written, &read}) {
+        EXPECT_EQ(s->balls.x, fresh.balls.x);
+        EXPECT_EQ(s->balls.radius, fresh.balls.radius);
+        EXPECT_EQ(s->balls.density, fresh.balls.density);
+        EXPECT_EQ(s->balls.mass, fresh.balls.mass);
+        EXPECT_EQ(s->balls.inv_mass, fresh.balls.inv_mass);
+        EXPECT_EQ(s->balls.inv_inertia, fresh.balls.inv_inertia);
+    }
+    EXPECT_EQ(read_report.porosity, fresh_report.porosity);
+    EXPECT_EQ(read_report.steps, fresh_report.steps);
+
+    SlopeReport a, b;
+    const dem::DemSystem slope_fresh = build_slope(c, a);
+    const dem::DemSystem slope_cached = build_slope(c, b, cache);
+    EXPECT_EQ(a.ball_density, b.ball_density);
+    EXPECT_EQ(slope_cached.balls.mass, slope_fresh.balls.mass);
+    EXPECT_EQ(slope_cached.balls.x, slope_fresh.balls.x);
 }

@@ -3,6 +3,7 @@
 #include <xxhash.h>
 
 #include <cstring>
+#include <fstream>
 #include <stdexcept>
 
 #include "topple/io/atomic_file.h"
@@ -55,13 +56,23 @@ void write_packing_file(const std::string& path, const std::string& identity, co
     put(payload, porosity), put(payload, coordination), put(payload, steps);
     put<uint64_t>(payload, balls.size());
     put_column(payload, balls.id);
-    for (const SoaVector<double>* v : {&balls.x, &balls.y, &balls.z, &balls.radius, &balls.density})
+    for (const SoaVector<double>* v : {&balls.x, &balls.y, &balls.z, &balls.radius, &balls.density, &balls.mass,
+                                       &balls.inv_mass, &balls.inv_inertia})
         put_column(payload, *v);
     std::string head(kMagic, 8);
     put(head, kPackingFileVersion);
     put<uint64_t>(head, payload.size());
     put<uint64_t>(head, XXH64(payload.data(), payload.size(), 0));
     write_file_atomic(path, {head, payload});
+}
+
+uint32_t packing_file_version(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    char head[12];
+    if (!in.read(head, sizeof head) || std::memcmp(head, kMagic, 8) != 0) return 0;
+    uint32_t version;
+    std::memcpy(&version, head + 8, 4);
+    return version;
 }
 
 PackingFile read_packing_file(const std::string& path) {
@@ -88,14 +99,20 @@ PackingFile read_packing_file(const std::string& path) {
     r.take(f.identity.data(), chars);
     f.porosity = r.get<double>(), f.coordination = r.get<double>(), f.steps = r.get<long long>();
     const uint64_t n = r.get<uint64_t>();
-    if (n > size / (6 * sizeof(double))) throw std::runtime_error(path + " is damaged: implausible ball count");
+    if (n > size / (9 * sizeof(double))) throw std::runtime_error(path + " is damaged: implausible ball count");
     std::vector<long long> id;
-    std::vector<double> x, y, z, radius, density;
+    std::vector<double> x, y, z, radius, density, mass, inv_mass, inv_inertia;
     r.get_column(id, n);
-    for (std::vector<double>* v : {&x, &y, &z, &radius, &density}) r.get_column(*v, n);
+    for (std::vector<double>* v : {&x, &y, &z, &radius, &density, &mass, &inv_mass, &inv_inertia}) r.get_column(*v, n);
     if (r.at != bytes.size()) throw std::runtime_error(path + " is damaged: bytes after the balls");
-    // Through Particles::add, so that the mass and inertia are those the packing's balls had (the same formula).
-    for (std::size_t b = 0; b < n; ++b) f.balls.add(id[b], {x[b], y[b], z[b]}, {}, {}, radius[b], density[b]);
+    // The mass and inertia as the packing left them, not derived again: the overlap reduction
+    // (scenario/packing.cpp) recomputes them with r*r*r grouped otherwise than Particles::add does, and a
+    // consumer that sums the masses (the slope's bulk density scale) must see the same bits as without the
+    // cache (format version 1 derived them again, and a slope from the cache differed from a fresh one).
+    for (std::size_t b = 0; b < n; ++b) {
+        f.balls.add(id[b], {x[b], y[b], z[b]}, {}, {}, radius[b], density[b]);
+        f.balls.mass[b] = mass[b], f.balls.inv_mass[b] = inv_mass[b], f.balls.inv_inertia[b] = inv_inertia[b];
+    }
     return f;
 }
 

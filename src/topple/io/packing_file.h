@@ -1,6 +1,6 @@
 #pragma once
 // A packed box kept on disk (`--packing-cache DIR`, scenario/lab_test.h pack_lab_box): the balls a packing
-// left (id, centre, radius, density, in their order) with the text of the inputs that made them, so that a
+// left (id, centre, radius, density, mass, 1/mass, 1/inertia, in their order) with the text of the inputs that made them, so that a
 // later run of the same inputs (another round of a calibration, a slope of another rock) starts from the
 // same balls without packing again. Layout as the checkpoint's: magic "TOPPLEPK", format version (uint32),
 // payload size (uint64), XXH64 of the payload (uint64), payload. A damaged or foreign file is refused.
@@ -10,18 +10,23 @@
 
 namespace topple::io {
 
-inline constexpr uint32_t kPackingFileVersion = 1;
+// 2: the mass, 1/mass and 1/inertia are stored as the packing left them (1 derived them again from the
+// radius and density, which differed in the last bit for a ball whose radius the overlap reduction scaled).
+inline constexpr uint32_t kPackingFileVersion = 2;
 
 struct PackingFile {
     std::string identity;     ///< the inputs' text (scenario/lab_test.cpp packing_identity)
     double porosity = -1, coordination = -1;
     long long steps = 0;      ///< DEM steps the packing took
-    dem::Particles balls;     ///< at rest, free (consumers take the centres, radii and densities)
+    dem::Particles balls;     ///< at rest, free, with the mass and inertia the packing gave them
 };
 
-/// Writes the balls' id, centre, radius and density, with the identity and the packing's report, atomically.
+/// Writes the balls' id, centre, radius, density, mass and inverse mass and inertia, with the identity and the packing's report, atomically.
 void write_packing_file(const std::string& path, const std::string& identity, const dem::Particles& balls,
                         double porosity, double coordination, long long steps);
+
+/// The format version of a packing file, or 0 when it is not one (no TOPPLEPK header or too short).
+uint32_t packing_file_version(const std::string& path);
 
 /// Reads and verifies a packing file. Throws std::runtime_error with the reason (not one, version, size, checksum).
 PackingFile read_packing_file(const std::string& path);

@@ -36,8 +36,9 @@ std::vector<dem::Wall> lab_platens(const Case& c, Vec3 bottom_point, Vec3 top_po
 /// Deterministic: the same case gives the same packing, so a calibration packs once and every round (and every
 /// later run of the lab case) starts from the same balls. With a `cache_dir` (`--packing-cache DIR`) the balls
 /// are read from DIR/<hash of packing_identity>.packing when it holds them, else packed and written there
-/// (io/packing_file.h); only their centres, radii and densities are kept, which is all a specimen or a slope
-/// takes from them, so a run gives the same bits with or without the cache.
+/// (io/packing_file.h) with the mass and inertia the packing gave them, so a run gives the same bits with or
+/// without the cache (the slope's density scale sums the packed masses). A file of an older format is packed
+/// again and written over.
 dem::DemSystem pack_lab_box(const Case& c, PackingReport& packing, const std::string& cache_dir = {});
 
 /// The text of every input that decides pack_lab_box's balls: run.seed, [particles] (the box included),
