@@ -6,11 +6,20 @@
 // rebuild per rebuild, the wall rows per wall row.
 // The whole-case comparisons with LIGGGHTS and Yade are bench/run_granular.sh and bench/run_bonded.sh; these
 // are for kernel work.
+// BM_RebuildSlope times the neighbour-list rebuild alone (DemSystem::rebuild_neighbors: the grid search, the
+// linear and joint tables' merge, the wall rows, the gather indices) on a state read from a checkpoint, e.g. the
+// paper-scale slope that bench/run_slope.sh builds (BASE=DIR keeps it): TOPPLE_BENCH_CHECKPOINT=DIR/checkpoint/
+// checkpoint.bin (skipped without it). The same state each time: every pair is carried.
 //   build/bin/bench_dem_step [--benchmark_repetitions=5]
 #include <benchmark/benchmark.h>
 
+#include <cstdlib>
+
 #include "topple/config/load_case.h"
+#include "topple/io/atomic_file.h"
+#include "topple/io/checkpoint.h"
 #include "topple/scenario/build_system.h"
+#include "topple/scenario/slope.h"
 
 #ifndef TOPPLE_SOURCE_DIR
 #define TOPPLE_SOURCE_DIR "."
@@ -61,3 +70,30 @@ BENCHMARK(BM_DemStepBonded)->Unit(benchmark::kMillisecond);
 }  // namespace
 
 BENCHMARK_MAIN();
+
+void BM_RebuildSlope(benchmark::State& state) {
+    const char* path = std::getenv("TOPPLE_BENCH_CHECKPOINT");
+    if (path == nullptr) {
+        state.SkipWithError("set TOPPLE_BENCH_CHECKPOINT to a slope run's checkpoint/checkpoint.bin");
+        return;
+    }
+    topple::io::Checkpoint ck = topple::io::read_checkpoint(path);
+    // As `topple resume` does: the settings and walls from the case stored in the checkpoint.
+    const std::string case_path = std::string(path) + ".bench.toml";
+    topple::io::write_file_atomic(case_path, ck.case_toml);
+    const topple::Case c = topple::load_case(case_path, {}, topple::CaseUse::resume);
+    topple::dem::DemSystem sys = std::move(ck.system);
+    const topple::Vec3 gravity = sys.settings.gravity;
+    sys.settings = topple::scenario::make_settings(c);
+    sys.settings.gravity = gravity;
+    std::vector<topple::dem::Wall> walls = topple::scenario::slope_walls(c);
+    for (std::size_t w = 0; w < walls.size() && w < sys.walls.size(); ++w) walls[w].point = sys.walls[w].point;
+    sys.walls = std::move(walls);
+    sys.initialize(/*restored=*/true);
+    for (auto _ : state) sys.rebuild_neighbors();
+    state.counters["balls"] = static_cast<double>(sys.balls.size());
+    state.counters["linear_rows"] = static_cast<double>(sys.contacts.size());
+    state.counters["joint_rows"] = static_cast<double>(sys.joints.size());
+    state.counters["wall_rows"] = static_cast<double>(sys.wall_contacts.size());
+}
+BENCHMARK(BM_RebuildSlope)->Unit(benchmark::kMillisecond);

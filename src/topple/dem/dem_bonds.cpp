@@ -347,7 +347,7 @@ std::size_t DemSystem::install_bonds(const BondInstallation& spec) {
     // Search pairs out to the largest installation gap, which may exceed the Verlet skin.
     const double search_skin = std::max(settings.skin, spec.gap_ratio * max_radius_);
     NeighborGrid search;
-    search.configure(settings.domain_min, settings.domain_max, max_radius_, search_skin, balls.size());
+    search.configure(max_radius_, search_skin, balls.size());
     SoaVector<uint32_t> pi, pj;
     search.find_pairs(balls, search_skin, pi, pj);
     // The joints are installed now: each ball's slab of each set is fixed from its present centre.

@@ -51,7 +51,7 @@ inline double kick_with_drag(double& v, double f, double beta, double u, double 
 void DemSystem::initialize(bool restored) {
     max_radius_ = radius_bound;
     for (double r : balls.radius) max_radius_ = std::max(max_radius_, r);
-    grid_.configure(settings.domain_min, settings.domain_max, max_radius_, settings.skin, balls.size());
+    grid_.configure(max_radius_, settings.skin, balls.size());
     // The rolling-moment columns exist only where a law has rolling resistance (a checkpoint restores
     // them with the same settings).
     contacts.rolling = settings.contact.rolling_friction > 0;

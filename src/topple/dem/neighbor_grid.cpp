@@ -7,17 +7,35 @@
 
 namespace topple::dem {
 
-void NeighborGrid::configure(Vec3 lo, Vec3 hi, double r_max, double skin, std::size_t balls) {
-    double cell = 2.0 * r_max + skin;
+void NeighborGrid::configure(double r_max, double skin, std::size_t balls) {
+    min_cell_ = 2.0 * r_max + skin;
+    // Keep the number of cells near the number of balls at most (a sparse set in a big box).
+    max_cells_ = std::max<double>(64.0, 4.0 * static_cast<double>(balls));
+}
+
+void NeighborGrid::cover(const Particles& p) {
+    // The bounding box of the centres (a non-finite centre is left out: comparisons with NaN are false;
+    // cell_of clamps it). It lies within the domain but for one step's motion: a ball that leaves the
+    // domain stops the run (DemSystem::check_faults).
+    Vec3 lo{0, 0, 0}, hi{0, 0, 0};
+    if (p.size() > 0) lo = hi = p.position(0);
+    for (std::size_t b = 1; b < p.size(); ++b) {
+        if (p.x[b] < lo.x) lo.x = p.x[b];
+        if (p.x[b] > hi.x) hi.x = p.x[b];
+        if (p.y[b] < lo.y) lo.y = p.y[b];
+        if (p.y[b] > hi.y) hi.y = p.y[b];
+        if (p.z[b] < lo.z) lo.z = p.z[b];
+        if (p.z[b] > hi.z) hi.z = p.z[b];
+    }
+    double cell = min_cell_;
     const Vec3 size = hi - lo;
-    // Keep the number of cells near the number of balls at most (a sparse set in a big domain).
-    const double max_cells = std::max<double>(64.0, 4.0 * static_cast<double>(balls));
-    while ((size.x / cell + 1) * (size.y / cell + 1) * (size.z / cell + 1) > max_cells) cell *= 1.25;
+    while ((size.x / cell + 1) * (size.y / cell + 1) * (size.z / cell + 1) > max_cells_) cell *= 1.25;
     lo_ = lo;
     inv_cell_ = 1.0 / cell;
-    nx_ = std::max(1, static_cast<int>(std::ceil(size.x * inv_cell_)));
-    ny_ = std::max(1, static_cast<int>(std::ceil(size.y * inv_cell_)));
-    nz_ = std::max(1, static_cast<int>(std::ceil(size.z * inv_cell_)));
+    // The last cell holds the box's far face (cell_of clamps): floor + 1 cells along each axis.
+    nx_ = std::max(1, static_cast<int>(size.x * inv_cell_) + 1);
+    ny_ = std::max(1, static_cast<int>(size.y * inv_cell_) + 1);
+    nz_ = std::max(1, static_cast<int>(size.z * inv_cell_) + 1);
 }
 
 int NeighborGrid::cell_of(double x, double y, double z) const {
@@ -31,6 +49,7 @@ int NeighborGrid::cell_of(double x, double y, double z) const {
 void NeighborGrid::find_pairs(const Particles& p, double skin, SoaVector<uint32_t>& pi,
                               SoaVector<uint32_t>& pj) {
     const std::size_t n = p.size();
+    cover(p);
     const std::size_t ncells = static_cast<std::size_t>(nx_) * ny_ * nz_;
     // Counting sort of the balls by cell; within a cell, balls stay in index order.
     ball_cell_.resize(n);
