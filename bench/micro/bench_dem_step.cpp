@@ -14,6 +14,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
+#include <filesystem>
 
 #include "topple/config/load_case.h"
 #include "topple/io/atomic_file.h"
@@ -79,7 +80,7 @@ void BM_RebuildSlope(benchmark::State& state) {
     }
     topple::io::Checkpoint ck = topple::io::read_checkpoint(path);
     // As `topple resume` does: the settings and walls from the case stored in the checkpoint.
-    const std::string case_path = std::string(path) + ".bench.toml";
+    const std::string case_path = (std::filesystem::temp_directory_path() / "topple_bench_rebuild.toml").string();
     topple::io::write_file_atomic(case_path, ck.case_toml);
     const topple::Case c = topple::load_case(case_path, {}, topple::CaseUse::resume);
     topple::dem::DemSystem sys = std::move(ck.system);

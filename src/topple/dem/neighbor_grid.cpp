@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "topple/core/parallel.h"
 
@@ -17,9 +18,9 @@ void NeighborGrid::cover(const Particles& p) {
     // The bounding box of the centres (a non-finite centre is left out: comparisons with NaN are false;
     // cell_of clamps it). It lies within the domain but for one step's motion: a ball that leaves the
     // domain stops the run (DemSystem::check_faults).
-    Vec3 lo{0, 0, 0}, hi{0, 0, 0};
-    if (p.size() > 0) lo = hi = p.position(0);
-    for (std::size_t b = 1; b < p.size(); ++b) {
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    Vec3 lo{inf, inf, inf}, hi{-inf, -inf, -inf};
+    for (std::size_t b = 0; b < p.size(); ++b) {
         if (p.x[b] < lo.x) lo.x = p.x[b];
         if (p.x[b] > hi.x) hi.x = p.x[b];
         if (p.y[b] < lo.y) lo.y = p.y[b];
@@ -27,6 +28,7 @@ void NeighborGrid::cover(const Particles& p) {
         if (p.z[b] < lo.z) lo.z = p.z[b];
         if (p.z[b] > hi.z) hi.z = p.z[b];
     }
+    if (!(lo.x <= hi.x && lo.y <= hi.y && lo.z <= hi.z)) lo = hi = Vec3{0, 0, 0};  // no ball, or none finite
     double cell = min_cell_;
     const Vec3 size = hi - lo;
     while ((size.x / cell + 1) * (size.y / cell + 1) * (size.z / cell + 1) > max_cells_) cell *= 1.25;

@@ -3,7 +3,6 @@
 #include <xxhash.h>
 
 #include <cstring>
-#include <fstream>
 #include <stdexcept>
 
 #include "topple/io/atomic_file.h"
@@ -66,15 +65,6 @@ void write_packing_file(const std::string& path, const std::string& identity, co
     write_file_atomic(path, {head, payload});
 }
 
-uint32_t packing_file_version(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    char head[12];
-    if (!in.read(head, sizeof head) || std::memcmp(head, kMagic, 8) != 0) return 0;
-    uint32_t version;
-    std::memcpy(&version, head + 8, 4);
-    return version;
-}
-
 PackingFile read_packing_file(const std::string& path) {
     const std::string bytes = read_file(path);
     if (bytes.size() < kHeaderSize || std::memcmp(bytes.data(), kMagic, 8) != 0)
@@ -84,6 +74,9 @@ PackingFile read_packing_file(const std::string& path) {
     std::memcpy(&version, bytes.data() + 8, 4);
     std::memcpy(&size, bytes.data() + 12, 8);
     std::memcpy(&hash, bytes.data() + 20, 8);
+    if (version >= 1 && version < kPackingFileVersion)
+        throw PackingFileOutdated(path + " is a packing file of format version " + std::to_string(version) +
+                                  "; this topple writes version " + std::to_string(kPackingFileVersion));
     if (version != kPackingFileVersion)
         throw std::runtime_error(path + " is a packing file of format version " + std::to_string(version) +
                                  "; this topple reads version " + std::to_string(kPackingFileVersion));

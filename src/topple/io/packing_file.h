@@ -4,6 +4,7 @@
 // later run of the same inputs (another round of a calibration, a slope of another rock) starts from the
 // same balls without packing again. Layout as the checkpoint's: magic "TOPPLEPK", format version (uint32),
 // payload size (uint64), XXH64 of the payload (uint64), payload. A damaged or foreign file is refused.
+#include <stdexcept>
 #include <string>
 
 #include "topple/dem/particles.h"
@@ -25,10 +26,13 @@ struct PackingFile {
 void write_packing_file(const std::string& path, const std::string& identity, const dem::Particles& balls,
                         double porosity, double coordination, long long steps);
 
-/// The format version of a packing file, or 0 when it is not one (no TOPPLEPK header or too short).
-uint32_t packing_file_version(const std::string& path);
+/// Thrown by read_packing_file for a file of an older format version: a cache treats it as a miss.
+struct PackingFileOutdated : std::runtime_error {
+    using std::runtime_error::runtime_error;
+};
 
-/// Reads and verifies a packing file. Throws std::runtime_error with the reason (not one, version, size, checksum).
+/// Reads and verifies a packing file. Throws PackingFileOutdated for an older format version, else
+/// std::runtime_error with the reason (not one, a newer version, size, checksum).
 PackingFile read_packing_file(const std::string& path);
 
 }  // namespace topple::io

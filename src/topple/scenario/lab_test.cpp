@@ -87,14 +87,16 @@ dem::DemSystem pack_lab_box(const Case& c, PackingReport& packing, const std::st
     const std::string path = fmt::format("{}/{:016x}.packing", cache_dir, XXH64(identity.data(), identity.size(), 0));
     // A file of an older format is a miss: packed again and written over (a cache, not a record). Any other
     // file there is read, and refused if it is damaged or foreign (read_packing_file says why).
-    const uint32_t version = std::filesystem::exists(path) ? io::packing_file_version(path) : 0;
-    if (std::filesystem::exists(path) && !(version >= 1 && version < io::kPackingFileVersion)) {
-        io::PackingFile f = io::read_packing_file(path);
-        if (f.identity == identity) {
-            dem::DemSystem s;
-            s.balls = std::move(f.balls);
-            packing.porosity = f.porosity, packing.coordination = f.coordination, packing.steps = f.steps;
-            return s;
+    if (std::filesystem::exists(path)) {
+        try {
+            io::PackingFile f = io::read_packing_file(path);
+            if (f.identity == identity) {
+                dem::DemSystem s;
+                s.balls = std::move(f.balls);
+                packing.porosity = f.porosity, packing.coordination = f.coordination, packing.steps = f.steps;
+                return s;
+            }
+        } catch (const io::PackingFileOutdated&) {
         }
     }
     dem::DemSystem s = pack_lab_box_afresh(c, packing);
