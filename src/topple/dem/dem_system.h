@@ -70,8 +70,9 @@ struct alignas(32) BallKinematics {
 
 /// Rows of the contact and bond tables are sorted by ball i, so ball j is anywhere in the array: the
 /// gathers ask for its kinematics (both cache lines) this many rows ahead, so that the misses overlap
-/// (docs/BENCHMARKS.md: x1.05 granular, x1.10 bonded with the bond columns, x1.02 in the bond gather).
-inline constexpr std::size_t kPrefetchRows = 8;
+/// (docs/BENCHMARKS.md: x1.05 granular, x1.10 bonded with the bond columns, x1.02 in the bond gather; 16 rows
+/// instead of 8 took 4 % off a granular step, 2026-12-25).
+inline constexpr std::size_t kPrefetchRows = 16;
 inline void prefetch_kinematics(const BallKinematics* ball) {
     const char* bytes = reinterpret_cast<const char*>(ball);
     __builtin_prefetch(bytes), __builtin_prefetch(bytes + 64);
