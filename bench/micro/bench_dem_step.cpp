@@ -20,7 +20,7 @@
 #include "topple/io/atomic_file.h"
 #include "topple/io/checkpoint.h"
 #include "topple/scenario/build_system.h"
-#include "topple/scenario/slope.h"
+#include "topple/scenario/run.h"
 
 #ifndef TOPPLE_SOURCE_DIR
 #define TOPPLE_SOURCE_DIR "."
@@ -68,10 +68,6 @@ BENCHMARK(BM_DemStep)->Unit(benchmark::kMillisecond);
 void BM_DemStepBonded(benchmark::State& state) { run_bed(state, bed("bench_bonded.toml", true)); }
 BENCHMARK(BM_DemStepBonded)->Unit(benchmark::kMillisecond);
 
-}  // namespace
-
-BENCHMARK_MAIN();
-
 void BM_RebuildSlope(benchmark::State& state) {
     const char* path = std::getenv("TOPPLE_BENCH_CHECKPOINT");
     if (path == nullptr) {
@@ -84,13 +80,7 @@ void BM_RebuildSlope(benchmark::State& state) {
     topple::io::write_file_atomic(case_path, ck.case_toml);
     const topple::Case c = topple::load_case(case_path, {}, topple::CaseUse::resume);
     topple::dem::DemSystem sys = std::move(ck.system);
-    const topple::Vec3 gravity = sys.settings.gravity;
-    sys.settings = topple::scenario::make_settings(c);
-    sys.settings.gravity = gravity;
-    std::vector<topple::dem::Wall> walls = topple::scenario::slope_walls(c);
-    for (std::size_t w = 0; w < walls.size() && w < sys.walls.size(); ++w) walls[w].point = sys.walls[w].point;
-    sys.walls = std::move(walls);
-    sys.initialize(/*restored=*/true);
+    topple::scenario::restore_under_case(c, sys);
     for (auto _ : state) sys.rebuild_neighbors();
     state.counters["balls"] = static_cast<double>(sys.balls.size());
     state.counters["linear_rows"] = static_cast<double>(sys.contacts.size());
@@ -98,3 +88,7 @@ void BM_RebuildSlope(benchmark::State& state) {
     state.counters["wall_rows"] = static_cast<double>(sys.wall_contacts.size());
 }
 BENCHMARK(BM_RebuildSlope)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -10,6 +10,7 @@
 #include <numbers>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -1273,6 +1274,27 @@ int run_case(Case c, const RunOptions& options) {
     return step_loop(r);
 }
 
+void restore_under_case(const Case& c, dem::DemSystem& s) {
+    const Vec3 gravity = s.settings.gravity;
+    s.settings = make_settings(c);
+    s.settings.gravity = gravity;
+    std::vector<dem::Wall> walls = c.lab.test != LabTest::none ? lab_platens(c, {}, {})
+                                   : c.slope.enabled          ? slope_walls(c)
+                                                              : make_walls(c);
+    if (walls.size() != s.walls.size())
+        throw std::invalid_argument(fmt::format("the checkpoint has {} walls, its case {}", s.walls.size(), walls.size()));
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+        walls[w].point = s.walls[w].point, walls[w].velocity = s.walls[w].velocity;
+        walls[w].force = s.walls[w].force, walls[w].work = s.walls[w].work;
+    }
+    s.walls = std::move(walls);
+    for (uint16_t set : s.joints.set)
+        if (set >= s.settings.joints.size())
+            throw std::invalid_argument(fmt::format("the checkpoint has joint rows of set {}; its case has {} joint sets",
+                                                    set, s.settings.joints.size()));
+    s.initialize(/*restored=*/true);
+}
+
 int resume_run(const std::string& run_dir, int threads, bool quiet) {
     RunContext r;
     r.dir = run_dir;
@@ -1311,28 +1333,12 @@ int resume_run(const std::string& run_dir, int threads, bool quiet) {
     dem::DemSystem& s = r.sys;
     s = std::move(ck.system);
     r.checkpoint_step = s.step_index;
-    const Vec3 gravity = s.settings.gravity;
-    s.settings = make_settings(r.c);
-    s.settings.gravity = gravity;
-    std::vector<dem::Wall> walls = r.c.lab.test != LabTest::none ? lab_platens(r.c, {}, {})
-                                   : r.c.slope.enabled          ? slope_walls(r.c)
-                                                                : make_walls(r.c);
-    if (walls.size() != s.walls.size()) {
-        std::fprintf(stderr, "error: the checkpoint has %zu walls, its case %zu\n", s.walls.size(), walls.size());
+    try {
+        restore_under_case(r.c, s);
+    } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "error: %s\n", e.what());
         return kExitInputError;
     }
-    for (std::size_t w = 0; w < walls.size(); ++w) {
-        walls[w].point = s.walls[w].point, walls[w].velocity = s.walls[w].velocity;
-        walls[w].force = s.walls[w].force, walls[w].work = s.walls[w].work;
-    }
-    s.walls = std::move(walls);
-    for (uint16_t set : s.joints.set)
-        if (set >= s.settings.joints.size()) {
-            std::fprintf(stderr, "error: the checkpoint has joint rows of set %u; its case has %zu joint sets\n",
-                         static_cast<unsigned>(set), s.settings.joints.size());
-            return kExitInputError;
-        }
-    s.initialize(/*restored=*/true);
     r.log.info("topple resume {} at step {} of {} ({} threads)", run_dir, s.step_index, r.counters.steps_total,
                r.threads);
 

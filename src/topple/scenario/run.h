@@ -32,6 +32,12 @@ enum ExitCode { kExitOk = 0, kExitInputError = 2, kExitDiverged = 3, kExitInterr
 /// Runs the case from step 0. Returns an exit code; the messages go to stdout and RUN_DIR/log.txt.
 int run_case(Case c, const RunOptions& options);
 
+/// Makes a system read from a checkpoint ready to go on under its case, as `topple resume` does: the settings
+/// and walls from the case, the gravity and each wall's position, velocity, force and work from the checkpoint,
+/// then initialize(restored). Throws std::invalid_argument when the checkpoint's walls or joint sets do not fit
+/// the case.
+void restore_under_case(const Case& c, dem::DemSystem& s);
+
 /// Continues the run in `run_dir` from its checkpoint to the end the run was set up for.
 int resume_run(const std::string& run_dir, int threads, bool quiet = false);
 
