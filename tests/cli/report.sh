@@ -29,6 +29,11 @@ grep -q "| study_still | still | 1,000 | 70 | 72 g (softened rock, Table 5) | -2
 grep -q "| study_flow | flow (1 m/s) |" "$W/study/report.md" || fail "the flow row: $(cat "$W/study/report.md")"
 grep -q "| study_still | 0.7778 | 0.783 (72 / 92) |" "$W/study/report.md" || fail "the ratio to dry: $(cat "$W/study/report.md")"
 grep -q "^## Sweep sweep: contact.friction, dem.local_damping" "$W/study/report.md" || fail "the sweep's section: $(cat "$W/study/report.md")"
+# The seed's Figures 11 (with Figure 7's A and B) and 10 (energies against g: the dry and still runs have the
+# energy columns, the flow run has not and is left out of that figure).
+grep -q "](plots/study.png)" "$W/study/report.md" || fail "the study figure is not on the page"
+grep -q "](plots/study_energy.png)" "$W/study/report.md" || fail "the energy figure is not on the page"
+[[ -s "$W/study/plots/study_energy.png" ]] || fail "no plots/study_energy.png"
 ! grep -Eq "(src|href)=\"(https?:|//)" "$W/study/report.html" || fail "study/report.html links off the page"
 mkdir "$W/empty"
 set +e; "$TOPPLE" report "$W/empty" > /dev/null 2>&1; rc=$?; set -e

@@ -411,6 +411,43 @@ def sweep_figure(name, s, rows, path):
     return True
 
 
+def energy_figure(runs, path):
+    """The seed's Figure 10 from our runs: (A) kinetic, (B) friction and (C) strain energy, (D) cracks, against g
+    (stage ends, stages.csv). Runs without the energy columns are left out; False when none has them."""
+    have = [(name, st) for name, _, st in runs if st and "g" in st and "e_kinetic" in st]
+    if not have:
+        return False
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except Exception:
+        return False
+    fig, ax = plt.subplots(2, 2, figsize=(11, 8))
+    for name, st in have:
+        g = st["g"]
+        strain = [sum(st[k][i] for k in ("e_strain", "e_bond_strain", "e_joint_strain") if k in st)
+                  for i in range(len(g))]
+        ax[0, 0].plot(g, st["e_kinetic"], "o-", ms=3, label=name)
+        if "e_slip" in st:
+            ax[0, 1].plot(g, st["e_slip"], "o-", ms=3, label=name)
+        ax[1, 0].plot(g, strain, "o-", ms=3, label=name)
+        if "cracks" in st:
+            ax[1, 1].plot(g, st["cracks"], "o-", ms=3, label=name)
+    titles = ("(A) kinetic energy [J]", "(B) friction energy: dissipated by slip [J]",
+              "(C) strain energy: contacts, bonds and joints [J]", "(D) cracks")
+    for panel, title in zip(ax.flat, titles):
+        panel.set_title(title, fontsize=9)
+        panel.set_xlabel("g")
+        panel.grid(True, alpha=0.3)
+        panel.legend(fontsize=8)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
 def study_sweeps(page, out, folders):
     """Each sweep among the folders: its groups beside the seed noise, and its figure."""
     for folder in folders:
@@ -477,7 +514,10 @@ def study_report(out, folders):
                      {"dry": "1", "still": f"{PAPER_STILL_G / 92.0:.3f} (72 / 92)"}.get(condition(s), "below still's")]
                     for name, s, _ in runs])
     if runs and study_figure(runs, os.path.join(out, "plots", "study.png")):
-        page.image(out, os.path.join("plots", "study.png"), "the seed's Figure 11 from these runs")
+        page.image(out, os.path.join("plots", "study.png"),
+                   "the seed's Figure 11 from these runs (C and D are its Figure 7's curves, A and B against g)")
+    if runs and energy_figure(runs, os.path.join(out, "plots", "study_energy.png")):
+        page.image(out, os.path.join("plots", "study_energy.png"), "the seed's Figure 10 from these runs")
     study_sweeps(page, out, sweeps)
     for folder in folders:
         for p in ("slope.png", "flow.png"):
