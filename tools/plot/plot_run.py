@@ -901,7 +901,7 @@ def read_vti_cells(path):
 
 def plot_fluid(run, out, summary, case):
     """The fluid of the last snapshot in the x-z plane through the middle of y: the void fraction, the dynamic
-    pressure and the velocity (arrows) (the seed's Figure 10 draws the same over the slope)."""
+    pressure and the velocity (arrows)."""
     import glob
     import matplotlib.pyplot as plt
     import numpy as np
@@ -932,7 +932,7 @@ def plot_fluid(run, out, summary, case):
 
 
 def plot_flow(run, out, summary, case):
-    """A submerged slope under a flow (seed Figure 10, issue 14): the developed flow around the frozen slope at
+    """A submerged slope under a flow (issue 14's picture of the flow): the developed flow around the frozen slope at
     the first snapshot (step 0, before the loading), its speed with the velocity's direction, and the dynamic
     pressure, with the slope's outline drawn over both."""
     import glob
