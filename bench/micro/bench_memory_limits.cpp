@@ -15,6 +15,8 @@
 #include <random>
 #include <vector>
 
+#include "topple/dem/dem_system.h"
+
 namespace {
 
 // The size of an array in bytes, from the benchmark's argument in KiB.
@@ -43,18 +45,16 @@ void BM_StreamCopy(benchmark::State& state) {
     state.SetBytesProcessed(static_cast<int64_t>(state.iterations() * 2 * a.size() * sizeof(double)));
 }
 
-struct alignas(32) Record {  // the layout of dem::BallKinematics
-    double x, y, z, r, vx, vy, vz, m, wx, wy, wz, pad;
-};
+using topple::dem::BallKinematics;
 
 constexpr std::size_t kRecords = 25690;
 constexpr std::size_t kRows = 1 << 16;
-constexpr std::size_t kAhead = 16;  // dem::kPrefetchRows
 
-// Sums two fields of records read at random indices; range(0) = 1 asks for each record kAhead rows ahead, as
-// the gathers do.
+// Sums two fields of the gathers' records read at random indices; range(0) = 1 asks for each record
+// dem::kPrefetchRows rows ahead, as the gathers do.
 void BM_GatherRecords(benchmark::State& state) {
-    std::vector<Record> rec(kRecords);
+    using topple::dem::kPrefetchRows;
+    std::vector<BallKinematics> rec(kRecords);
     for (std::size_t b = 0; b < kRecords; ++b) rec[b] = {1e-3 * static_cast<double>(b), 0, 0, 1e-3, 1, 0, 0, 1, 0, 0, 0, 0};
     std::vector<uint32_t> j(kRows);
     std::mt19937 rng(7);
@@ -64,11 +64,8 @@ void BM_GatherRecords(benchmark::State& state) {
     for (auto _ : state) {
         double s = 0;
         for (std::size_t k = 0; k < kRows; ++k) {
-            if (prefetch && k + kAhead < kRows) {
-                const char* bytes = reinterpret_cast<const char*>(&rec[j[k + kAhead]]);
-                __builtin_prefetch(bytes), __builtin_prefetch(bytes + 64);
-            }
-            const Record& B = rec[j[k]];
+            if (prefetch && k + kPrefetchRows < kRows) topple::dem::prefetch_kinematics(&rec[j[k + kPrefetchRows]]);
+            const BallKinematics& B = rec[j[k]];
             s += B.x * B.r + B.vx * B.m;
         }
         benchmark::DoNotOptimize(s);

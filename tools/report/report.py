@@ -298,13 +298,30 @@ def read_stages(folder):
     return out
 
 
-def study_figure(runs, path):
-    """The seed's Figure 11 from our runs: (A) collapse load per run, (B) cracks, (C) A and (D) B against g."""
+def pyplot():
+    """matplotlib.pyplot on the Agg backend, or None when matplotlib is not there (the pages then go without
+    figures)."""
     try:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except Exception:
+        return None
+    return plt
+
+
+def save_figure(plt, fig, path):
+    """Lays out and writes a figure (the folder made if needed) and frees it."""
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def study_figure(runs, path):
+    """The seed's Figure 11 from our runs: (A) collapse load per run, (B) cracks, (C) A and (D) B against g."""
+    plt = pyplot()
+    if plt is None:
         return False
     fig, ax = plt.subplots(2, 2, figsize=(11, 8))
     names = [name for name, _, _ in runs]
@@ -337,10 +354,7 @@ def study_figure(runs, path):
         panel.legend(fontsize=8)
     ax[1, 0].set_ylabel("mm")
     ax[1, 1].set_ylabel("mm")
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(plt, fig, path)
     return True
 
 
@@ -366,11 +380,8 @@ def beyond_noise(a, b):
 def sweep_figure(name, s, rows, path):
     """Collapse load, first crack and damaged zone's height against the varied value (the seed's Figures 13-14):
     each point, and the group means with their standard deviation."""
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except Exception:
+    plt = pyplot()
+    if plt is None:
         return False
     keys = [k for k in s.get("keys", []) if len({r.get(k) for r in rows}) > 1]
     if len(keys) != 1:
@@ -404,10 +415,7 @@ def sweep_figure(name, s, rows, path):
         panel.grid(True, alpha=0.3)
         panel.legend(fontsize=8)
     fig.suptitle(f"{name}: against {key}")
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(plt, fig, path)
     return True
 
 
@@ -417,11 +425,8 @@ def energy_figure(runs, path):
     have = [(name, st) for name, _, st in runs if st and "g" in st and "e_kinetic" in st]
     if not have:
         return False
-    try:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except Exception:
+    plt = pyplot()
+    if plt is None:
         return False
     fig, ax = plt.subplots(2, 2, figsize=(11, 8))
     for name, st in have:
@@ -441,10 +446,7 @@ def energy_figure(runs, path):
         panel.set_xlabel("g")
         panel.grid(True, alpha=0.3)
         panel.legend(fontsize=8)
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(plt, fig, path)
     return True
 
 
