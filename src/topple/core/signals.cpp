@@ -18,4 +18,8 @@ void install_stop_handlers() {
 
 int stop_requested() { return g_stop; }
 
+void throw_if_stop_requested(const std::string& during) {
+    if (const int sig = g_stop) throw StopRequested(sig, during);
+}
+
 }  // namespace topple

@@ -1017,9 +1017,11 @@ void DemSystem::restart_energy_ledger() {
     energy_ledger.initial = e.kinetic_translation + e.kinetic_rotation + e.strain + e.bond_strain + e.joint_strain;
 }
 
-long long DemSystem::relax(double unbalanced_ratio_target, long long max_steps, long long check_every) {
+long long DemSystem::relax(double unbalanced_ratio_target, long long max_steps, long long check_every,
+                          const std::function<void()>& each_check) {
     long long steps = 0;
     while (steps < max_steps) {
+        if (each_check) each_check();
         for (long long q = 0; q < check_every; ++q) step();
         steps += check_every;
         if (unbalanced_force_ratio() < unbalanced_ratio_target) break;

@@ -4,6 +4,7 @@
 // Copyable: a scenario keeps a copy of the last good state to checkpoint it if a step goes wrong.
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "topple/core/vec3.h"
@@ -201,7 +202,10 @@ struct DemSystem {
     /// Steps, checking the unbalanced-force ratio every `check_every` steps, until it is below
     /// `unbalanced_ratio_target` or `max_steps` have been taken (rounded up to whole checks). Returns the
     /// number of steps taken.
-    long long relax(double unbalanced_ratio_target, long long max_steps, long long check_every = 100);
+    /// `each_check`, if given, is called before each check: a set-up passes one that throws on a stop signal
+    /// (core/signals.h), so that a long relaxation can be interrupted.
+    long long relax(double unbalanced_ratio_target, long long max_steps, long long check_every = 100,
+                    const std::function<void()>& each_check = {});
 
     /// The servo walls' velocities from the last forces (walls.h WallServo); nothing without one. Called at the
     /// end of every force evaluation; by hand after turning a servo on, for the next step.

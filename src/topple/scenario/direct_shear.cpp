@@ -7,6 +7,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "topple/core/signals.h"
 #include "topple/scenario/build_system.h"
 
 namespace topple::scenario {
@@ -62,7 +63,7 @@ DirectShearSpecimen build_direct_shear_specimen(const Case& c, const dem::DemSys
     // Relaxation at rest, as the other lab specimens (local damping at least 0.7, unbalanced ratio 1e-3).
     const double alpha = s.settings.local_damping;
     s.settings.local_damping = std::max(alpha, 0.7);
-    out.relax_steps = s.relax(1e-3, 20000);
+    out.relax_steps = s.relax(1e-3, 20000, 100, [] { throw_if_stop_requested("the specimen's relaxation"); });
     s.settings.local_damping = alpha;
 
     out.area = (c.particles.region_max.x - c.particles.region_min.x) * (c.particles.region_max.y - c.particles.region_min.y);

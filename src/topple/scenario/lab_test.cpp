@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "topple/config/load_case.h"
+#include "topple/core/signals.h"
 #include "topple/io/packing_file.h"
 
 namespace topple::scenario {
@@ -148,7 +149,7 @@ dem::DemSystem build_lab_specimen(const Case& c, const dem::DemSystem& packed, L
     bonds = install_bonds(c, s);
     const double alpha = s.settings.local_damping;
     s.settings.local_damping = std::max(alpha, 0.7);
-    g.relax_steps = s.relax(1e-3, 20000);
+    g.relax_steps = s.relax(1e-3, 20000, 100, [] { throw_if_stop_requested("the specimen's relaxation"); });
     s.settings.local_damping = alpha;
     g.cracks_before_loading = static_cast<long long>(s.cracks.size());
 

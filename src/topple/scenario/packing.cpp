@@ -8,6 +8,7 @@
 
 #include "topple/core/error.h"
 #include "topple/core/rng.h"
+#include "topple/core/signals.h"
 
 namespace topple::scenario {
 namespace {
@@ -147,10 +148,11 @@ ExpansionResult expand_radii(dem::DemSystem& sys, Vec3 lo, Vec3 hi, double start
         sys.rebuild_neighbors();
         // The stiffness grows with the radii (deformability: k ~ R): the step must follow it.
         if (sys.settings.timestep_auto) sys.dt = sys.estimate_timestep();
+        throw_if_stop_requested("the packing (radius expansion)");
         for (int s = 0; s < steps_per_stage; ++s, ++steps) sys.step();
     }
     // Relax to equilibrium: unbalanced-force ratio below 1e-3, checked every 100 steps.
-    steps += sys.relax(1e-3, relax_cap);
+    steps += sys.relax(1e-3, relax_cap, 100, [] { throw_if_stop_requested("the packing (its relaxation)"); });
     const double coordination = 2.0 * static_cast<double>(sys.active_contacts()) / static_cast<double>(n);
 
     // Back to the case's physics, at rest, at step 0. The packing's frictionless contact history is dropped:
@@ -197,6 +199,7 @@ OverlapReduction reduce_locked_in_overlap(dem::DemSystem& sys, Vec3 lo, Vec3 hi,
         }
         sys.rebuild_neighbors();
         if (sys.settings.timestep_auto) sys.dt = sys.estimate_timestep();
+        throw_if_stop_requested("the packing (its overlap reduction)");
         for (int s = 0; s < 500; ++s) sys.step();
         overlap = mean_relative_overlap(sys, touching);
     }

@@ -1068,6 +1068,7 @@ int develop_flow(RunContext& r) {
     const long long first = f.fluid().step_count();
     rep.flow_steady = false;
     while (f.fluid().time() - start < r.c.slope.flow_max_time) {
+        throw_if_stop_requested("the flow's development around the frozen slope");
         const coupling::ExchangeReport ex = f.advance_fixed(r.sys, f.fluid().stable_time_step(r.c.fluid.max_courant));
         ++r.fluid_exchanges;
         r.fluid_steps += ex.fluid_steps;
@@ -1138,6 +1139,13 @@ int choose_threads(int requested, const Case& c) {
 
 }  // namespace
 
+/// A stop signal during the set-up: before step 0 there is no state worth a checkpoint, so the run is to be
+/// started again (a sweep or a batch starts it afresh, as a point that has no checkpoint).
+int stopped_in_setup(RunContext& r, const StopRequested& e) {
+    r.log.info("{}, before step 0: nothing to resume; run the case again", e.what());
+    return kExitInterrupted;
+}
+
 int run_case(Case c, const RunOptions& options) {
     RunContext r;
     r.c = std::move(c);
@@ -1161,6 +1169,9 @@ int run_case(Case c, const RunOptions& options) {
     r.case_toml = resolved_toml(r.c);
     io::write_file_atomic(r.dir + "/case.resolved.toml", r.case_toml);
     r.log.info("topple run {} -> {} ({} threads)", r.c.file, r.dir, r.threads);
+    // A stop signal from here on ends the run cleanly: during the set-up (before step 0) with nothing to
+    // resume, in the time loop with a checkpoint.
+    install_stop_handlers();
 
     PackingReport packing;
     LabGeometry geometry;
@@ -1190,6 +1201,8 @@ int run_case(Case c, const RunOptions& options) {
     } catch (const InputError& e) {
         r.log.info("error: {}", e.what());
         return kExitInputError;
+    } catch (const StopRequested& e) {
+        return stopped_in_setup(r, e);
     } catch (const RunError& e) {
         // Packing, bonding and specimen preparation come before step 0: nothing to checkpoint yet.
         r.log.info("error: the preparation stage (packing, bonding, specimen) diverged at its step {} (ball id {}): {}",
@@ -1258,7 +1271,11 @@ int run_case(Case c, const RunOptions& options) {
                    r.c.fluid.void_fraction_min);
     }
     if (r.slope && r.fluid) {
-        if (const int failed = develop_flow(r)) return failed;
+        try {
+            if (const int failed = develop_flow(r)) return failed;
+        } catch (const StopRequested& e) {
+            return stopped_in_setup(r, e);
+        }
     }
     for (const std::string& w : r.c.warnings) r.log.info("{}", w);
     r.counters.checkpoint_every = r.c.ergun.enabled || r.shear ? 0 : r.c.output.checkpoint_every;

@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "topple/core/signals.h"
 #include "topple/coupling/fluid_coupling.h"
 #include "topple/scenario/lab_test.h"
 
@@ -145,7 +146,8 @@ dem::DemSystem build_slope(const Case& c, SlopeReport& report, const std::string
     const double alpha = s.settings.local_damping;
     s.settings.local_damping = std::max(alpha, 0.7);
     if (c.fluid.enabled) s.set_external_loads(coupling::still_water_loads(s.balls, c.fluid.density, s.settings.gravity));
-    report.equilibrium_cycles = s.relax(sl.equilibrium_ratio, sl.equilibrium_cycles);
+    report.equilibrium_cycles = s.relax(sl.equilibrium_ratio, sl.equilibrium_cycles, 100,
+                                        [] { throw_if_stop_requested("the slope's equilibrium at the first level"); });
     report.equilibrium_ratio = s.unbalanced_force_ratio();
     report.equilibrium_cracks = static_cast<long long>(s.cracks.size());
     s.settings.local_damping = alpha;
