@@ -20,4 +20,5 @@ grep -q "nothing to resume; run the case again" run/log.txt || fail "the log doe
 [[ ! -e run/checkpoint ]] || fail "a checkpoint was written before step 0"
 set +e; "$TOPPLE" resume run > resume.txt 2>&1; rc=$?; set -e
 [[ $rc -ne 0 ]] || fail "resume of a run stopped in its set-up succeeded"
+grep -q "has no checkpoint.*run its case again" resume.txt || fail "resume does not say how to start again: $(cat resume.txt)"
 echo "1 passed, 0 failed"

@@ -1321,6 +1321,12 @@ int resume_run(const std::string& run_dir, int threads, bool quiet) {
         ck = io::read_checkpoint(checkpoint_path(run_dir));
     } catch (const std::exception& e) {
         std::fprintf(stderr, "error: cannot resume %s: %s\n", run_dir.c_str(), e.what());
+        // A run stopped in its set-up wrote no checkpoint: say how to start it again (stopped_in_setup).
+        if (!fs::exists(checkpoint_path(run_dir)) && fs::exists(run_dir + "/case.resolved.toml"))
+            std::fprintf(stderr,
+                         "  %s has no checkpoint (a run stopped before step 0 writes none; its log.txt says so): run "
+                         "its case again, e.g. topple run %s/case.resolved.toml --out %s --force\n",
+                         run_dir.c_str(), run_dir.c_str(), run_dir.c_str());
         return kExitInputError;
     }
     // The case as the run resolved it, from the checkpoint itself (the original file may have changed).
