@@ -10,7 +10,8 @@ cd "$W"
 "$TOPPLE" run "$SRC/cases/slope_dry.toml" --out run --threads 1 --quiet > out.txt 2>&1 &
 pid=$!
 # The handlers are installed right after the log's first line.
-for _ in $(seq 100); do grep -q "topple run" run/log.txt 2> /dev/null && break; sleep 0.1; done
+for _ in $(seq 600); do grep -q "topple run" run/log.txt 2> /dev/null && break; sleep 0.1; done
+grep -q "topple run" run/log.txt 2> /dev/null || { kill -9 "$pid"; fail "the run wrote no log line in 60 s"; }
 sleep 1
 kill -TERM "$pid"
 set +e; wait "$pid"; rc=$?; set -e
