@@ -1137,14 +1137,14 @@ int choose_threads(int requested, const Case& c) {
     return t;
 }
 
-}  // namespace
-
 /// A stop signal during the set-up: before step 0 there is no state worth a checkpoint, so the run is to be
 /// started again (a sweep or a batch starts it afresh, as a point that has no checkpoint).
 int stopped_in_setup(RunContext& r, const StopRequested& e) {
     r.log.info("{}, before step 0: nothing to resume; run the case again", e.what());
     return kExitInterrupted;
 }
+
+}  // namespace
 
 int run_case(Case c, const RunOptions& options) {
     RunContext r;
