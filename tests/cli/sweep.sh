@@ -78,5 +78,8 @@ grep -q "^1,200000000,8,pending," "$W/long/sweep.csv" || fail "point 1 not pendi
 set +e; "$TOPPLE" sweep "$SRC/tests/cli/data/sweep_bad_value.toml" --out "$W/bad" > "$W/bad.txt" 2>&1; rc=$?; set -e
 [[ $rc -eq 2 ]] || fail "a bad sweep exited $rc"
 grep -q "local_damping" "$W/bad.txt" || fail "the refusal does not name the key: $(cat "$W/bad.txt")"
+# ... at the line of its list, with the case's own reason.
+grep -q "sweep_bad_value.toml:6: key 'sweep.vary.\"dem.local_damping\"': point 1 .*value 1.5 is out of range" "$W/bad.txt" ||
+  fail "the refusal does not point at the list's line: $(cat "$W/bad.txt")"
 [[ ! -e "$W/bad" ]] || fail "a refused sweep made its folder"
 echo "sweep: 8 points, continue, rerun of a lost point (bitwise), --point, --results, SIGTERM, refusal: passed"

@@ -507,6 +507,8 @@ TEST(ConfigLoad, OverrideErrorsNameSet) {
         {"run.steps=1.5", "run.steps", "expected an integer, found float 1.5"},
         {"walls[5].friction=0.1", "walls[5].friction", "'walls' has 2 elements: index 5 does not exist"},
         {"run.steps.x=1", "run.steps.x", "'run.steps' is not a table"},
+        {"walls.1.friction=0.1", "walls.1.friction", "'walls' is an array of tables: index it, e.g. walls\\[1\\]\\.friction"},
+        {"walls.friction=0.1", "walls.friction", "'walls' is an array of tables: index it, e.g. walls\\[0\\]\\.friction"},
         {"dem..timestep=1", "dem..timestep", "malformed key path"},
         {"dem.timestep", "", "is not of the form key.path=value"},
     };

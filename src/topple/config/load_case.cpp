@@ -187,7 +187,16 @@ void apply_override(TomlValue& root, const std::string& assignment) {
     std::string walked;
     for (std::size_t i = 0; i < steps.size(); ++i) {
         const KeyStep& s = steps[i];
-        if (!node->is_table()) override_error(path, "'" + walked + "' is not a table");
+        if (!node->is_table()) {
+            // A [[joints]]-style array of tables is indexed: say how, since "joints.0.spacing" is a natural guess.
+            const bool array_of_tables = node->is_array() && !node->as_array().empty() && node->as_array()[0].is_table();
+            if (!array_of_tables) override_error(path, "'" + walked + "' is not a table");
+            const bool numeric = s.key.find_first_not_of("0123456789") == std::string::npos;
+            std::string hint = walked + "[" + (numeric ? s.key : "0") + "]" + (numeric ? "" : "." + s.key);
+            for (std::size_t k = i + 1; k < steps.size(); ++k)
+                hint += "." + steps[k].key + (steps[k].index ? fmt::format("[{}]", *steps[k].index) : "");
+            override_error(path, fmt::format("'{}' is an array of tables: index it, e.g. {}", walked, hint));
+        }
         walked += (walked.empty() ? "" : ".") + s.key;
         auto& table = node->as_table();
         const bool last = i + 1 == steps.size();
@@ -1460,7 +1469,8 @@ SweepSpec load_sweep(const std::string& path) {
         s.seeds = static_cast<int>(t.integer("seeds", IntRange{1, 10000}, 1));
         s.zip = t.choice("combine", {"cross", "zip"}, "cross") == "zip";
         s.threads = static_cast<int>(t.integer("threads", IntRange{0, 4096}, 0));
-        if (const auto vary = t.optional_table("vary")) {
+        const std::optional<TableReader> vary = t.optional_table("vary");
+        if (vary) {
             std::size_t length = 0;
             for (const auto& [key, list] : vary->value().as_table()) {
                 if (!list.is_array() || list.as_array().empty()) {
@@ -1486,9 +1496,17 @@ SweepSpec load_sweep(const std::string& path) {
             try {
                 load_case(s.case_resolved, p.overrides);
             } catch (const InputError& e) {
-                throw InputError(path, 0, "sweep.vary",
-                                 fmt::format("point {} ({}) does not give a valid case: {}", p.index,
-                                             join(p.overrides, " "), e.what()));
+                const std::string point = fmt::format("point {} ({}) does not give a valid case: ", p.index,
+                                                      join(p.overrides, " "));
+                // A value refused as such is reported at its own list's line, with the refusal's own words; a
+                // refusal of a combination (or of the case's own keys under it) whole, at [sweep.vary].
+                const bool own_value =
+                    e.file() == override_source && std::find(s.keys.begin(), s.keys.end(), e.key()) != s.keys.end();
+                const std::string set_prefix = std::string(override_source) + ": key '" + e.key() + "': ";
+                const std::string what = e.what();
+                if (vary && own_value && what.rfind(set_prefix, 0) == 0)
+                    vary->fail(e.key(), point + what.substr(set_prefix.size()));
+                throw InputError(path, 0, "sweep.vary", point + what);
             }
         }
         return s;
