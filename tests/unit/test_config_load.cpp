@@ -1630,4 +1630,13 @@ TEST(ConfigLoad, FluidAndErgunCaseResolvesAndRoundTrips) {
     const Case drag = load_case(path, {"fluid.drag=\"koch_hill\"", "fluid.pressure_planes=[0.02, 0.04]"});
     EXPECT_EQ(drag.fluid.drag, topple::DragLaw::koch_hill);
     EXPECT_DOUBLE_EQ(drag.fluid.pressure_plane_low, 0.02);
+
+    // Cells of 3.3-4 mm hold balls of at most 1.1 mm across: no warning. 32 cells of 1 mm across x (the
+    // CSV's largest ball is 1.1 mm across; PHYSICS.md 8: the averaging needs cells of several diameters)
+    // warn at fluid.cells, once, for x alone.
+    EXPECT_TRUE(c.warnings.empty());
+    const Case fine = load_case(path, {"fluid.cells=[32, 8, 30]"});
+    ASSERT_EQ(fine.warnings.size(), 1u);
+    EXPECT_NE(fine.warnings[0].find("fluid.cells"), std::string::npos) << fine.warnings[0];
+    EXPECT_NE(fine.warnings[0].find("across x, less than one ball diameter"), std::string::npos) << fine.warnings[0];
 }

@@ -877,6 +877,30 @@ void warn_slope(const Source& source, const TomlValue& tree, const SlopeSection&
     }
 }
 
+/// A warning where a fluid cell is narrower than a ball across a direction with more than one cell: the
+/// closures (drag, the pressure gradient on a ball) are volume averages over cells holding several balls
+/// (PHYSICS.md 8: cells of about 3-5 diameters for the slope's coarse grid). The void fraction itself stays
+/// exact (sphere-cell overlap), but a cell smaller than a ball averages over less than one ball.
+void warn_fluid_cells(const TableReader& fluid, Case& c) {
+    double radius_max = c.particles.radius_max;
+    for (const ParticleInit& b : c.particles.initial) radius_max = std::max(radius_max, b.radius);
+    if (!(radius_max > 0)) return;
+    const char* axis = "xyz";
+    for (int d = 0; d < 3; ++d) {
+        if (c.fluid.cells[d] < 2) continue;
+        const double edge = (c.fluid.max[d] - c.fluid.min[d]) / static_cast<double>(c.fluid.cells[d]);
+        if (edge >= 2 * radius_max) continue;
+        try {
+            fluid.fail("cells", fmt::format("warning: the cells are {:.4g} m across {}, less than one ball diameter "
+                                            "({:.4g} m): the drag and buoyancy closures average over cells holding "
+                                            "several balls (PHYSICS.md 8: 3-5 diameters)",
+                                            edge, axis[d], 2 * radius_max));
+        } catch (const InputError& e) {
+            c.warnings.push_back(e.what());
+        }
+    }
+}
+
 /// [gravity_increase]: the centrifuge-style loading (seed 3.1.3; DESIGN.md "The gravity-increase protocol").
 GravityIncreaseSection read_gravity_increase(const TableReader& t) {
     t.refuse_unknown({"g0", "g_start", "g_step", "g_max", "stage_cycles", "cycle_cap", "early_stop",
@@ -1408,6 +1432,7 @@ Case load_case_unguarded(const std::string& path, const std::vector<std::string>
         c.particles.initial = load_particle_csv(c.particles.file_resolved, material_density, c.domain);
     }
     check_dem_limits(dem, c, material_density);
+    if (c.fluid.enabled) warn_fluid_cells(*root.optional_table("fluid"), c);
     return c;
 }
 

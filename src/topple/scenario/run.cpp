@@ -1169,6 +1169,7 @@ int run_case(Case c, const RunOptions& options) {
     r.case_toml = resolved_toml(r.c);
     io::write_file_atomic(r.dir + "/case.resolved.toml", r.case_toml);
     r.log.info("topple run {} -> {} ({} threads)", r.c.file, r.dir, r.threads);
+    for (const std::string& w : r.c.warnings) r.log.info("{}", w);  // before the set-up, which can take minutes
     // A stop signal from here on ends the run cleanly: during the set-up (before step 0) with nothing to
     // resume, in the time loop with a checkpoint.
     install_stop_handlers();
@@ -1277,7 +1278,6 @@ int run_case(Case c, const RunOptions& options) {
             return stopped_in_setup(r, e);
         }
     }
-    for (const std::string& w : r.c.warnings) r.log.info("{}", w);
     r.counters.checkpoint_every = r.c.ergun.enabled || r.shear ? 0 : r.c.output.checkpoint_every;
     r.counters.packing_porosity = packing.porosity;
     r.counters.packing_coordination = packing.coordination;
