@@ -931,6 +931,38 @@ std::pair<double, double> read_z_planes(const TableReader& t, const std::string&
 }
 
 /// [fluid] and its [fluid.boundary.<face>] tables (issue 12; PHYSICS.md 6-9).
+/// A fluid box with no face that lets water out (no pressure_outlet, no zero_gradient) is closed: the
+/// incompressible mixture's continuity (PHYSICS.md 6.1, d(eps)/dt + div(eps u) = 0, and d(eps)/dt sums to
+/// zero over a box whose balls stay inside) then has a solution only if the inlets' fluxes cancel at every
+/// instant. Otherwise the pressure solve would quietly drop the imbalance (it makes a singular system's
+/// right-hand side mean-free), so an unbalanced closed box is refused at its first inlet.
+void check_closed_box_inflow(const TableReader& inlet, const FluidSection& f) {
+    double net = 0, gross = 0;  // the inlets' flux into the box [m^3/s]
+    double ramp = -1;
+    bool ramps_differ = false;
+    for (int k = 0; k < 6; ++k) {
+        const FluidBoundarySpec& b = f.boundary[static_cast<std::size_t>(k)];
+        if (b.type == FluidBoundaryType::pressure_outlet || b.type == FluidBoundaryType::zero_gradient) return;
+        if (b.type != FluidBoundaryType::velocity_inlet || b.velocity == 0) continue;
+        const int a = k / 2, a1 = (a + 1) % 3, a2 = (a + 2) % 3;
+        const double flux = b.velocity * (f.max[a1] - f.min[a1]) * (f.max[a2] - f.min[a2]);
+        net += flux, gross += std::abs(flux);
+        if (ramp >= 0 && b.ramp_time != ramp) ramps_differ = true;
+        ramp = b.ramp_time;
+    }
+    if (std::abs(net) > 1e-9 * gross) {
+        inlet.fail("velocity",
+                   fmt::format("the fluid box has no pressure_outlet or zero_gradient face, so its inlets' net "
+                               "inflow must be zero; it is {:.4g} m3/s (into the box): make a face a "
+                               "pressure_outlet or zero_gradient, or balance the inlets",
+                               net));
+    }
+    if (ramps_differ) {
+        inlet.fail("ramp_time", "the fluid box has no pressure_outlet or zero_gradient face, so its inlets must "
+                                "ramp together (the same ramp_time) for their inflows to cancel while they rise");
+    }
+}
+
 FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
     t.refuse_unknown({"density", "viscosity", "formulation", "drag", "advection", "min", "max", "cells", "coupling_interval",
                       "max_courant", "void_fraction_min", "pressure_planes", "pressure_tolerance",
@@ -976,6 +1008,7 @@ FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
     const TableReader faces =
         t.optional_table("boundary").value_or(TableReader(t.source(), empty, t.key_path("boundary")));
     faces.refuse_unknown({"x_min", "x_max", "y_min", "y_max", "z_min", "z_max"});
+    int first_inlet = -1;  // the face where a closed box's unbalanced inlets are reported
     for (int k = 0; k < 6; ++k) {
         const auto face = faces.optional_table(kFluidFaceNames[k]);
         if (!face) continue;
@@ -991,6 +1024,7 @@ FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
             face->refuse_unknown({"type", "velocity", "ramp_time"});
             b.velocity = face->real("velocity", Range{-1e3, 1e3, false, false, "m/s", "superficial, into the box"});
             b.ramp_time = face->real("ramp_time", non_negative("s", "0 = at once"), 0.0);
+            if (first_inlet < 0) first_inlet = k;
         } else if (b.type == FluidBoundaryType::pressure_outlet) {
             face->refuse_unknown({"type", "pressure"});
             b.pressure = face->real("pressure", Range{-1e9, 1e9, false, false, "Pa", "dynamic pressure"}, 0.0);
@@ -998,6 +1032,7 @@ FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
             face->refuse_unknown({"type"});
         }
     }
+    if (first_inlet >= 0) check_closed_box_inflow(*faces.optional_table(kFluidFaceNames[first_inlet]), f);
     return f;
 }
 
