@@ -12,6 +12,8 @@
 #include <numbers>
 #include <sstream>
 
+#include <unistd.h>
+
 #include "topple/config/particle_csv.h"
 #include "topple/config/toml_reader.h"
 #include "topple/core/error.h"
@@ -29,6 +31,31 @@ constexpr std::uintmax_t max_case_bytes = 16u << 20;
 // toml11 parses nested arrays and inline tables recursively: bound the depth so that no input can
 // overflow the stack.
 constexpr int max_nesting = 64;
+
+// What a ball and a fluid cell hold in memory, so that a case this machine cannot hold is refused before
+// its set-up runs for minutes into std::bad_alloc. Measured 2026-12-25: a paper-scale slope run (25,700
+// bonded balls with their contacts, bonds and joint rows, and 780 fluid cells) held 72 MB, 2.8 kB a ball;
+// cases/ergun.toml's peak memory grew by 705 bytes a cell from 50^3 to 100^3 cells (the velocities, fluxes,
+// drag coefficients, the pressure system and its preconditioner).
+constexpr double bytes_per_ball = 3000;
+constexpr double bytes_per_fluid_cell = 700;
+
+/// This machine's physical memory [bytes], or infinity where the system does not say (POSIX sysconf).
+double machine_memory_bytes() {
+    const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+    return pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page)
+                                 : std::numeric_limits<double>::infinity();
+}
+
+/// Refuses at `key` a case of `count` items (balls or cells) of `bytes_each` that this machine cannot hold.
+void require_memory(const TableReader& t, const std::string& key, double count, double bytes_each,
+                    const std::string& what) {
+    const double memory = machine_memory_bytes();
+    if (count * bytes_each <= memory) return;
+    t.fail(key, fmt::format("about {:.3g} {} would need about {:.3g} GB ({:.0f} bytes each), more than this "
+                            "machine's {:.3g} GB of memory: it holds at most about {:.3g}",
+                            count, what, count * bytes_each * 1e-9, bytes_each, memory * 1e-9, memory / bytes_each));
+}
 
 // ---------------------------------------------------------------------------------------------------------------
 // Reading and parsing the text
@@ -417,6 +444,16 @@ ParticlesSection read_particles(const TableReader& t, const std::vector<Material
     } else {
         p.porosity = t.real("porosity", Range{0.2, 0.95, false, false, "", ""}, 0.4);
     }
+    // The number of balls the packing will make: the region's solid volume over a ball's mean volume, with
+    // the radius uniform in [radius_min, radius_max] (so E[r^3] = (b^4 - a^4) / (4 (b - a))).
+    const double a = p.radius_min, b = p.radius_max;
+    const double mean_r3 = b > a ? (b * b * b * b - a * a * a * a) / (4 * (b - a)) : a * a * a;
+    const Vec3 extent = p.region_max - p.region_min;
+    const double count = p.method == PackingMethod::deposition
+                             ? static_cast<double>(p.count)
+                             : (1 - p.porosity) * extent.x * extent.y * extent.z /
+                                   (4.0 / 3.0 * std::numbers::pi * mean_r3);
+    require_memory(t, p.method == PackingMethod::deposition ? "count" : "radius_min", count, bytes_per_ball, "balls");
     return p;
 }
 
@@ -993,6 +1030,8 @@ FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
         }
     }
     f.cells = t.int3("cells", IntRange{1, 4096});
+    require_memory(t, "cells", static_cast<double>(f.cells[0]) * f.cells[1] * f.cells[2], bytes_per_fluid_cell,
+                   "cells");
     f.coupling_interval = t.integer("coupling_interval", IntRange{1, 1000000}, 100);
     f.max_courant = t.real("max_courant", Range{0.0, 1.0, true, false, "", "|u| dt / dx of a fluid step"}, 0.5);
     f.void_fraction_min = t.real("void_fraction_min", Range{0.0, 1.0, true, true, "", "floor on eps"}, 0.1);

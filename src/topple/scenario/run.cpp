@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <new>
 #include <numbers>
 #include <fstream>
 #include <sstream>
@@ -1144,6 +1145,8 @@ int stopped_in_setup(RunContext& r, const StopRequested& e) {
     return kExitInterrupted;
 }
 
+int set_up_and_run(RunContext& r, const RunOptions& options);
+
 }  // namespace
 
 int run_case(Case c, const RunOptions& options) {
@@ -1165,6 +1168,25 @@ int run_case(Case c, const RunOptions& options) {
     }
     fs::create_directories(r.dir);
     r.log.open(r.dir + "/log.txt");
+    // What goes wrong from here on is said in log.txt too, where whoever looks at the run will look.
+    try {
+        return set_up_and_run(r, options);
+    } catch (const std::bad_alloc&) {
+        r.log.info("error: out of memory (std::bad_alloc) at step {}: the case's balls, contacts and fluid cells "
+                   "need more memory than this process can have",
+                   r.sys.step_index);
+        return 1;
+    } catch (const std::exception& e) {
+        r.log.info("error: {}", e.what());
+        return 1;
+    }
+}
+
+namespace {
+
+/// run_case after its directory and log are open: the set-up (packing, bonding, the specimen or the slope,
+/// the fluid), then the scenario's time loop.
+int set_up_and_run(RunContext& r, const RunOptions& options) {
     r.threads = choose_threads(options.threads, r.c);
     r.case_toml = resolved_toml(r.c);
     io::write_file_atomic(r.dir + "/case.resolved.toml", r.case_toml);
@@ -1290,6 +1312,8 @@ int run_case(Case c, const RunOptions& options) {
     write_snapshot(r);
     return step_loop(r);
 }
+
+}  // namespace
 
 void restore_under_case(const Case& c, dem::DemSystem& s) {
     const Vec3 gravity = s.settings.gravity;
