@@ -8,6 +8,8 @@ TOPPLE=$(realpath "$1"); SRC=$(realpath "$2")
 W=$(mktemp -d "${TMPDIR:-/tmp}/topple_cli.XXXXXX"); trap 'rm -rf "$W"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 cd "$W"
+# AddressSanitizer reserves terabytes of address space: under it no ulimit -v can stand for the machine's memory.
+if ldd "$TOPPLE" 2> /dev/null | grep -q libasan; then echo "skipped: an AddressSanitizer build"; exit 0; fi
 set +e
 (ulimit -v 400000; exec "$TOPPLE" run "$SRC/cases/ergun.toml" --set "fluid.cells=[100, 100, 100]" --out run --threads 1 --quiet) > out.txt 2>&1
 rc=$?
