@@ -19,7 +19,8 @@ grep -q "contact.friction = 0.5, dem.local_damping = 0.3" "$W/sweep/report.md" |
 # --study: one page over several slope runs beside the seed (hand-made summaries of a dry, a still-water and a
 # flow run: the page is tested, not physics).
 cp -r "$SRC/tests/cli/data/study" "$W/runs"
-"$TOPPLE" report "$W/runs/dry" "$W/runs/still" "$W/runs/flow" "$W/sweep" --study "$W/study" > "$W/study.txt" \
+"$TOPPLE" report "$W/runs/dry" "$W/runs/still" "$W/runs/flow" "$W/sweep" "$W/runs/still_seeds" "$W/runs/flow_seeds" \
+  --study "$W/study" > "$W/study.txt" \
   || fail "report --study failed: $(cat "$W/study.txt")"
 [[ -s "$W/study/report.html" && -s "$W/study/report.md" ]] || fail "no study page"
 grep -q "^| run | condition | balls | collapse g | seed's PFC3D |" "$W/study/report.md" || fail "the study's table: $(cat "$W/study/report.md")"
@@ -31,6 +32,10 @@ grep -q "| study_still | 0.7778 | 0.783 (72 / 92) |" "$W/study/report.md" || fai
 grep -q "^## Sweep sweep: contact.friction, dem.local_damping" "$W/study/report.md" || fail "the sweep's section: $(cat "$W/study/report.md")"
 # The seed's Figures 11 (with Figure 7's A and B) and 10 (energies against g: the dry and still runs have the
 # energy columns, the flow run has not and is left out of that figure).
+# Two seeds sweeps of still water and a flow (70 +- 5 and 60 +- 5 g over 5 packings each): their difference, 10 g,
+# is sqrt(5^2/5 + 5^2/5) = 3.162 standard errors, beyond the seed noise.
+grep -q "| still_seeds (still) − flow_seeds (flow (1 m/s)) | 5 | 10 | 3.162 | 3.162 | yes |" "$W/study/report.md" \
+  || fail "the conditions' comparison: $(grep -A6 'conditions over' "$W/study/report.md")"
 grep -q "](plots/study.png)" "$W/study/report.md" || fail "the study figure is not on the page"
 grep -q "](plots/study_energy.png)" "$W/study/report.md" || fail "the energy figure is not on the page"
 [[ -s "$W/study/plots/study_energy.png" ]] || fail "no plots/study_energy.png"

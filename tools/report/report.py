@@ -474,6 +474,48 @@ def study_sweeps(page, out, folders):
             page.image(out, os.path.join("plots", f"sweep_{name}.png"), f"{name}: the seed's Figures 13-14 from it")
 
 
+def seeds_sweep_condition(folder):
+    """(condition, g step) of a sweep from its first finished point (the step from its stages.csv), or None."""
+    for name in sorted(os.listdir(folder)):
+        s = read_json(os.path.join(folder, name, "summary.json")) if name.startswith("point_") else None
+        if isinstance(s, dict) and "collapse_g" in s:
+            g = (read_stages(os.path.join(folder, name)) or {}).get("g", [])
+            step = g[1] - g[0] if len(g) > 1 and all(isinstance(v, float) for v in g[:2]) else None
+            return condition(s), step
+    return None
+
+
+def study_conditions(page, sweeps):
+    """The seeds-only sweeps as conditions (dry, still water, a flow): each pair run with the same g step, its
+    difference of mean collapse load against the seed noise (issue 14: which differences exceed it)."""
+    groups = []
+    for folder in sweeps:
+        s, _ = read_sweep(folder)
+        got = seeds_sweep_condition(folder) if not s.get("keys") and len(s.get("groups", [])) == 1 else None
+        if got:
+            groups.append((os.path.basename(os.path.abspath(folder)), got[0], got[1], s["groups"][0].get("collapse_g")))
+    pairs = []
+    for i, (na, ca, step_a, a) in enumerate(groups):
+        for nb, cb, step_b, b in groups[i + 1:]:
+            if ca == cb or step_a != step_b or not a or not b or a.get("mean") is None or b.get("mean") is None:
+                continue
+            se = (math.sqrt(a["sd"] ** 2 / a["count"] + b["sd"] ** 2 / b["count"])
+                  if a.get("count", 0) >= 2 and b.get("count", 0) >= 2 and a.get("sd") is not None
+                  and b.get("sd") is not None else None)
+            noise = beyond_noise(a, b)
+            pairs.append([f"{na} ({ca}) − {nb} ({cb})", fmt(step_a), fmt(a["mean"] - b["mean"]), fmt(se),
+                          fmt((a["mean"] - b["mean"]) / se) if se else "–",
+                          "–" if noise is None else ("yes" if noise else "no")])
+    if not pairs:
+        return
+    page.heading("The conditions over their packings")
+    page.table(["difference of mean collapse load", "g step", "g", "standard error [g]", "in standard errors",
+                "beyond the seed noise"], pairs)
+    page.para("Each pair of seeds sweeps of different conditions loaded with the same g step: the difference of "
+              "their mean collapse loads, and the standard error of that difference over their packings; beyond the "
+              "seed noise where it exceeds two standard errors.")
+
+
 def study_report(out, folders):
     """One page over several slope runs (dry, still water, flows): the seed's Figure 11 redrawn and one table
     beside the paper."""
@@ -520,6 +562,7 @@ def study_report(out, folders):
                    "the seed's Figure 11 from these runs (C and D are its Figure 7's curves, A and B against g)")
     if runs and energy_figure(runs, os.path.join(out, "plots", "study_energy.png")):
         page.image(out, os.path.join("plots", "study_energy.png"), "the seed's Figure 10 from these runs")
+    study_conditions(page, sweeps)
     study_sweeps(page, out, sweeps)
     for folder in folders:
         for p in ("slope.png", "flow.png"):
