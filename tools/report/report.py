@@ -368,12 +368,20 @@ def read_sweep(folder):
         return s, list(csv.DictReader(f))
 
 
+def difference_se(a, b):
+    """The standard error of the difference of two groups' means (each {mean, sd, count} over its packing seeds);
+    None when either has fewer than two points."""
+    if not a or not b or a.get("count", 0) < 2 or b.get("count", 0) < 2 or a.get("sd") is None or b.get("sd") is None:
+        return None
+    return math.sqrt(a["sd"] ** 2 / a["count"] + b["sd"] ** 2 / b["count"])
+
+
 def beyond_noise(a, b):
     """Whether two groups' mean collapse loads differ by more than twice the standard error of the difference
     (the packing seeds' noise); None when either has fewer than two points."""
-    if not a or not b or a.get("count", 0) < 2 or b.get("count", 0) < 2 or a.get("sd") is None or b.get("sd") is None:
+    se = difference_se(a, b)
+    if se is None:
         return None
-    se = math.sqrt(a["sd"] ** 2 / a["count"] + b["sd"] ** 2 / b["count"])
     return abs(a["mean"] - b["mean"]) > 2 * se if se > 0 else a["mean"] != b["mean"]
 
 
@@ -499,10 +507,7 @@ def study_conditions(page, sweeps):
         for nb, cb, step_b, b in groups[i + 1:]:
             if ca == cb or step_a != step_b or not a or not b or a.get("mean") is None or b.get("mean") is None:
                 continue
-            se = (math.sqrt(a["sd"] ** 2 / a["count"] + b["sd"] ** 2 / b["count"])
-                  if a.get("count", 0) >= 2 and b.get("count", 0) >= 2 and a.get("sd") is not None
-                  and b.get("sd") is not None else None)
-            noise = beyond_noise(a, b)
+            se, noise = difference_se(a, b), beyond_noise(a, b)
             pairs.append([f"{na} ({ca}) − {nb} ({cb})", fmt(step_a), fmt(a["mean"] - b["mean"]), fmt(se),
                           fmt((a["mean"] - b["mean"]) / se) if se else "–",
                           "–" if noise is None else ("yes" if noise else "no")])
