@@ -882,6 +882,16 @@ void check_slope(const TableReader& t, const SlopeSection& s, const ParticlesSec
     }
 }
 
+/// A warning at `key` of `t`: the refusal's words and place (file:line: key), kept in `warnings` instead of
+/// thrown.
+void warn_at(const TableReader& t, const char* key, const std::string& message, std::vector<std::string>& warnings) {
+    try {
+        t.fail(key, "warning: " + message);
+    } catch (const InputError& e) {
+        warnings.push_back(e.what());
+    }
+}
+
 /// Warnings about a slope that can be built but may not do what its name says: a joint set that cannot
 /// topple by interlayer slip (Goodman & Bray 1976: slip between the columns needs
 /// (90 - dip) + phi_j <= face angle, i.e. dip >= 90 - face angle + phi_j), and a set that is not anti-dip.
@@ -891,13 +901,7 @@ void warn_slope(const Source& source, const TomlValue& tree, const SlopeSection&
     for (std::size_t i = 0; i < joints.size(); ++i) {
         const JointSetSpec& j = joints[i];
         const TableReader t = as_table(source, list->as_array()[i], fmt::format("joints[{}]", i));
-        auto warn = [&](const char* key, const std::string& message) {
-            try {
-                t.fail(key, "warning: " + message);
-            } catch (const InputError& e) {
-                warnings.push_back(e.what());
-            }
-        };
+        auto warn = [&](const char* key, const std::string& message) { warn_at(t, key, message, warnings); };
         const double deg = 180 / std::numbers::pi;
         if (std::fabs(j.dip_direction * deg - 270) > 1e-9) {
             warn("dip_direction", fmt::format("value {} is not 270: the slope's face looks toward +x (dip direction "
@@ -927,14 +931,11 @@ void warn_fluid_cells(const TableReader& fluid, Case& c) {
         if (c.fluid.cells[d] < 2) continue;
         const double edge = (c.fluid.max[d] - c.fluid.min[d]) / static_cast<double>(c.fluid.cells[d]);
         if (edge >= 2 * radius_max) continue;
-        try {
-            fluid.fail("cells", fmt::format("warning: the cells are {:.4g} m across {}, less than one ball diameter "
-                                            "({:.4g} m): the drag and buoyancy closures average over cells holding "
-                                            "several balls (PHYSICS.md 8: 3-5 diameters)",
-                                            edge, axis[d], 2 * radius_max));
-        } catch (const InputError& e) {
-            c.warnings.push_back(e.what());
-        }
+        warn_at(fluid, "cells",
+                fmt::format("the cells are {:.4g} m across {}, less than one ball diameter ({:.4g} m): the drag and "
+                            "buoyancy closures average over cells holding several balls (PHYSICS.md 8: 3-5 diameters)",
+                            edge, axis[d], 2 * radius_max),
+                c.warnings);
     }
 }
 
@@ -967,7 +968,6 @@ std::pair<double, double> read_z_planes(const TableReader& t, const std::string&
     return {planes[0], planes[1]};
 }
 
-/// [fluid] and its [fluid.boundary.<face>] tables (issue 12; PHYSICS.md 6-9).
 /// A fluid box with no face that lets water out (no pressure_outlet, no zero_gradient) is closed: the
 /// incompressible mixture's continuity (PHYSICS.md 6.1, d(eps)/dt + div(eps u) = 0, and d(eps)/dt sums to
 /// zero over a box whose balls stay inside) then has a solution only if the inlets' fluxes cancel at every
@@ -1000,6 +1000,7 @@ void check_closed_box_inflow(const TableReader& inlet, const FluidSection& f) {
     }
 }
 
+/// [fluid] and its [fluid.boundary.<face>] tables (issue 12; PHYSICS.md 6-9).
 FluidSection read_fluid(const TableReader& t, const DomainSection& domain) {
     t.refuse_unknown({"density", "viscosity", "formulation", "drag", "advection", "min", "max", "cells", "coupling_interval",
                       "max_courant", "void_fraction_min", "pressure_planes", "pressure_tolerance",
